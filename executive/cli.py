@@ -1,0 +1,73 @@
+"""The `wireclear` command. Each subcommand lives in its own module (executive/cmd_*.py) and is
+imported only when used, so a slow import never slows `wireclear --help`."""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+
+import click
+
+from models.errors import WireclearError
+
+# name -> (module, attribute, one-line help)
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "demo": ("executive.cmd_demo", "demo", "Run the demo on the simulated rig."),
+    "plan": ("executive.cmd_plan", "plan", "Choose the clearing action for a scene file."),
+    "bench": ("executive.cmd_bench", "bench", "Benchmarks: medians and p95."),
+    "sim": ("executive.cmd_sim", "sim", "Run the simulated rig (MuJoCo) as Zenoh devices."),
+    "perceive": ("executive.cmd_perceive", "perceive", "Capture and estimate the wire."),
+    "mission": ("executive.cmd_mission", "mission", "Show or run a mission tree."),
+    "report": ("executive.cmd_report", "report", "Render a run directory as markdown."),
+}
+
+
+class LazyGroup(click.Group):
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return [name for name, (mod, _a, _h) in COMMANDS.items() if _available(mod)]
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        entry = COMMANDS.get(cmd_name)
+        if entry is None or not _available(entry[0]):
+            return None
+        module = importlib.import_module(entry[0])
+        command = getattr(module, entry[1])
+        if not isinstance(command, click.Command):
+            raise TypeError(f"{entry[0]}.{entry[1]} is not a click command")
+        return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = [(n, COMMANDS[n][2]) for n in self.list_commands(ctx)]
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
+
+def _available(module: str) -> bool:
+    return importlib.util.find_spec(module) is not None
+
+
+@click.group(cls=LazyGroup)
+def cli() -> None:
+    """wireclear: see a wire, simulate pushes, clear the path, take the part out."""
+
+
+def main() -> None:
+    try:
+        cli(standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.ClickException as exc:  # usage errors -> 2
+        exc.show()
+        sys.exit(2)
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        sys.exit(130)
+    except WireclearError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()
