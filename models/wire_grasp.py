@@ -40,6 +40,8 @@ import numpy as np
 import numpy.typing as npt
 
 from models.errors import InputError, PlanningError
+from models.frenet import frenet_frames
+from models.robot.generate_urdf import FINGER_LIMITS_M, FINGER_PAD_INSET_M
 
 Method = Literal["closed_form", "sweep", "thesis"]
 METHODS: tuple[str, ...] = ("closed_form", "sweep", "thesis")
@@ -49,21 +51,20 @@ APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the gripper approaches along +
 X_WORLD = np.array([1.0, 0.0, 0.0])
 _EPS = 1e-9
 
-# ViperX 300s fingers: each pad 0.021 .. 0.057 m from the centre line (rig.md).
-FINGER_MIN_M = 0.021
-FINGER_MAX_M = 0.057
+FINGER_MIN_M, FINGER_MAX_M = FINGER_LIMITS_M  # finger joint: distance from the centre line
 
 
 @dataclass(frozen=True)
 class GripperCommand:
     """Open wide, then close until the squeeze reaches `max_force_N` (thickness is unknown)."""
 
-    open_finger_m: float = FINGER_MAX_M  # each finger's distance from the centre line [m]
-    max_force_N: float = 5.0  # squeeze limit while closing [N]
+    open_finger_m: float = FINGER_MAX_M  # finger joint value when open (fully) [m]
+    max_force_N: float = 5.0  # squeeze limit while closing [N] (slip ~0.5 mm at 5 N, notes)
 
     @property
     def open_width_m(self) -> float:
-        return 2.0 * self.open_finger_m
+        """Pad-to-pad opening [m] (the rig's pads sit FINGER_PAD_INSET_M inboard)."""
+        return 2.0 * (self.open_finger_m - FINGER_PAD_INSET_M)
 
 
 @dataclass(frozen=True)
@@ -104,24 +105,16 @@ def _unit(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
 def tnb_at_node(
     nodes: npt.NDArray[np.float64], index: int, fallback_normal: npt.NDArray[np.float64]
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], bool]:
-    """(T, N, B, degenerate) at a node from local finite differences of the chain."""
+    """(T, N, B, degenerate) at a node: derivatives of the chain by local finite differences
+    (central where possible), frame by `models.frenet.frenet_frames` (eqs 37-39, errata 11)."""
     n = nodes.shape[0]
     i0, i1 = max(index - 1, 0), min(index + 1, n - 1)
     d1 = (nodes[i1] - nodes[i0]) / float(i1 - i0)
     c = min(max(index, 1), n - 2)
     d2 = nodes[c + 1] - 2.0 * nodes[c] + nodes[c - 1]
-    t = _unit(d1)
-    b = np.cross(d1, d2)
-    nb = float(np.linalg.norm(b))
-    if nb > 1e-9 * float(np.linalg.norm(d1)) ** 2 and nb > 1e-12:
-        b = b / nb
-        return t, np.cross(b, t), b, False
-    fn = fallback_normal - float(fallback_normal @ t) * t
-    if float(np.linalg.norm(fn)) < 1e-6:  # fallback parallel to the tangent: any normal
-        axis = np.eye(3)[int(np.argmin(np.abs(t)))]
-        fn = axis - float(axis @ t) * t
-    nn = _unit(fn)
-    return t, nn, np.asarray(np.cross(t, nn), dtype=np.float64), True
+    f = frenet_frames(d1[None, :], d2[None, :], fallback_normal=fallback_normal)
+    return (np.asarray(f.T[0], dtype=np.float64), np.asarray(f.N[0], dtype=np.float64),
+            np.asarray(f.B[0], dtype=np.float64), bool(f.degenerate[0]))
 
 
 def _rot_z(R: npt.NDArray[np.float64], theta: float) -> npt.NDArray[np.float64]:

@@ -110,7 +110,8 @@ def test_poses_approach_along_tool_x_and_move_along_push() -> None:
     np.testing.assert_allclose(g.T_world_postgrasp[:3, 3] - nodes[i], 0.12 * v, atol=1e-12)
     for T in (g.T_world_pregrasp, g.T_world_postgrasp):
         np.testing.assert_allclose(T[:3, :3], g.T_world_grasp[:3, :3])
-    assert g.gripper.open_width_m == pytest.approx(0.114)
+    assert g.gripper.open_width_m == pytest.approx(0.074)  # rig pads: 2 * (0.057 - 0.020)
+    assert g.gripper.open_width_m > 2 * 0.0127  # wider than the thickest wire
 
 
 def test_degenerate_push_along_tangent_maximises_eq46() -> None:
