@@ -1,0 +1,192 @@
+"""Typed, scoped blackboard keys for the mission, each written by exactly one kind of skill.
+
+The tree's shared state lives in py_trees' blackboard, reached only through `BB`, a thin typed
+wrapper around a `py_trees.blackboard.Client`: a key declares its absolute name (namespaced, e.g.
+`/wire/estimate`), the type of its value (a frozen dataclass) and the one skill class allowed to
+write it. Writing a value of the wrong type, or from another skill, raises at once, so a wiring
+mistake fails a unit test instead of corrupting a mission.
+
+Several instances of one skill may appear in a tree (the estimate skill runs when the mission
+starts, again before the next candidate and again to verify the move): they all write the same key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+import py_trees
+
+from devices.interfaces import Side
+from perception.frame import RGBDFrame
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Key(Generic[T]):
+    name: str  # absolute, namespaced: "/wire/estimate"
+    value_type: type
+    writer: str  # the class name of the only skill that writes it
+    doc: str
+
+
+# ---- values -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CapturedFrame:
+    frame: RGBDFrame
+    index: int  # 0, 1, ... in capture order within the mission
+    stamp_s: float  # device clock of the capture [s]
+
+
+@dataclass(frozen=True)
+class WireEstimateEntry:
+    estimate: Any  # perception.estimate.WireEstimate (nodes (N,3), length_m, confidence)
+    frame_index: int  # the CapturedFrame it came from
+    nodes: npt.NDArray[np.float64]  # (N, 3) world [m]; copied out of `estimate`
+    confidence: float  # 0..1 summary (perception's depth-backed fraction)
+    good: bool  # judged against MissionParams.quality when it was made
+    quality: str  # the judgement in words
+    index: int  # 0, 1, ... in estimate order within the mission
+
+
+@dataclass(frozen=True)
+class PlanEntry:
+    result: Any  # models.planner.PlanResult: action, ranked candidates, already_clear
+    estimate_index: int  # the WireEstimateEntry it was planned on
+    nodes: npt.NDArray[np.float64]  # (N, 3) the estimated wire that was planned [m]
+    scene: Any  # models.scene.Scene that was planned (world model + estimated wire)
+
+
+@dataclass(frozen=True)
+class CandidateChoice:
+    index: int  # into PlanEntry.result.candidates
+    attempt: int  # 0 for the first candidate tried in this mission, 1 for the next, ...
+    candidate: Any  # models.planner.Candidate
+
+
+@dataclass(frozen=True)
+class AllocationEntry:
+    wire_arm: Side
+    target_arm: Side
+    reason: str
+
+
+@dataclass(frozen=True)
+class WireGraspPoses:
+    T_world_pregrasp: npt.NDArray[np.float64]  # (4, 4)
+    T_world_grasp: npt.NDArray[np.float64]  # (4, 4)
+    T_world_postgrasp: npt.NDArray[np.float64]  # (4, 4)
+    push_vector: npt.NDArray[np.float64]  # (3,) unit, world
+    move_vector_m: npt.NDArray[np.float64]  # (3,) grasp node's predicted displacement [m]
+    grasp: Any  # models.wire_grasp.WireGrasp as planned
+
+
+@dataclass(frozen=True)
+class HeldWire:
+    grasp_id: int  # 0, 1, ... per successful wire grasp in the mission
+    side: Side  # the arm that holds the wire
+    opening_m: float  # gripper opening after closing [m]
+    effort_N: float  # squeeze measured after closing [N]
+
+
+@dataclass(frozen=True)
+class ReleasedWire:
+    grasp_id: int  # the HeldWire.grasp_id that was let go
+
+
+@dataclass(frozen=True)
+class HeldTarget:
+    side: Side
+    grasp_name: str  # entry of the grasp repository that worked
+    extracted: bool
+
+
+# ---- keys ---------------------------------------------------------------------------------
+FRAME: Key[CapturedFrame] = Key("/wire/frame", CapturedFrame, "SenseWire",
+                                "latest RGB-D capture")
+ESTIMATE: Key[WireEstimateEntry] = Key("/wire/estimate", WireEstimateEntry, "Estimate",
+                                       "latest wire estimate from the latest capture")
+PLAN: Key[PlanEntry] = Key("/plan/result", PlanEntry, "Simulate",
+                           "plan_clearing on the latest estimate, all ranked candidates")
+CANDIDATE: Key[CandidateChoice] = Key("/plan/candidate_index", CandidateChoice, "Simulate",
+                                      "the candidate being tried, and how many came before")
+ALLOCATION: Key[AllocationEntry] = Key("/allocation", AllocationEntry, "Allocate",
+                                       "which arm moves the wire, which takes the target")
+GRASP_POSES: Key[WireGraspPoses] = Key("/grasp/poses", WireGraspPoses, "Allocate",
+                                       "pre-grasp, grasp, post-grasp poses on the wire")
+HELD_WIRE: Key[HeldWire] = Key("/grasp/wire", HeldWire, "GraspWire",
+                               "the arm holding the wire, with the grasp check's readings")
+RELEASED: Key[ReleasedWire] = Key("/grasp/wire_released", ReleasedWire, "Release",
+                                  "the last wire grasp that was let go")
+HELD_TARGET: Key[HeldTarget] = Key("/grasp/target", HeldTarget, "GraspTarget",
+                                   "the arm holding the target")
+EXTRACTED: Key[HeldTarget] = Key("/grasp/extracted", HeldTarget, "ExtractTarget",
+                                 "the target after extraction")
+
+ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, PLAN, CANDIDATE, ALLOCATION, GRASP_POSES,
+                                  HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED)
+
+
+def wire_holder(bb: BB) -> Side | None:
+    """The arm holding the wire now: the last grasp, unless it was released since."""
+    held = bb.get(HELD_WIRE)
+    if held is None:
+        return None
+    released = bb.get(RELEASED)
+    if released is not None and released.grasp_id == held.grasp_id:
+        return None
+    return held.side
+
+
+def reset_mission_keys() -> None:
+    """Forget every mission value (call before a mission's first tick)."""
+    for key in ALL_KEYS:
+        py_trees.blackboard.Blackboard.unset(key.name)
+
+
+class BB:
+    """One behaviour's typed view of the blackboard."""
+
+    def __init__(self, owner: py_trees.behaviour.Behaviour, reads: tuple[Key[Any], ...] = (),
+                 writes: tuple[Key[Any], ...] = ()) -> None:
+        writer = type(owner).__name__
+        for key in writes:
+            if key.writer != writer:
+                raise TypeError(f"{key.name} is written by {key.writer}, not {writer}")
+        self._client = owner.attach_blackboard_client(name=owner.name)
+        for key in reads:
+            self._client.register_key(key=key.name, access=py_trees.common.Access.READ)
+        for key in writes:
+            self._client.register_key(key=key.name, access=py_trees.common.Access.WRITE)
+        self._writes = {k.name for k in writes}
+
+    def get(self, key: Key[T]) -> T | None:
+        if not self._client.exists(key.name):
+            return None
+        value = self._client.get(key.name)
+        return value  # type: ignore[no-any-return]
+
+    def require(self, key: Key[T]) -> T:
+        value = self.get(key)
+        if value is None:
+            raise MissingKey(key.name)
+        return value
+
+    def set(self, key: Key[T], value: T) -> None:
+        if key.name not in self._writes:
+            raise TypeError(f"this behaviour did not register {key.name} for writing")
+        if not isinstance(value, key.value_type):
+            raise TypeError(f"{key.name} holds {key.value_type.__name__}, "
+                            f"got {type(value).__name__}")
+        self._client.set(key.name, value, overwrite=True)
+
+
+class MissingKey(LookupError):
+    """A skill ran before the skill that writes its input: a tree wiring error."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(f"blackboard key {name} has not been written yet")
+        self.name = name

@@ -1,0 +1,120 @@
+"""What every skill is given: the rig's typed device clients, the pure services (perception,
+planner, motion) as injectable callables, the mission parameters, an injected clock and an
+executor for computations that must not run inside a tick."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from concurrent.futures import Executor, Future
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from devices.interfaces import SIDES, ArmClient, ArmState, CameraClient, Side
+from models.errors import InputError
+from skills.services import Services
+
+
+def other_side(side: Side) -> Side:
+    return "right" if side == "left" else "left"
+
+
+@dataclass(frozen=True)
+class Rig:
+    """The devices a mission uses: one client per arm, the camera and the rig's world model
+    (the scene-file schema without `wire`)."""
+
+    arms: Mapping[Side, ArmClient]
+    camera: CameraClient
+    world_model: Mapping[str, Any]
+
+    def __post_init__(self) -> None:
+        if set(self.arms) != set(SIDES):
+            raise InputError("rig.arms", sorted(self.arms), "exactly 'left' and 'right'")
+
+    def arm(self, side: Side) -> ArmClient:
+        return self.arms[side]
+
+    def devices(self) -> dict[str, ArmClient | CameraClient]:
+        return {"left": self.arms["left"], "right": self.arms["right"], "camera": self.camera}
+
+    def joint_state(self) -> dict[Side, npt.NDArray[np.float64]] | None:
+        """Both arms' latest joint positions, or None until both have published."""
+        states: dict[Side, ArmState | None] = {s: self.arms[s].read_state() for s in SIDES}
+        if any(st is None for st in states.values()):
+            return None
+        return {s: np.asarray(st.q_rad, dtype=float) for s, st in states.items() if st}
+
+
+@dataclass(frozen=True)
+class GraspCheck:
+    """A closed gripper holds something when its fingers stopped apart and it squeezes."""
+
+    min_opening_m: float = 0.003  # below this the fingers met: nothing between them
+    max_opening_m: float = 0.040  # above this the fingers never closed on the wire
+    min_effort_fraction: float = 0.3  # of the commanded force limit
+
+
+@dataclass(frozen=True)
+class EstimateQuality:
+    """When an estimate is good enough to act on (perception.confidence.Confidence fields)."""
+
+    min_depth_fraction: float = 0.6  # of the wire's length backed by valid depth
+    max_gap_m: float = 0.10  # largest stretch without depth [m]
+    max_residual_m: float = 0.01  # RMS distance of the cloud from the curve [m]
+
+
+@dataclass(frozen=True)
+class MissionParams:
+    gripper_force_N: float = 5.0  # wire grasp force limit (thickness unknown beforehand)
+    target_force_N: float = 10.0
+    quality: EstimateQuality = EstimateQuality()
+    min_confidence: float = 0.5  # estimate_good threshold when the confidence is a number
+    wire_radius_m: float = 0.0047625  # planner's model radius (the 0.375 in wire)
+    wire_check: GraspCheck = GraspCheck()
+    target_check: GraspCheck = GraspCheck(min_opening_m=0.010, max_opening_m=0.110,
+                                          min_effort_fraction=0.3)
+    min_move_m: float = 0.04  # the wire arm moves the grasp point at least this far [m]
+    max_move_m: float = 0.15  # and at most this far along the push (the planner's prediction)
+    retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
+    extract_m: float = 0.12  # how far the target is pulled out along its grasp axis
+    capture_timeout_s: float = 10.0  # [s] on the mission clock
+    motion_timeout_s: float = 60.0  # [s] per motion skill, on the mission clock
+    resense_attempts: int = 3  # sense + estimate until the estimate is good
+    grasp_retries: int = 2  # attempts with the allocated arm before swapping arms
+    candidate_attempts: int = 3  # candidates tried before the mission gives up
+    target_grasp_attempts: int = 3  # entries of the grasp repository tried
+    home_q: Mapping[Side, npt.NDArray[np.float64]] | None = None  # None: the start pose
+
+
+class InlineExecutor(Executor):
+    """Runs a submitted call at once (unit tests: a tick-by-tick test stays deterministic)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        fut: Future[Any] = Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except Exception as exc:  # noqa: BLE001 - handed to the skill through the future
+            fut.set_exception(exc)
+        return fut
+
+
+@dataclass
+class SkillContext:
+    rig: Rig
+    services: Services
+    clock: Callable[[], float]  # mission clock [s]: sim time or monotonic, never read in tests
+    executor: Executor
+    params: MissionParams = field(default_factory=MissionParams)
+    home_q: dict[Side, npt.NDArray[np.float64]] = field(default_factory=dict)
+
+    def capture_home(self) -> None:
+        """Remember where the arms start: go_home returns there unless params.home_q is set."""
+        if self.params.home_q is not None:
+            self.home_q = {s: np.asarray(self.params.home_q[s], dtype=float) for s in SIDES}
+            return
+        q = self.rig.joint_state()
+        if q is not None:
+            self.home_q = q

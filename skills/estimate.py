@@ -1,0 +1,71 @@
+"""estimate: run perception on the latest capture (on the executor, off the tick) and publish the
+wire estimate with its scalar confidence."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from skills.arm_ops import compute
+from skills.base import Skill, StepFailed, StepFn
+from skills.blackboard import BB, ESTIMATE, FRAME, WireEstimateEntry
+from skills.context import MissionParams, SkillContext
+from skills.ops import Op
+from skills.services import scalar_confidence
+
+
+def judge(confidence: Any, params: MissionParams) -> tuple[bool, str]:
+    """Is an estimate good enough to act on? perception's Confidence (depth fraction, largest
+    gap, residual) is judged field by field; a bare number against min_confidence."""
+    if all(hasattr(confidence, f) for f in ("depth_fraction", "largest_gap_m", "residual_m")):
+        q = params.quality
+        problems = []
+        if confidence.depth_fraction < q.min_depth_fraction:
+            problems.append(f"depth covers {confidence.depth_fraction:.0%} "
+                            f"< {q.min_depth_fraction:.0%}")
+        if confidence.largest_gap_m > q.max_gap_m:
+            problems.append(f"gap {1e3 * confidence.largest_gap_m:.0f} mm "
+                            f"> {1e3 * q.max_gap_m:.0f} mm")
+        if confidence.residual_m > q.max_residual_m:
+            problems.append(f"residual {1e3 * confidence.residual_m:.1f} mm "
+                            f"> {1e3 * q.max_residual_m:.1f} mm")
+        summary = (f"depth {confidence.depth_fraction:.0%}, gap "
+                   f"{1e3 * confidence.largest_gap_m:.0f} mm, residual "
+                   f"{1e3 * confidence.residual_m:.1f} mm")
+        return (not problems, summary if not problems else "poor: " + "; ".join(problems))
+    value = scalar_confidence(confidence)
+    ok = value >= params.min_confidence
+    return ok, f"confidence {value:.2f} {'>=' if ok else '<'} {params.min_confidence:.2f}"
+
+
+class Estimate(Skill):
+    def __init__(self, ctx: SkillContext, name: str = "Estimate wire") -> None:
+        super().__init__(name, ctx)
+        self.bb = BB(self, reads=(FRAME, ESTIMATE), writes=(ESTIMATE,))
+        self._frame_index = -1
+
+    def steps(self) -> Sequence[tuple[str, StepFn]]:
+        return [("estimate", self._estimate)]
+
+    def _estimate(self) -> Op:
+        captured = self.bb.require(FRAME)
+        self._frame_index = captured.index
+        return compute(self.ctx, "estimate", self.ctx.services.estimate, captured.frame)
+
+    def finish(self) -> None:
+        est = self.results["estimate"]
+        nodes = np.array(est.nodes, dtype=float)
+        if nodes.ndim != 2 or nodes.shape[1] != 3 or nodes.shape[0] < 3:
+            raise StepFailed(f"estimate returned nodes of shape {nodes.shape}, need (N>=3, 3)")
+        if not np.all(np.isfinite(nodes)):
+            raise StepFailed("estimate returned non-finite nodes")
+        nodes.setflags(write=False)
+        previous = self.bb.get(ESTIMATE)
+        good, quality = judge(est.confidence, self.ctx.params)
+        self.bb.set(ESTIMATE, WireEstimateEntry(
+            estimate=est, frame_index=self._frame_index, nodes=nodes,
+            confidence=scalar_confidence(est.confidence), good=good, quality=quality,
+            index=0 if previous is None else previous.index + 1))
+        self.feedback_message = quality

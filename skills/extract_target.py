@@ -1,0 +1,65 @@
+"""extract_target: pull the held target out along its grasp axis in a straight line, then check
+it is still in the gripper."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from models.errors import InputError
+from skills.arm_ops import check_grip, compute, joints, run_plan
+from skills.base import Skill, StepFn
+from skills.blackboard import BB, EXTRACTED, HELD_TARGET, HeldTarget
+from skills.context import SkillContext
+from skills.ops import DoneOp
+
+
+def grasp_axis_world(world: Mapping[str, Any]) -> np.ndarray:
+    """The target's removal direction in the world frame (grasp_axis is in the target frame)."""
+    try:
+        target = world["target"]
+        w, x, y, z = (float(v) for v in target.get("quat_wxyz", (1.0, 0.0, 0.0, 0.0)))
+        axis = np.asarray(target.get("grasp_axis", (1.0, 0.0, 0.0)), dtype=float)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise InputError("world_model.target", world.get("target"),
+                         "a target with quat_wxyz and grasp_axis") from exc
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    v = R @ axis
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        raise InputError("world_model.target.grasp_axis", axis.tolist(), "a non-zero vector")
+    return np.asarray(v / n, dtype=float)
+
+
+class ExtractTarget(Skill):
+    def __init__(self, ctx: SkillContext, name: str = "Extract target") -> None:
+        super().__init__(name, ctx)
+        self.bb = BB(self, reads=(HELD_TARGET,), writes=(EXTRACTED,))
+
+    def steps(self) -> Sequence[tuple[str, StepFn]]:
+        held = self.bb.require(HELD_TARGET)
+        side, force = held.side, self.ctx.params.target_force_N
+        return [
+            ("plan extract", lambda: compute(self.ctx, "plan extract", self._plan, side)),
+            ("extract", lambda: run_plan(self.ctx, side, self.results["plan extract"],
+                                         "extract")),
+            ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.target_check,
+                                                force, "target after extraction"))),
+        ]
+
+    def _plan(self, side: str) -> object:
+        motion = self.ctx.services.motion
+        q = joints(self.ctx)
+        T = np.array(motion.tool_pose(side, q), dtype=float)
+        T[:3, 3] += self.ctx.params.extract_m * grasp_axis_world(self.ctx.rig.world_model)
+        return motion.to_pose(side, T, q, straight=True, scene=None)
+
+    def finish(self) -> None:
+        held = self.bb.require(HELD_TARGET)
+        self.bb.set(EXTRACTED, HeldTarget(side=held.side, grasp_name=held.grasp_name,
+                                          extracted=True))
+        self.feedback_message = f"target out by {1e3 * self.ctx.params.extract_m:.0f} mm"

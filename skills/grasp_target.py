@@ -1,0 +1,110 @@
+"""grasp_target: grasp the target with the arm that does not hold the wire, using the grasp
+repository (models.motion): the n-th run in a mission takes the n-th feasible repository grasp,
+so the tree's Retry walks the repository. A failed attempt opens the gripper and backs off."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from devices.interfaces import Side
+from skills.allocate import target_position
+from skills.arm_ops import check_grip, compute, gripper, joints, motion_scene, run_plan
+from skills.base import Skill, StepFailed, StepFn
+from skills.blackboard import (
+    ALLOCATION,
+    BB,
+    ESTIMATE,
+    HELD_TARGET,
+    HELD_WIRE,
+    PLAN,
+    RELEASED,
+    HeldTarget,
+    wire_holder,
+)
+from skills.context import SkillContext, other_side
+from skills.ops import DoneOp, Op
+
+
+class GraspTarget(Skill):
+    def __init__(self, ctx: SkillContext, name: str = "Grasp target") -> None:
+        super().__init__(name, ctx)
+        self.bb = BB(self, reads=(ALLOCATION, HELD_WIRE, RELEASED, ESTIMATE, PLAN),
+                     writes=(HELD_TARGET,))
+        self.attempt = 0  # repository grasps tried so far in this mission
+        self.side: Side = "left"
+        self._choice: Any = None
+
+    def choose_side(self) -> Side:
+        holder = wire_holder(self.bb)
+        if holder is not None:
+            return other_side(holder)
+        alloc = self.bb.get(ALLOCATION)
+        if alloc is not None:
+            return alloc.target_arm
+        return "left" if target_position(self.ctx.rig.world_model)[1] >= 0.0 else "right"
+
+    def steps(self) -> Sequence[tuple[str, StepFn]]:
+        self.side = self.choose_side()
+        skip = self.attempt
+        self.attempt += 1
+        side, force = self.side, self.ctx.params.target_force_N
+        scene = motion_scene(self.ctx, self.bb)
+        return [
+            ("plan grasp", lambda: compute(self.ctx, "plan target grasp",
+                                           self.ctx.services.motion.target_grasp, side,
+                                           joints(self.ctx), skip, scene)),
+            ("open", lambda: gripper(self.ctx, side, "open", force)),
+            ("approach", lambda: run_plan(self.ctx, side, self._chosen().approach,
+                                          "approach target")),
+            ("reach", lambda: self._reach()),
+            ("close", lambda: gripper(self.ctx, side, "close", force)),
+            ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.target_check,
+                                                force, "target grasp"))),
+        ]
+
+    def _chosen(self) -> Any:
+        choice = self.results["plan grasp"]
+        if choice is None:
+            raise StepFailed(f"no feasible {self.side} target grasp left in the repository "
+                             f"after {self.attempt - 1} tried")
+        self._choice = choice
+        return choice
+
+    def _reach(self) -> Op:
+        return run_plan(self.ctx, self.side, self._chosen().reach, "reach target")
+
+    def recovery(self) -> Sequence[tuple[str, StepFn]]:
+        side = self.side
+        steps: list[tuple[str, StepFn]] = [
+            ("open", lambda: gripper(self.ctx, side, "open", self.ctx.params.target_force_N))]
+        if self._choice is not None and "approach" in self.results:
+            T_pre = _last_pose(self.ctx, side, self._choice)
+            if T_pre is not None:
+                steps += [("plan back off", lambda: compute(
+                              self.ctx, "plan back off", self.ctx.services.motion.to_pose, side,
+                              T_pre, joints(self.ctx), straight=True, scene=None)),
+                          ("back off", lambda: run_plan(self.ctx, side,
+                                                        self.results["plan back off"],
+                                                        "back off"))]
+        return steps
+
+    def finish(self) -> None:
+        self.bb.set(HELD_TARGET, HeldTarget(side=self.side, grasp_name=str(self._choice.name),
+                                            extracted=False))
+        self.feedback_message = f"{self.side} holds the target ({self._choice.name})"
+
+
+def _last_pose(ctx: SkillContext, side: Side, choice: Any) -> np.ndarray | None:
+    """The pre-grasp pose: where the approach trajectory ended (forward kinematics)."""
+    q_end = np.asarray(choice.approach.q_rad, dtype=float)
+    if q_end.size == 0:
+        return None
+    q = ctx.rig.joint_state()
+    if q is None:
+        return None
+    q = dict(q)
+    q[side] = q_end[-1]
+    return np.asarray(ctx.services.motion.tool_pose(side, q), dtype=float)

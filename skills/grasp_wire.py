@@ -1,0 +1,84 @@
+"""grasp_wire: open the gripper, approach the pre-grasp pose, reach the wire in a straight line,
+close with a force limit, then check the grasp from the gripper's opening and effort.
+
+`role="primary"` uses the allocated wire arm, `role="swapped"` the other one (the tree's
+swap-arms fallback). A failed attempt opens the gripper and backs off to the pre-grasp pose
+before reporting FAILURE, so the next attempt starts from a safe pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+from devices.interfaces import Side
+from skills.arm_ops import check_grip, compute, gripper, joints, motion_scene, run_plan
+from skills.base import Skill, StepFn
+from skills.blackboard import (
+    ALLOCATION,
+    BB,
+    ESTIMATE,
+    GRASP_POSES,
+    HELD_WIRE,
+    PLAN,
+    HeldWire,
+)
+from skills.context import SkillContext
+from skills.ops import DoneOp
+
+Role = Literal["primary", "swapped"]
+
+
+class GraspWire(Skill):
+    def __init__(self, ctx: SkillContext, role: Role = "primary",
+                 name: str | None = None) -> None:
+        super().__init__(name or f"Grasp wire ({role} arm)", ctx)
+        self.role = role
+        self.bb = BB(self, reads=(ALLOCATION, GRASP_POSES, ESTIMATE, PLAN, HELD_WIRE),
+                     writes=(HELD_WIRE,))
+        self.side: Side = "right"
+
+    def steps(self) -> Sequence[tuple[str, StepFn]]:
+        alloc = self.bb.require(ALLOCATION)
+        self.side = alloc.wire_arm if self.role == "primary" else alloc.target_arm
+        poses = self.bb.require(GRASP_POSES)
+        motion, side, scene = self.ctx.services.motion, self.side, motion_scene(self.ctx,
+                                                                                self.bb)
+        force = self.ctx.params.gripper_force_N
+        return [
+            ("plan approach", lambda: compute(self.ctx, "plan approach", motion.to_pose, side,
+                                              poses.T_world_pregrasp, joints(self.ctx),
+                                              straight=False, scene=scene)),
+            ("open", lambda: gripper(self.ctx, side, "open", force)),
+            ("approach", lambda: run_plan(self.ctx, side, self.results["plan approach"],
+                                          "approach")),
+            ("plan reach", lambda: compute(self.ctx, "plan reach", motion.to_pose, side,
+                                           poses.T_world_grasp, joints(self.ctx),
+                                           straight=True, scene=None)),
+            ("reach", lambda: run_plan(self.ctx, side, self.results["plan reach"], "reach")),
+            ("close", lambda: gripper(self.ctx, side, "close", force)),
+            ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.wire_check,
+                                                force, "wire grasp"))),
+        ]
+
+    def recovery(self) -> Sequence[tuple[str, StepFn]]:
+        poses = self.bb.get(GRASP_POSES)
+        side, motion = self.side, self.ctx.services.motion
+        steps: list[tuple[str, StepFn]] = [
+            ("open", lambda: gripper(self.ctx, side, "open", self.ctx.params.gripper_force_N))]
+        if poses is not None:
+            steps += [
+                ("plan back off", lambda: compute(self.ctx, "plan back off", motion.to_pose,
+                                                  side, poses.T_world_pregrasp,
+                                                  joints(self.ctx), straight=True, scene=None)),
+                ("back off", lambda: run_plan(self.ctx, side, self.results["plan back off"],
+                                              "back off")),
+            ]
+        return steps
+
+    def finish(self) -> None:
+        opening, effort = self.results["check"]
+        previous = self.bb.get(HELD_WIRE)
+        self.bb.set(HELD_WIRE, HeldWire(grasp_id=0 if previous is None else previous.grasp_id + 1,
+                                        side=self.side, opening_m=opening, effort_N=effort))
+        self.feedback_message = f"{self.side} holds the wire at {1e3 * opening:.1f} mm"

@@ -1,0 +1,62 @@
+"""release: open the gripper of the arm holding the wire, then back off along the tool's approach
+axis so the fingers leave the wire without dragging it. `sides` given explicitly (safe abort)
+opens those grippers whatever they hold."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from devices.interfaces import SIDES, Side
+from skills.arm_ops import compute, gripper, joints, run_plan
+from skills.base import Skill, StepFn
+from skills.blackboard import BB, HELD_WIRE, RELEASED, ReleasedWire, wire_holder
+from skills.context import SkillContext
+from skills.ops import AllOp, DoneOp
+
+APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
+
+
+class Release(Skill):
+    def __init__(self, ctx: SkillContext, sides: tuple[Side, ...] | None = None,
+                 name: str | None = None, back_off: bool = True) -> None:
+        label = "wire arm" if sides is None else "+".join(sides)
+        super().__init__(name or f"Release ({label})", ctx)
+        self.sides = sides
+        self.back_off = back_off
+        self.bb = BB(self, reads=(HELD_WIRE, RELEASED), writes=(RELEASED,))
+        self._released: tuple[Side, ...] = ()
+
+    def steps(self) -> Sequence[tuple[str, StepFn]]:
+        if self.sides is None:
+            holder = wire_holder(self.bb)
+            self._released = () if holder is None else (holder,)
+        else:
+            self._released = tuple(s for s in SIDES if s in self.sides)
+        if not self._released:
+            return [("nothing held", DoneOp)]
+        force = self.ctx.params.gripper_force_N
+        steps: list[tuple[str, StepFn]] = [
+            ("open", lambda: AllOp([gripper(self.ctx, s, "open", force)
+                                    for s in self._released]))]
+        if self.back_off:
+            for side in self._released:
+                steps += [(f"plan back off {side}", lambda s=side: compute(
+                              self.ctx, "plan back off", self._plan_back_off, s)),
+                          (f"back off {side}", lambda s=side: run_plan(
+                              self.ctx, s, self.results[f"plan back off {s}"], "back off"))]
+        return steps
+
+    def _plan_back_off(self, side: Side) -> object:
+        motion = self.ctx.services.motion
+        q = joints(self.ctx)
+        T = np.array(motion.tool_pose(side, q), dtype=float)
+        T[:3, 3] -= self.ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
+        return motion.to_pose(side, T, q, straight=True, scene=None)
+
+    def finish(self) -> None:
+        held = self.bb.get(HELD_WIRE)
+        if held is not None and held.side in self._released:
+            self.bb.set(RELEASED, ReleasedWire(grasp_id=held.grasp_id))
+        self.feedback_message = f"released {', '.join(self._released) or 'nothing'}"

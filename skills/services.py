@@ -1,0 +1,110 @@
+"""The pure computations the skills call, as injectable callables (the seam between the tree and
+perception / planner / motion). `default_services()` binds them to the real modules, imported
+lazily; unit tests pass small stand-ins instead."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from devices.interfaces import Side
+from perception.frame import RGBDFrame
+
+Array = npt.NDArray[np.float64]
+
+
+class PlannedMotion(Protocol):
+    """models.motion.TrajectoryPlan's shape."""
+
+    t_s: Array  # (M,)
+    q_rad: Array  # (M, 6)
+    ok: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class TargetGraspChoice:
+    """One feasible entry of the target-grasp repository, as motion planned it."""
+
+    name: str
+    approach: PlannedMotion  # current pose -> pre-grasp
+    reach: PlannedMotion  # pre-grasp -> grasp (straight line)
+    T_world_grasp: Array  # (4, 4)
+
+
+class MotionService(Protocol):
+    """Everything the motion skills ask of models/kinematics + models/motion."""
+
+    def tool_pose(self, side: Side, q: Mapping[Side, Array]) -> Array: ...
+
+    def to_pose(self, side: Side, T_world_tool: Array, q: Mapping[Side, Array], *,
+                straight: bool, scene: Any) -> PlannedMotion: ...
+
+    def to_joints(self, side: Side, q_goal: Array, q: Mapping[Side, Array],
+                  scene: Any) -> PlannedMotion: ...
+
+    def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int,
+                     scene: Any) -> TargetGraspChoice | None:
+        """The first feasible repository grasp after `skip` feasible ones, or None."""
+
+
+@dataclass(frozen=True)
+class Services:
+    estimate: Callable[[RGBDFrame], Any]  # -> WireEstimate (nodes, length_m, confidence)
+    make_scene: Callable[[Mapping[str, Any], Array, float], Any]  # world, nodes, radius -> Scene
+    plan: Callable[[Any], Any]  # Scene -> PlanResult
+    path_clear: Callable[[Any], bool]  # Scene -> is the target's path already clear?
+    allocate: Callable[[Array, Array, float, Array], Any]  # -> Allocation
+    wire_grasp: Callable[[Array, int, Array, float], Any]  # nodes, index, push, move -> WireGrasp
+    motion: MotionService
+
+
+def scalar_confidence(confidence: Any) -> float:
+    """The estimate's confidence as one number in 0..1: a float, or perception's Confidence
+    (its depth-backed fraction of the length), or an object with `score`."""
+    for attr in ("score", "depth_fraction"):
+        if hasattr(confidence, attr):
+            return float(getattr(confidence, attr))
+    return float(confidence)
+
+
+def default_services(method: str = "robust", motion: MotionService | None = None) -> Services:
+    """Bind the real perception, planner and motion modules (imported here, lazily)."""
+    from models import allocation, planner, scene, wire_grasp  # noqa: PLC0415
+    from perception import estimate as perception_estimate  # noqa: PLC0415
+
+    def make_scene(world: Mapping[str, Any], nodes: Array, radius_m: float) -> Any:
+        obj = dict(world)
+        obj["wire"] = {"nodes": np.asarray(nodes, dtype=float).tolist(), "radius": radius_m}
+        obj.setdefault("version", 1)
+        obj["units"] = "m"
+        return scene.parse_scene(obj)
+
+    def estimate(frame: RGBDFrame) -> Any:
+        return perception_estimate.estimate_wire(frame, method)
+
+    def plan(s: Any) -> Any:
+        return planner.plan_clearing(s)
+
+    def path_clear(s: Any) -> bool:
+        return bool(planner.plan_clearing(s).already_clear)
+
+    if motion is None:
+        from skills.motion_adapter import RealMotion  # noqa: PLC0415
+        motion = RealMotion()
+    return Services(
+        estimate=estimate,
+        make_scene=make_scene,
+        plan=plan,
+        path_clear=path_clear,
+        allocate=allocation.allocate,
+        wire_grasp=lambda nodes, index, push, move_m: wire_grasp.plan_wire_grasp(
+            nodes, index, push, params=wire_grasp.GraspParams(move_distance_m=move_m)),
+        motion=motion,
+    )
+
+

@@ -1,0 +1,82 @@
+"""clear_wire: the mission. See docs/mission.md for the diagram and the policy.
+
+    guard (devices alive, no e-stop; checked every tick)
+    mission or safe abort
+      mission
+        next candidate (Retry)
+          attempt: perceive (re-sense on poor estimate)
+                   path clear already? -> skip clearing
+                   or clear it: simulate (n-th best candidate), allocate,
+                                grasp wire (retry, then swap arms), move wire,
+                                verify (re-sense, path clear) or put back (release) and fail
+        grasp target (Retry through the grasp repository), extract target
+        release the wire, go home
+      safe abort: release both grippers, home both arms, FAILURE
+"""
+
+from __future__ import annotations
+
+import py_trees
+from py_trees.behaviours import Failure
+from py_trees.composites import Selector, Sequence
+from py_trees.decorators import FailureIsSuccess, Retry
+
+from skills.allocate import Allocate
+from skills.context import SkillContext
+from skills.extract_target import ExtractTarget
+from skills.go_home import GoHome
+from skills.grasp_target import GraspTarget
+from skills.grasp_wire import GraspWire
+from skills.move_wire import MoveWire
+from skills.path_clear import PathClear
+from skills.release import Release
+from skills.simulate import Simulate
+from trees.common import guarded, perceive, timed, with_safe_abort
+
+DOC = "the mission: perceive, clear the wire, extract the target, with retries and safe abort"
+
+
+def clear_path(ctx: SkillContext) -> Sequence:
+    p = ctx.params
+    grasp = Selector("Grasp the wire", memory=True, children=[
+        Retry("Retry grasp", timed(ctx, GraspWire(ctx, "primary")), p.grasp_retries),
+        timed(ctx, GraspWire(ctx, "swapped")),
+    ])
+    verify = Selector("Verify or put back", memory=True, children=[
+        Sequence("Verify", memory=True, children=[
+            perceive(ctx, "Re-sense"),
+            PathClear(ctx, name="Clear after the move?"),
+        ]),
+        Sequence("Put back", memory=True, children=[
+            timed(ctx, Release(ctx)),
+            Failure("Try the next candidate"),
+        ]),
+    ])
+    return Sequence("Clear the path", memory=True, children=[
+        Simulate(ctx), Allocate(ctx), grasp, timed(ctx, MoveWire(ctx)), verify,
+    ])
+
+
+def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
+    p = ctx.params
+    attempt = Sequence("Attempt", memory=True, children=[
+        perceive(ctx),
+        Selector("Path clear or clear it", memory=True, children=[
+            PathClear(ctx, name="Already clear?"),
+            clear_path(ctx),
+        ]),
+    ])
+    mission = Sequence("Mission", memory=True, children=[
+        Retry("Next candidate", attempt, p.candidate_attempts),
+        Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
+        timed(ctx, ExtractTarget(ctx)),
+        timed(ctx, Release(ctx, name="Release the wire")),
+        timed(ctx, GoHome(ctx)),
+    ])
+    abort = Sequence("Safe abort", memory=True, children=[
+        FailureIsSuccess("Best effort", timed(ctx, Release(ctx, sides=("left", "right"),
+                                                           name="Open both grippers"))),
+        FailureIsSuccess("Best effort ", timed(ctx, GoHome(ctx, name="Home both arms"))),
+        Failure("Mission aborted"),
+    ])
+    return guarded(ctx, "clear_wire", with_safe_abort(ctx, mission, abort))
