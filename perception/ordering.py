@@ -1,0 +1,159 @@
+"""Ordering the wire's points into a chain (thesis 3.3.1) and along the mask's skeleton.
+
+- `end_indices_thesis`: the ends are the extreme points along world y or z, whichever spread
+  is larger. Errata 10: this holds for THIS RIG ONLY, because its panel is parallel to the
+  world y-z plane and the wire's fixtures sit on the panel's border tracks.
+- `nearest_neighbour_chain`: from one end, repeatedly append the nearest unvisited point.
+- `chain_is_ambiguous`: a step much longer than the typical one means the greedy sort jumped.
+- `skeleton_path`: the ordered medial path of a 2D mask (robust method): the two ends of the
+  mask's geodesic diameter, joined by the shortest path through the mask with a cost that
+  favours pixels far from the border (the medial axis). It orders by the wire's topology in the
+  image, so it does not care how the wire curls in 3D.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from perception.errors import EmptyMaskError, TooFewPointsError
+
+F64 = npt.NDArray[np.float64]
+I64 = npt.NDArray[np.int64]
+
+
+def end_indices_thesis(points: npt.ArrayLike) -> tuple[int, int]:
+    """Indices of the two end points from the larger of the world y and z spreads (this rig
+    only: panel parallel to world y-z, errata 10)."""
+    p = np.asarray(points, dtype=np.float64)
+    axis = 1 if np.ptp(p[:, 1]) >= np.ptp(p[:, 2]) else 2
+    return int(np.argmin(p[:, axis])), int(np.argmax(p[:, axis]))
+
+
+def nearest_neighbour_chain(points: npt.ArrayLike, start: int) -> I64:
+    """Greedy chain from `start` (thesis 3.3.1). Returns the visiting order (n,)."""
+    p = np.asarray(points, dtype=np.float64)
+    n = p.shape[0]
+    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+    order = np.empty(n, dtype=np.int64)
+    visited = np.zeros(n, dtype=bool)
+    cur = int(start)
+    for k in range(n):
+        order[k] = cur
+        visited[cur] = True
+        if k + 1 < n:
+            row = np.where(visited, np.inf, d[cur])
+            cur = int(np.argmin(row))
+    return order
+
+
+def sort_thesis(points: npt.ArrayLike) -> F64:
+    p = np.asarray(points, dtype=np.float64)
+    if p.shape[0] < 2:
+        raise TooFewPointsError("sort", int(p.shape[0]), 2)
+    start, _ = end_indices_thesis(p)
+    return p[nearest_neighbour_chain(p, start)]
+
+
+def chain_is_ambiguous(sorted_points: npt.ArrayLike, ratio: float = 2.5) -> bool:
+    """True when one step of the chain is `ratio` x longer than the median step."""
+    p = np.asarray(sorted_points, dtype=np.float64)
+    steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    if steps.size < 3:
+        return False
+    return bool(steps.max() > ratio * np.median(steps))
+
+
+@dataclass(frozen=True)
+class SkeletonPath:
+    uv: F64  # (m, 2) ordered medial-path pixels in the full-resolution image (u, v)
+    width_px: F64  # (m,) local mask width (2 x max distance to the border near the
+                   # path pixel) [full-res px]
+    scale: int  # downsampling factor used
+
+
+def _largest_component(mask: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    if n <= 1:
+        raise EmptyMaskError("mask: empty after downsampling; accepted: a visible wire")
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return (labels == best).astype(np.uint8)
+
+
+def skeleton_path(mask: npt.NDArray[np.uint8], target_width_px: float = 5.0) -> SkeletonPath:
+    """Ordered medial path of the mask (see module doc). The mask is downsampled so that the
+    wire is about `target_width_px` wide (cheap graph, same topology)."""
+    full = (np.asarray(mask) > 0).astype(np.uint8)
+    if not full.any():
+        raise EmptyMaskError("mask: no wire pixel; accepted: a non-empty mask")
+    # work in the mask's bounding box (+ a border), offsets added back at the end
+    ys, xs = np.nonzero(full)
+    pad = 4
+    y0, x0 = max(int(ys.min()) - pad, 0), max(int(xs.min()) - pad, 0)
+    y1 = min(int(ys.max()) + pad + 1, full.shape[0])
+    x1 = min(int(xs.max()) + pad + 1, full.shape[1])
+    m = np.ascontiguousarray(full[y0:y1, x0:x1])
+    dt_full = cv2.distanceTransform(m, cv2.DIST_L2, 3)
+    ridge = dt_full[dt_full >= np.percentile(dt_full[m > 0], 90)]
+    width = 2.0 * float(np.median(ridge))
+    scale = max(1, int(round(width / target_width_px)))
+    if scale > 1:
+        h, w = m.shape
+        small = cv2.resize(m * 255, (max(1, w // scale), max(1, h // scale)),
+                           interpolation=cv2.INTER_AREA)
+        ms = (small >= 96).astype(np.uint8)
+        if not ms.any():
+            ms = (small > 0).astype(np.uint8)
+    else:
+        ms = m
+    ms = _largest_component(ms)
+    dt = cv2.distanceTransform(ms, cv2.DIST_L2, 3).astype(np.float64)
+    vv, uu = np.nonzero(ms)
+    n = uu.size
+    if n < 2:
+        raise TooFewPointsError("skeleton", int(n), 2)
+    index = -np.ones(ms.shape, dtype=np.int64)
+    index[vv, uu] = np.arange(n)
+    rows, cols, lens = [], [], []
+    H, W = ms.shape
+    for du, dv in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        u2, v2 = uu + du, vv + dv
+        ok = (u2 >= 0) & (u2 < W) & (v2 >= 0) & (v2 < H)
+        j = np.full(n, -1, dtype=np.int64)
+        j[ok] = index[v2[ok], u2[ok]]
+        good = j >= 0
+        rows.append(np.arange(n)[good])
+        cols.append(j[good])
+        lens.append(np.full(int(good.sum()), float(np.hypot(du, dv))))
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    ln = np.concatenate(lens)
+    length_graph = csr_matrix((ln, (r, c)), shape=(n, n))
+    d0 = dijkstra(length_graph, directed=False, indices=0)
+    a = int(np.argmax(np.where(np.isfinite(d0), d0, -1.0)))
+    da = dijkstra(length_graph, directed=False, indices=a)
+    b = int(np.argmax(np.where(np.isfinite(da), da, -1.0)))
+    # medial cost: a step costs its length over the squared distance to the border
+    cost = ln / (0.5 * (dt[vv[r], uu[r]] + dt[vv[c], uu[c]])) ** 2
+    medial_graph = csr_matrix((cost, (r, c)), shape=(n, n))
+    _, pred = dijkstra(medial_graph, directed=False, indices=a, return_predecessors=True)
+    path = [b]
+    while path[-1] != a:
+        p = int(pred[path[-1]])
+        if p < 0:
+            break
+        path.append(p)
+    path_idx = np.asarray(path[::-1], dtype=np.int64)
+    off = (scale - 1) / 2.0
+    uv = np.stack([uu[path_idx] * scale + off, vv[path_idx] * scale + off], axis=1)
+    ksz = 2 * scale + 1
+    dt_max = cv2.dilate(dt_full, np.ones((ksz, ksz), np.uint8))
+    uv_i = np.clip(np.rint(uv).astype(np.int64), 0, [m.shape[1] - 1, m.shape[0] - 1])
+    wpx = 2.0 * dt_max[uv_i[:, 1], uv_i[:, 0]].astype(np.float64)
+    uv = uv + np.array([x0, y0], dtype=np.float64)
+    return SkeletonPath(uv.astype(np.float64), wpx, scale)

@@ -1,0 +1,216 @@
+"""The robust wire estimate: the thesis's weak points (4.3.1) handled one by one.
+
+1. Order along the mask's skeleton (ordering.skeleton_path): the RGB mask, not the depth,
+   says where the wire runs and in which order; the centreline is resampled every `step_px`.
+2. Each registered depth sample is assigned to its nearest centreline bin; samples near the
+   mask border (flying pixels, background bleeding) are dropped (`core_fraction`).
+3. Panel-plane rejection: a sample within `panel_margin_m` of the known panel plane (or behind
+   it) is the panel's depth bleeding onto the wire, the failure of thesis 4.3.1.
+4. Local-median rejection: a sample farther than max(floor, k sigma_z) from the running median
+   of its neighbouring bins along the wire is dropped (sigma_z from the D435i model
+   z^2 s / (f b)).
+5. Radius compensation: depth sees the wire's front surface; the axis lies sqrt(r^2 - x^2)
+   further along the ray at lateral offset x. The radius is estimated from the mask width and
+   the depth (no prior thickness).
+6. Recovery: bins with too little valid depth take their depth by interpolation along the wire
+   from neighbouring valid bins, and their position from the RGB centreline pixel.
+Each of 3-6 is switchable (RobustConfig) so its effect can be measured.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy.ndimage import median_filter
+from scipy.spatial import cKDTree
+
+from models.errors import InputError
+from perception.errors import NoValidDepthError, TooFewPointsError
+from perception.frame import Intrinsics
+from perception.ordering import SkeletonPath, skeleton_path
+from perception.pointcloud import backproject, transform
+from perception.registration import Registered
+
+F64 = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PanelPlane:
+    point_world: F64  # (3,) a point on the panel face [m]
+    normal_world: F64  # (3,) unit, out of the face toward the camera
+
+    def signed_distance(self, points_world: npt.ArrayLike) -> F64:
+        p = np.asarray(points_world, dtype=np.float64)
+        return np.asarray((p - self.point_world) @ self.normal_world, dtype=np.float64)
+
+
+def panel_from_world_model(world_model: dict[str, Any],
+                           camera_world: npt.ArrayLike) -> PanelPlane:
+    """The face of the world model's panel box that faces the camera."""
+    try:
+        panel = world_model["panel"]
+        scale = 0.0254 if world_model.get("units", "m") == "in" else 1.0
+        center = np.asarray(panel["center"], dtype=np.float64) * scale
+        size = np.asarray(panel["size"], dtype=np.float64) * scale
+        q = panel.get("quat_wxyz", [1.0, 0.0, 0.0, 0.0])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError("world_model.panel", world_model.get("panel") if isinstance(
+            world_model, dict) else world_model, "{'center': [x,y,z], 'size': [sx,sy,sz]}"
+        ) from exc
+    w, x, y, z = (float(c) for c in q)
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    axis = int(np.argmin(size))
+    normal = R[:, axis].copy()
+    if (np.asarray(camera_world, dtype=np.float64) - center) @ normal < 0:
+        normal = -normal
+    return PanelPlane(center + normal * size[axis] / 2.0, normal)
+
+
+@dataclass(frozen=True)
+class RobustConfig:
+    panel_reject: bool = True
+    panel_margin_m: float = 0.004
+    median_reject: bool = True
+    median_window_bins: int = 4  # +- bins for the running median
+    median_k_sigma: float = 4.0
+    median_floor_m: float = 0.006
+    radius_compensation: bool = True
+    recover_gaps: bool = True
+    step_px: float = 6.0  # centreline bin spacing in RGB pixels
+    core_fraction: float = 0.75  # keep samples within this fraction of the half-width
+    min_samples: int = 3  # per bin, to count as backed by depth
+    smooth_bins: int = 2  # +- bins of the final depth smoothing
+    stereo_subpixel_px: float = 0.08  # D435i depth noise model
+    stereo_baseline_m: float = 0.05
+
+
+@dataclass(frozen=True)
+class RobustResult:
+    centreline_world: F64  # (m, 3) ordered
+    backed: npt.NDArray[np.bool_]  # (m,) bin had valid depth after rejection
+    radius_m: float
+    points_world: F64  # (n, 3) kept samples, centre-corrected
+    path_uv: F64  # (m, 2)
+    rejected_panel: int
+    rejected_median: int
+    rejected_border: int
+
+
+def _resample_uv(uv: F64, step_px: float, smooth: int) -> F64:
+    if uv.shape[0] > 2 * smooth + 1 and smooth > 0:
+        k = np.ones(2 * smooth + 1) / (2 * smooth + 1)
+        pad = np.concatenate([np.repeat(uv[:1], smooth, 0), uv, np.repeat(uv[-1:], smooth, 0)])
+        uv = np.stack([np.convolve(pad[:, j], k, mode="valid") for j in range(2)], axis=1)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(uv, axis=0), axis=1))])
+    m = max(2, int(round(s[-1] / step_px)) + 1)
+    t = np.linspace(0.0, s[-1], m)
+    return np.stack([np.interp(t, s, uv[:, 0]), np.interp(t, s, uv[:, 1])], axis=1)
+
+
+def _running_median(values: F64, valid: npt.NDArray[np.bool_], half: int) -> F64:
+    """Median over the valid entries of a +-half window (NaN where none)."""
+    x = np.where(valid, values, np.nan)
+    n = x.size
+    idx = np.clip(np.arange(n)[:, None] + np.arange(-half, half + 1)[None, :], 0, n - 1)
+    win = x[idx]
+    out = np.full(n, np.nan)
+    has = np.isfinite(win).any(axis=1)
+    out[has] = np.nanmedian(win[has], axis=1)
+    return out
+
+
+def _bin_median(values: F64, bins: npt.NDArray[np.int64], m: int) -> tuple[F64, F64]:
+    """Per-bin median (NaN for empty bins) and counts, vectorised (one lexsort)."""
+    order = np.lexsort((values, bins))
+    v = values[order]
+    counts = np.bincount(bins, minlength=m).astype(np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    med = np.full(m, np.nan)
+    has = counts > 0
+    lo = starts[has] + (counts[has] - 1) // 2
+    hi = starts[has] + counts[has] // 2
+    med[has] = 0.5 * (v[lo] + v[hi])
+    return med, counts.astype(np.float64)
+
+
+def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrinsics,
+                    K_depth: Intrinsics, T_world_rgb: npt.ArrayLike,
+                    panel: PanelPlane | None, config: RobustConfig = RobustConfig(),
+                    path: SkeletonPath | None = None) -> RobustResult:
+    cfg = config
+    T = np.asarray(T_world_rgb, dtype=np.float64)
+    sk = path if path is not None else skeleton_path(mask)
+    c_uv = _resample_uv(sk.uv, cfg.step_px, max(1, sk.scale))
+    m = c_uv.shape[0]
+    if m < 3:
+        raise TooFewPointsError("centreline", m, 3)
+    s_path = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(sk.uv, axis=0), axis=1))])
+    s_c = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c_uv, axis=0), axis=1))])
+    half_px = np.maximum(np.interp(s_c * s_path[-1] / max(s_c[-1], 1e-9), s_path,
+                                   sk.width_px) / 2.0 - 0.25, 0.5)
+
+    pts_rgb = reg.points_rgb.astype(np.float64)
+    if pts_rgb.shape[0] == 0:
+        raise NoValidDepthError("depth: no registered depth under the mask")
+    lat_px, bins = cKDTree(c_uv).query(reg.uv_rgb.astype(np.float64), k=1)
+    bins = np.asarray(bins, dtype=np.int64)
+    core = lat_px <= cfg.core_fraction * half_px[bins]
+    rejected_border = int((~core).sum())
+    pts_world = transform(T, pts_rgb)
+    keep = core.copy()
+    rejected_panel = 0
+    if cfg.panel_reject and panel is not None:
+        on_panel = panel.signed_distance(pts_world) < cfg.panel_margin_m
+        rejected_panel = int((on_panel & keep).sum())
+        keep &= ~on_panel
+    z = pts_rgb[:, 2]
+    rejected_median = 0
+    if cfg.median_reject and keep.any():
+        med, counts = _bin_median(z[keep], bins[keep], m)
+        ref = _running_median(med, counts > 0, cfg.median_window_bins)
+        ref_s = ref[bins]
+        sigma = z * z * cfg.stereo_subpixel_px / (K_depth.fx * cfg.stereo_baseline_m)
+        thr = np.maximum(cfg.median_floor_m, cfg.median_k_sigma * sigma)
+        far = ~(np.abs(z - ref_s) <= thr)  # NaN reference counts as far
+        rejected_median = int((far & keep).sum())
+        keep &= ~far
+    if not keep.any():
+        raise NoValidDepthError("depth: every sample under the mask was rejected (panel or "
+                                "outlier); accepted: some depth on the wire")
+    zk, counts = _bin_median(z[keep], bins[keep], m)
+    backed = counts >= cfg.min_samples
+    if backed.sum() < 2:
+        raise TooFewPointsError("robust bins with depth", int(backed.sum()), 2)
+    radius = float(np.median(half_px[backed] * zk[backed] / K_rgb.fx))
+    zc = z.copy()
+    if cfg.radius_compensation:
+        x_m = lat_px * z / K_rgb.fx
+        rng = np.linalg.norm(pts_rgb, axis=1)
+        zc = z + np.sqrt(np.maximum(radius * radius - x_m * x_m, 0.0)) * z / rng
+    zk, counts = _bin_median(zc[keep], bins[keep], m)
+    backed = counts >= cfg.min_samples
+    idx = np.arange(m)
+    if cfg.recover_gaps:
+        zfull = np.interp(idx, idx[backed], zk[backed])
+        use = np.ones(m, dtype=bool)
+    else:
+        zfull = np.where(backed, zk, 0.0)
+        use = backed
+    if cfg.smooth_bins > 0:
+        w = np.where(backed, np.minimum(counts, 50.0), 0.2 if cfg.recover_gaps else 0.0)
+        h = cfg.smooth_bins
+        ii = np.clip(idx[:, None] + np.arange(-h, h + 1)[None, :], 0, m - 1)
+        ww = w[ii]
+        zs = (ww * zfull[ii]).sum(1) / np.maximum(ww.sum(1), 1e-12)
+        zfull = np.where(use, zs, zfull)
+    # robust sanity: a median filter over the bins removes a lone recovered spike
+    zfull[use] = median_filter(zfull[use], size=3, mode="nearest")
+    cen_rgb = backproject(c_uv[use, 0], c_uv[use, 1], zfull[use], K_rgb)
+    kept_rgb = pts_rgb[keep] * (zc[keep] / z[keep])[:, None]
+    return RobustResult(transform(T, cen_rgb), backed[use], radius, transform(T, kept_rgb),
+                        c_uv[use], rejected_panel, rejected_median, rejected_border)
