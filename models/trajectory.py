@@ -109,7 +109,7 @@ def joint_trajectory(q_start: npt.ArrayLike, q_goal: npt.ArrayLike,
             raise InputError(f"limits.{name}", v, "a positive finite limit")
     if np.allclose(q0, q1, atol=1e-12, rtol=0.0):
         z = np.zeros((1, q0.size))
-        return SampledTrajectory(np.zeros(1), q0[None, :].copy(), z, z.copy(), 0.0)
+        return SampledTrajectory(np.zeros(1), q1[None, :].copy(), z, z.copy(), 0.0)
     traj = _solve(q0, q1, lim.vel_rad_s, lim.acc_rad_s2, lim.jerk_rad_s3, phase)
     out = sample(traj, rate_hz)
     out.q_rad[-1] = q1  # exact goal at the end
