@@ -157,3 +157,36 @@ def skeleton_path(mask: npt.NDArray[np.uint8], target_width_px: float = 5.0) -> 
     wpx = 2.0 * dt_max[uv_i[:, 1], uv_i[:, 0]].astype(np.float64)
     uv = uv + np.array([x0, y0], dtype=np.float64)
     return SkeletonPath(uv.astype(np.float64), wpx, scale)
+
+
+def refine_centreline(mask: npt.NDArray[np.uint8], uv: npt.ArrayLike, reach_px: float,
+                      step_px: float = 0.5) -> tuple[F64, F64]:
+    """Centre each ordered path point across the mask: sample the mask along the local normal
+    (+-reach_px) and move the point to the middle of the mask run through it. Returns the
+    refined points and the mask width along the normal [px]. Removes the half-pixel bias a
+    downsampled medial path has when the wire is an even number of pixels wide."""
+    p = np.asarray(uv, dtype=np.float64)
+    if p.shape[0] < 2:
+        return p.copy(), np.zeros(p.shape[0])
+    tang = np.gradient(p, axis=0)
+    tang /= np.maximum(np.linalg.norm(tang, axis=1, keepdims=True), 1e-9)
+    normal = np.stack([-tang[:, 1], tang[:, 0]], axis=1)
+    t = np.arange(-reach_px, reach_px + step_px / 2, step_px)
+    q = p[:, None, :] + t[None, :, None] * normal[:, None, :]
+    h, w = mask.shape
+    qi = np.rint(q).astype(np.int64)
+    inside = (qi[..., 0] >= 0) & (qi[..., 0] < w) & (qi[..., 1] >= 0) & (qi[..., 1] < h)
+    on = np.zeros(inside.shape, dtype=bool)
+    on[inside] = mask[qi[..., 1][inside], qi[..., 0][inside]] > 0
+    # the run of mask samples that contains (or is nearest to) the path point
+    c = t.size // 2
+    idx = np.arange(t.size)[None, :]
+    off = np.where(~on, idx, -1)
+    left = np.where(idx <= c, off, -1).max(axis=1) + 1  # first on-sample of the run
+    off2 = np.where(~on, idx, t.size)
+    right = np.where(idx >= c, off2, t.size).min(axis=1) - 1  # last on-sample
+    ok = on[:, c] & (right >= left)
+    mid = np.where(ok, 0.5 * (t[np.clip(left, 0, t.size - 1)] + t[np.clip(right, 0, t.size - 1)]),
+                   0.0)
+    width = np.where(ok, (right - left + 1) * step_px, 0.0)
+    return p + mid[:, None] * normal, width

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 
@@ -69,6 +70,52 @@ def _rays(K: Intrinsics, R_key: bytes) -> tuple[F32, F32, F32]:
     return out[0], out[1], out[2]
 
 
+BLOCK_PX = 8  # depth-image block size of the ROI preselection
+Z_MIN_M = 0.25  # nearest depth that can occur (D435i minimum range is about 0.28 m)
+
+
+@lru_cache(maxsize=8)
+def _block_cells(Kd: Intrinsics, Kc: Intrinsics, T_key: bytes) -> tuple[
+        npt.NDArray[np.int64], npt.NDArray[np.int64], int]:
+    """For each BLOCK_PX x BLOCK_PX block of the depth image, the RGB pixel its centre ray hits
+    at infinite depth, and the bound on how far a finite depth can shift it (parallax of the
+    baseline at Z_MIN_M, plus the block's own size)."""
+    T = np.frombuffer(T_key, dtype=np.float64).reshape(4, 4)
+    B = BLOCK_PX
+    nbv, nbu = -(-Kd.height // B), -(-Kd.width // B)
+    uc = np.minimum(np.arange(nbu) * B + (B - 1) / 2.0, Kd.width - 1)
+    vc = np.minimum(np.arange(nbv) * B + (B - 1) / 2.0, Kd.height - 1)
+    ray = np.stack(np.broadcast_arrays(((uc - Kd.cx) / Kd.fx)[None, :],
+                                       ((vc - Kd.cy) / Kd.fy)[:, None], 1.0), axis=-1)
+    r = ray @ T[:3, :3].T
+    ok = r[..., 2] > 1e-6
+    rz = np.where(ok, r[..., 2], 1.0)
+    u = np.where(ok, Kc.fx * r[..., 0] / rz + Kc.cx, -1e9)
+    v = np.where(ok, Kc.fy * r[..., 1] / rz + Kc.cy, -1e9)
+    # |u - u_inf| <= fx (|tx| + |tz| tan) / z; tan < 1.5 covers any field of view used here
+    shift = max(Kc.fx, Kc.fy) * 2.5 * float(np.abs(T[:3, 3]).sum()) / Z_MIN_M
+    margin = int(np.ceil(shift + B * Kc.fx / Kd.fx))
+    return (np.rint(u).astype(np.int64), np.rint(v).astype(np.int64), margin)
+
+
+def _candidates(frame: RGBDFrame, roi: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+    """Depth pixels that can land in `roi` (conservative), by blocks."""
+    Kd, Kc = frame.K_depth, frame.K_rgb
+    T = np.ascontiguousarray(frame.T_rgb_depth, dtype=np.float64)
+    bu, bv, margin = _block_cells(Kd, Kc, T.tobytes())
+    cell = 8
+    small = (cv2.resize(roi.astype(np.uint8) * 255, (-(-Kc.width // cell),
+                        -(-Kc.height // cell)), interpolation=cv2.INTER_AREA) > 0).astype(np.uint8)
+    k = 2 * (-(-margin // cell)) + 1
+    grown = cv2.dilate(small, np.ones((k, k), np.uint8)) > 0
+    cu, cv_ = bu // cell, bv // cell
+    inside = (cu >= 0) & (cu < grown.shape[1]) & (cv_ >= 0) & (cv_ < grown.shape[0])
+    sel = np.zeros(bu.shape, dtype=bool)
+    sel[inside] = grown[cv_[inside], cu[inside]]
+    full = sel.repeat(BLOCK_PX, 0).repeat(BLOCK_PX, 1)
+    return np.ascontiguousarray(full[:Kd.height, :Kd.width])
+
+
 def register(frame: RGBDFrame, roi: npt.NDArray[np.bool_] | None = None,
              depth_scale_m: float = 1e-3) -> Registered:
     """Register the depth image to the RGB image. `roi` (H_rgb, W_rgb) bool limits the output
@@ -77,8 +124,13 @@ def register(frame: RGBDFrame, roi: npt.NDArray[np.bool_] | None = None,
     Kd, Kc = frame.K_depth, frame.K_rgb
     T = np.asarray(frame.T_rgb_depth, dtype=np.float64)
     rx, ry, rz = _rays(Kd, np.ascontiguousarray(T[:3, :3]).tobytes())
+    if roi is not None and roi.shape != (Kc.height, Kc.width):
+        raise ImageSizeError(f"roi.shape: got {roi.shape}; accepted: ({Kc.height}, {Kc.width})")
     flat = frame.depth_mm.ravel()
-    idx = np.flatnonzero(flat)
+    if roi is not None:
+        idx = np.flatnonzero(_candidates(frame, roi).ravel() & (flat > 0))
+    else:
+        idx = np.flatnonzero(flat)
     z = flat[idx].astype(np.float32) * np.float32(depth_scale_m)
     t = T[:3, 3].astype(np.float32)
     X = rx[idx] * z + t[0]
@@ -95,8 +147,6 @@ def register(frame: RGBDFrame, roi: npt.NDArray[np.bool_] | None = None,
     iv0 = np.floor(v - (s - 1) / 2.0 + 0.5).astype(np.int32)
     inside = (iu0 > -s) & (iu0 < w) & (iv0 > -s) & (iv0 < h)
     if roi is not None:
-        if roi.shape != (h, w):
-            raise ImageSizeError(f"roi.shape: got {roi.shape}; accepted: ({h}, {w})")
         cu = np.clip(np.rint(u).astype(np.int32), 0, w - 1)
         cv = np.clip(np.rint(v).astype(np.int32), 0, h - 1)
         inside &= roi[cv, cu]

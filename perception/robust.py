@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 from models.errors import InputError
 from perception.errors import NoValidDepthError, TooFewPointsError
 from perception.frame import Intrinsics
-from perception.ordering import SkeletonPath, skeleton_path
+from perception.ordering import SkeletonPath, refine_centreline, skeleton_path
 from perception.pointcloud import backproject, transform
 from perception.registration import Registered
 
@@ -81,6 +81,7 @@ class RobustConfig:
     median_floor_m: float = 0.006
     radius_compensation: bool = True
     recover_gaps: bool = True
+    trim_end_caps: bool = True
     step_px: float = 6.0  # centreline bin spacing in RGB pixels
     core_fraction: float = 0.75  # keep samples within this fraction of the half-width
     min_samples: int = 3  # per bin, to count as backed by depth
@@ -149,10 +150,25 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
     m = c_uv.shape[0]
     if m < 3:
         raise TooFewPointsError("centreline", m, 3)
-    s_path = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(sk.uv, axis=0), axis=1))])
-    s_c = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c_uv, axis=0), axis=1))])
-    half_px = np.maximum(np.interp(s_c * s_path[-1] / max(s_c[-1], 1e-9), s_path,
-                                   sk.width_px) / 2.0 - 0.25, 0.5)
+    reach = float(np.percentile(sk.width_px, 90)) + 2.0 * sk.scale
+    for _ in range(2):
+        c_uv, width = refine_centreline(mask, c_uv, reach)
+    good = width > 0
+    if good.sum() < 3:
+        raise TooFewPointsError("centreline", int(good.sum()), 3)
+    c_uv = c_uv[good]
+    m = c_uv.shape[0]
+    # the mask width along the normal, smoothed along the wire
+    half_px = np.maximum(median_filter(width[good], size=9, mode="nearest") / 2.0, 0.5)
+    if cfg.trim_end_caps:
+        # the silhouette of a rod's end extends one radius past the end of its axis
+        sc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c_uv, axis=0), axis=1))])
+        lo, hi = float(half_px[0]), float(sc[-1] - half_px[-1])
+        if hi - lo > 2 * cfg.step_px:
+            tt = np.concatenate([[lo], sc[(sc > lo) & (sc < hi)], [hi]])
+            c_uv = np.stack([np.interp(tt, sc, c_uv[:, j]) for j in range(2)], axis=1)
+            half_px = np.interp(tt, sc, half_px)
+            m = c_uv.shape[0]
 
     pts_rgb = reg.points_rgb.astype(np.float64)
     if pts_rgb.shape[0] == 0:
