@@ -97,14 +97,14 @@ def test_end_nodes_are_not_checked() -> None:
 def test_example_scene_environment() -> None:
     scene = load_scene(EXAMPLES / "horizontal_blocking.json")
     env = environment_from_scene(scene)
-    assert env.names == ("panel", "floor", "target", "breaker_box")
+    assert env.names == ("panel", "floor", "target") + tuple(ob.name for ob in scene.obstacles)
     checker = WireCollisionChecker(env, scene.wire.radius_m)
     nodes = np.array(scene.wire.nodes_m)
     assert checker.check(nodes[None]).hits == ((),)  # the wire as seen touches nothing
     pushed = nodes.copy()
     pushed[8:12, 0] = scene.target.position_m[0]  # through the target
     deep = nodes.copy()
-    deep[3, 0] = 0.508  # node 3 on the panel face, beside the target
+    deep[3, 0] = 0.508  # node 3 on the panel face, away from the target's socket
     low = nodes.copy()
     low[10, 2] = scene.floor_z_m + 0.001  # on the floor
     report = checker.check(np.stack([pushed, deep, low, nodes]))

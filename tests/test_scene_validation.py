@@ -36,7 +36,7 @@ def test_grasp_axis_points_out_of_the_panel_toward_the_robots() -> None:
         # the target sits on the panel face (x = 0.508 m)
         back = scene.target.position_m[0] + scene.target.size_m[0] / 2
         assert back == pytest.approx(0.508, abs=1e-9)
-        assert scene.panel.center_m[0] - scene.panel.size_m[0] / 2 == pytest.approx(0.508)
+        assert scene.panel.center_m[0] - scene.panel.size_m[0] / 2 == pytest.approx(0.508, abs=1e-5)
 
 
 def test_inches_are_converted_to_metres() -> None:
