@@ -11,7 +11,8 @@
                                 verify (re-sense, path clear) or put back (release) and fail
         grasp target (Retry through the grasp repository), extract target
         release the wire, go home
-      safe abort: release both grippers, home both arms, FAILURE
+      safe abort: let go of the wire (open, back off), open both grippers, home both arms,
+                  FAILURE (each step best effort)
 """
 
 from __future__ import annotations
@@ -74,9 +75,10 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         timed(ctx, GoHome(ctx)),
     ])
     abort = Sequence("Safe abort", memory=True, children=[
-        FailureIsSuccess("Best effort", timed(ctx, Release(ctx, sides=("left", "right"),
-                                                           name="Open both grippers"))),
-        FailureIsSuccess("Best effort ", timed(ctx, GoHome(ctx, name="Home both arms"))),
+        FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, name="Let go of the wire"))),
+        FailureIsSuccess("Best effort: grippers", timed(ctx, Release(
+            ctx, sides=("left", "right"), back_off=False, name="Open both grippers"))),
+        FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, name="Home both arms"))),
         Failure("Mission aborted"),
     ])
     return guarded(ctx, "clear_wire", with_safe_abort(ctx, mission, abort))

@@ -1,0 +1,304 @@
+"""Tick-by-tick tests of the clear_wire tree with fake devices and scripted statuses: every
+retry and fallback branch, the safe abort, and the guard (e-stop, liveliness loss)."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import py_trees
+from py_trees.common import Status
+
+from executive.mission import MissionResult, run_mission
+from skills import blackboard as keys
+from tests.fakes import FakeWorld, fake_plan, fake_services
+
+
+class RootGrab:
+    def __init__(self) -> None:
+        self.root: py_trees.behaviour.Behaviour | None = None
+
+    def on_tick(self, tick, root, sim_s, wall_s) -> None:  # noqa: ANN001
+        self.root = root
+
+
+def run(world: FakeWorld, tmp_path: pathlib.Path, tree: str = "clear_wire",
+        grab: RootGrab | None = None) -> MissionResult:
+    return run_mission(tree, world.ctx, runs_root=tmp_path, scenario="fake",
+                       before_tick=world.step, period_s=0.0, stall_timeout_s=None,
+                       max_ticks=20000, observers=[grab] if grab else [])
+
+
+def bb(key: keys.Key) -> object:
+    storage = py_trees.blackboard.Blackboard.storage
+    return storage.get(key.name)
+
+
+def closes(world: FakeWorld, side: str, force: float | None = None) -> int:
+    return sum(1 for kind, arg in world.arms[side].sent
+               if kind == "close" and (force is None or arg == force))
+
+
+def leaf_failures(result: MissionResult, kind: str) -> list[str]:
+    return [f["message"] for f in result.failures if f["kind"] == kind]
+
+
+def wire_force(world: FakeWorld) -> float:
+    return world.ctx.params.gripper_force_N
+
+
+def target_force(world: FakeWorld) -> float:
+    return world.ctx.params.target_force_N
+
+
+def test_nominal_mission_moves_wire_with_allocated_arm_and_extracts_with_the_other(tmp_path):
+    world = FakeWorld()
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    alloc = bb(keys.ALLOCATION)
+    assert isinstance(alloc, keys.AllocationEntry)
+    assert bb(keys.HELD_WIRE).side == alloc.wire_arm
+    assert closes(world, alloc.wire_arm, wire_force(world)) == 1
+    assert closes(world, alloc.target_arm, target_force(world)) == 1
+    assert bb(keys.EXTRACTED).side == alloc.target_arm
+    assert bb(keys.RELEASED).grasp_id == bb(keys.HELD_WIRE).grasp_id  # wire let go at the end
+    assert result.failures and all(f["kind"] == "PathClear" for f in result.failures)
+
+
+def test_grasp_retry_succeeds_on_second_try(tmp_path):
+    world = FakeWorld()
+    world.arms["right"].close_script.extend(["miss", "hold"])  # right is the wire arm
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    wire_arm = bb(keys.ALLOCATION).wire_arm
+    assert bb(keys.HELD_WIRE).side == wire_arm
+    assert closes(world, wire_arm, wire_force(world)) == 2
+    msgs = leaf_failures(result, "GraspWire")
+    assert len(msgs) == 1 and "nothing between them" in msgs[0]
+    assert bb(keys.CANDIDATE).attempt == 0
+
+
+def test_swap_arms_after_the_retries_fail(tmp_path):
+    world = FakeWorld()
+    world.arms["right"].close_script.extend(["miss", "miss"])
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    alloc = bb(keys.ALLOCATION)
+    assert alloc.wire_arm == "right"  # the fake plan pushes toward -y
+    assert bb(keys.HELD_WIRE).side == alloc.target_arm  # swapped
+    assert closes(world, alloc.wire_arm, wire_force(world)) == 2
+    # the arm that did not take the wire takes the target
+    assert bb(keys.EXTRACTED).side == alloc.wire_arm
+    assert bb(keys.CANDIDATE).attempt == 0
+
+
+def test_next_best_candidate_after_both_arms_fail(tmp_path):
+    services, scripts = fake_services(clear=[False, False, True])
+    world = FakeWorld(services)
+    world.arms["right"].close_script.extend(["miss", "miss"])  # attempt 1: retry fails
+    world.arms["left"].close_script.extend(["miss"])  # attempt 1: swapped arm fails too
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert bb(keys.CANDIDATE).attempt == 1
+    assert bb(keys.CANDIDATE).index == 1  # the second-best clearing candidate
+    assert scripts["plan"].calls == 2
+    assert bb(keys.PLAN).estimate_index == 1  # re-estimated before re-planning
+    assert len(leaf_failures(result, "GraspWire")) == 3
+
+
+def test_resense_on_poor_estimate(tmp_path):
+    services, scripts = fake_services(confidences=[0.2, 0.3, 0.95])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    poor = leaf_failures(result, "EstimateGood")
+    assert len(poor) == 2 and all("poor: depth covers" in m for m in poor)
+    assert bb(keys.PLAN).estimate_index == 2
+    assert bb(keys.FRAME).index >= 3
+
+
+def test_poor_estimate_every_time_aborts_safely(tmp_path):
+    services, _ = fake_services(confidences=[0.1])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert not result.success
+    assert "Estimate good?" in result.reason and "poor" in result.reason
+    p = world.ctx.params
+    assert world.camera.requests == p.candidate_attempts * p.resense_attempts
+    assert bb(keys.PLAN) is None  # never planned on a poor estimate
+
+
+def test_already_clear_skips_clearing(tmp_path):
+    services, scripts = fake_services(clear=[True])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert scripts["plan"].calls == 0 and bb(keys.PLAN) is None
+    assert bb(keys.HELD_WIRE) is None
+    assert sum(closes(world, s, wire_force(world)) for s in ("left", "right")) == 0
+    assert bb(keys.EXTRACTED) is not None
+    # the target lies at y = 0: with no wire arm the left arm takes it (y >= 0)
+    assert bb(keys.EXTRACTED).side == "left"
+
+
+def test_verify_fails_then_next_candidate(tmp_path):
+    # attempt 1: blocked, moved, still blocked -> put back; attempt 2: blocked, moved, clear
+    services, scripts = fake_services(clear=[False, False, False, True])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert bb(keys.CANDIDATE).attempt == 1
+    assert bb(keys.HELD_WIRE).grasp_id == 1  # grasped twice
+    released = [f for f in result.failures if f["kind"] == "Failure"
+                and "Try the next candidate" in f["path"]]
+    assert len(released) == 1
+    assert scripts["clear"].calls == 4
+
+
+def test_target_grasp_retries_through_the_repository(tmp_path):
+    world = FakeWorld()
+    world.arms["left"].close_script.extend(["miss", "hold"])  # left takes the target
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    held = bb(keys.EXTRACTED)
+    assert held.grasp_name == "side"  # second entry of the repository
+    calls = world.services.motion.calls
+    assert f"{held.side}:target_grasp skip=0" in calls
+    assert f"{held.side}:target_grasp skip=1" in calls
+    assert len(leaf_failures(result, "GraspTarget")) == 1
+
+
+def test_target_repository_exhausted_aborts_safely_and_homes(tmp_path):
+    world = FakeWorld()
+    world.arms["left"].close_script.extend(["miss"] * 5)
+    result = run(world, tmp_path)
+    assert not result.success
+    assert "target grasp" in result.reason
+    for side in ("left", "right"):
+        kinds = [k for k, _ in world.arms[side].sent]
+        assert kinds[-2:] == ["open", "trajectory"], kinds  # opened, then homed
+    assert world.services.motion.calls[-2:] == ["left:home", "right:home"]
+
+
+def test_safe_abort_releases_and_homes_when_no_candidate_works(tmp_path):
+    services, _ = fake_services(plans=[fake_plan(n_clear=1)], clear=[False])
+    world = FakeWorld(services)
+    for arm in world.arms.values():
+        arm.close_script.extend(["miss"] * 10)
+    grab = RootGrab()
+    result = run(world, tmp_path, grab=grab)
+    assert not result.success
+    assert "no clearing candidate left" in result.reason
+    simulate_failures = leaf_failures(result, "Simulate")
+    assert len(simulate_failures) == world.ctx.params.candidate_attempts - 1
+    abort = [n for n in grab.root.iterate() if n.name == "Safe abort"][0]
+    assert abort.status == Status.FAILURE  # ran to its end: "Mission aborted"
+    for side in ("left", "right"):
+        sent = world.arms[side].sent
+        assert [k for k, _ in sent[-2:]] == ["open", "trajectory"]
+    assert bb(keys.EXTRACTED) is None
+
+
+def _at(t_s: float, action):  # noqa: ANN001, ANN202
+    done = []
+
+    def hook(world: FakeWorld) -> None:
+        if not done and world.clock.t_s >= t_s:
+            done.append(True)
+            action(world)
+    return hook
+
+
+def test_estop_halts_the_mission_and_sends_nothing_more(tmp_path):
+    world = FakeWorld()
+    counts: dict[str, int] = {}
+
+    def press(w: FakeWorld) -> None:
+        w.arms["right"].press_estop()
+        counts.update({s: len(a.sent) for s, a in w.arms.items()})
+    world.hooks.append(_at(5.0, press))
+    result = run(world, tmp_path)
+    assert not result.success
+    assert result.reason == "halted: e-stop engaged on right"
+    assert {s: len(a.sent) for s, a in world.arms.items()} == counts
+
+
+def test_liveliness_loss_halts_and_cancels_running_goals(tmp_path):
+    world = FakeWorld()
+    counts: dict[str, int] = {}
+
+    def kill_camera(w: FakeWorld) -> None:
+        w.camera.die()
+        counts.update({s: len(a.sent) for s, a in w.arms.items()})
+    world.hooks.append(_at(5.05, kill_camera))  # while an arm is moving
+    result = run(world, tmp_path)
+    assert not result.success
+    assert result.reason == "halted: liveliness lost: camera"
+    assert {s: len(a.sent) for s, a in world.arms.items()} == counts
+    cancelled = sum(len(a.cancelled) for a in world.arms.values())
+    assert cancelled == 1  # the trajectory in flight when the guard tripped
+
+
+def test_device_dies_mid_mission_leaves_a_clear_failure_and_an_intact_trace(tmp_path):
+    world = FakeWorld()
+    world.hooks.append(_at(7.0, lambda w: w.arms["left"].die()))
+    grab = RootGrab()
+    result = run(world, tmp_path, grab=grab)
+    assert not result.success
+    assert result.reason == "halted: liveliness lost: left"
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    assert lines[0]["event"] == "start" and lines[-1] == {"event": "end", "success": False}
+    result_json = json.loads((result.record / "result.json").read_text())
+    assert result_json["success"] is False and result_json["reason"] == result.reason
+    assert_trace_matches_tree(lines, grab.root)
+
+
+def test_dropped_capture_times_out_and_is_resensed(tmp_path):
+    world = FakeWorld()
+    world.camera.drop_next = 1
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    timeouts = leaf_failures(result, "ClockTimeout")
+    assert timeouts and "timed out after 10 s" in timeouts[0]
+    assert result.sim_s > world.ctx.params.capture_timeout_s
+
+
+def test_trace_is_valid_jsonl_and_complete(tmp_path):
+    world = FakeWorld()
+    grab = RootGrab()
+    result = run(world, tmp_path, grab=grab)
+    assert result.success
+    text = (result.record / "trace.jsonl").read_text()
+    assert text.endswith("\n")
+    lines = [json.loads(x) for x in text.splitlines()]
+    changes = [x for x in lines if "tick" in x]
+    assert [x["tick"] for x in changes] == sorted(x["tick"] for x in changes)
+    assert all(c["sim_s"] >= 0 and c["wall_s"] >= 0 for c in changes)
+    assert_trace_matches_tree(lines, grab.root)
+    # every behaviour that ever ran appears, with its first change from INVALID
+    first = {}
+    for c in changes:
+        first.setdefault(c["path"], c)
+    assert all(c["from"] == "INVALID" for c in first.values())
+    names = {p.rsplit("/", 1)[-1] for p in first}
+    for expected in ("Sense wire", "Estimate wire", "Simulate pushes", "Allocate arms",
+                     "Grasp wire (primary arm)", "Move wire", "Grasp target", "Extract target",
+                     "Release the wire", "Go home (left+right)"):
+        assert expected in names
+    files = json.loads((result.record / "result.json").read_text())["files"]
+    assert "plan_000.json" in files and "frame_000_plan.png" in files
+    plan = json.loads((result.record / "plan_000.json").read_text())
+    assert len(plan["candidates"]) == 4
+    assert [c["verdict"] for c in plan["candidates"]] == ["clears"] * 3 + ["collides"]
+
+
+def assert_trace_matches_tree(lines: list[dict], root: py_trees.behaviour.Behaviour) -> None:
+    """Replaying the trace gives every behaviour's final status."""
+    from executive.record import behaviour_path
+
+    last: dict[str, str] = {}
+    for x in lines:
+        if "tick" in x:
+            last[x["path"]] = x["to"]
+    for node in root.iterate():
+        assert last.get(behaviour_path(node), "INVALID") == node.status.name, node.name
