@@ -1,0 +1,165 @@
+"""One simulated ViperX 300s arm: position servos tracking a time-stamped joint trajectory.
+
+Like the Interbotix joint-trajectory controller: positions are interpolated linearly in sim
+time between the trajectory's points (from the arm's current position when `t_s[0] > 0`), with
+the segment velocity fed forward through the servo's damping term. A goal succeeds when its last
+point's time has passed and every joint is within GOAL_TOLERANCE_RAD of the final point and
+nearly still; it aborts if the tracking error exceeds PATH_TOLERANCE_RAD (a collision or stall)
+or the goal tolerance is not reached GOAL_TIME_TOLERANCE_S after the end. A new goal preempts
+the running one (the old one ends CANCELED, "preempted").
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from devices.interfaces import ARM_JOINTS, GoalStatus, JointTrajectory
+
+GOAL_TOLERANCE_RAD = 0.01
+SETTLED_SPEED_RAD_S = 0.05
+PATH_TOLERANCE_RAD = 0.35
+GOAL_TIME_TOLERANCE_S = 2.0
+VELOCITY_LIMIT_RAD_S = math.pi
+LIMIT_SLACK_RAD = 1e-6
+MAX_POINTS = 100_000
+HOME_Q = np.array([0.0, -1.1, 1.2, 0.0, 0.5, 0.0])  # arm folded up, gripper toward the panel
+
+
+class ArmDriver:
+    def __init__(self, model: mujoco.MjModel, side: str) -> None:
+        self.side = side
+        self.model = model
+        jids = [model.joint(f"{side}_{j}").id for j in ARM_JOINTS]
+        self.qadr = np.array([model.jnt_qposadr[j] for j in jids])
+        self.dadr = np.array([model.jnt_dofadr[j] for j in jids])
+        self.lower = np.array([model.jnt_range[j][0] for j in jids])
+        self.upper = np.array([model.jnt_range[j][1] for j in jids])
+        self.act = np.array([model.actuator(f"{side}_{j}_servo").id for j in ARM_JOINTS])
+        kp = model.actuator_gainprm[self.act, 0]
+        kv = -model.actuator_biasprm[self.act, 2]
+        self.lead_s = kv / kp  # velocity feed-forward through the position setpoint
+        self.status = GoalStatus.SUCCEEDED
+        self.message = ""
+        self.progress = 1.0
+        self._t: np.ndarray | None = None
+        self._q: np.ndarray | None = None
+        self._t_start = 0.0
+        self.hold = np.zeros(6)
+        self.hung = False
+        self.estop = False
+
+    # -- state -----------------------------------------------------------------------------
+    def q(self, data: mujoco.MjData) -> np.ndarray:
+        return np.array(data.qpos[self.qadr])
+
+    def qd(self, data: mujoco.MjData) -> np.ndarray:
+        return np.array(data.qvel[self.dadr])
+
+    def effort(self, data: mujoco.MjData) -> np.ndarray:
+        return np.array(data.qfrc_actuator[self.dadr])
+
+    def set_home(self, data: mujoco.MjData, q: np.ndarray = HOME_Q) -> None:
+        data.qpos[self.qadr] = q
+        data.qvel[self.dadr] = 0.0
+        self.hold = np.array(q, dtype=float)
+        data.ctrl[self.act] = q
+
+    # -- goals -----------------------------------------------------------------------------
+    def validate(self, traj: JointTrajectory) -> str | None:
+        t = np.asarray(traj.t_s, dtype=float)
+        q = np.asarray(traj.q_rad, dtype=float)
+        if t.ndim != 1 or len(t) == 0 or len(t) > MAX_POINTS:
+            return f"t_s: expected shape (M,) with 1 <= M <= {MAX_POINTS}, got {t.shape}"
+        if q.shape != (len(t), 6):
+            return f"q_rad: expected shape ({len(t)}, 6), got {q.shape}"
+        if not np.all(np.isfinite(t)) or not np.all(np.isfinite(q)):
+            return "t_s/q_rad: NaN or infinite values"
+        if t[0] < 0:
+            return f"t_s[0]: {t[0]} < 0"
+        if len(t) > 1 and np.any(np.diff(t) <= 0):
+            i = int(np.argmax(np.diff(t) <= 0))
+            return f"t_s: not strictly increasing at index {i + 1} ({t[i]} -> {t[i + 1]})"
+        bad = (q < self.lower - LIMIT_SLACK_RAD) | (q > self.upper + LIMIT_SLACK_RAD)
+        if np.any(bad):
+            i, j = (int(v[0]) for v in np.nonzero(bad))
+            return (f"q_rad[{i}][{j}] ({ARM_JOINTS[j]}): {q[i, j]:.4f} rad outside "
+                    f"[{self.lower[j]:.4f}, {self.upper[j]:.4f}]")
+        if len(t) > 1:
+            vel = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+            if np.max(vel) > VELOCITY_LIMIT_RAD_S * 1.05:
+                i, j = np.unravel_index(int(np.argmax(vel)), vel.shape)
+                return (f"segment {i}: {ARM_JOINTS[j]} at {vel[i, j]:.2f} rad/s exceeds "
+                        f"{VELOCITY_LIMIT_RAD_S:.4f} rad/s")
+        return None
+
+    def start(self, traj: JointTrajectory, data: mujoco.MjData, now_s: float) -> str | None:
+        if self.estop:
+            return "e-stop is engaged"
+        reason = self.validate(traj)
+        if reason is not None:
+            return reason
+        t = np.asarray(traj.t_s, dtype=float)
+        q = np.asarray(traj.q_rad, dtype=float)
+        if t[0] > 0:
+            t = np.concatenate([[0.0], t])
+            q = np.vstack([self.q(data), q])
+        if self.status == GoalStatus.ACTIVE:
+            self.status, self.message = GoalStatus.CANCELED, "preempted"
+        self._t, self._q = t, q
+        self._t_start = now_s
+        self.status, self.message, self.progress = GoalStatus.ACTIVE, "", 0.0
+        return None
+
+    def cancel(self, data: mujoco.MjData, message: str = "canceled") -> None:
+        if self.status == GoalStatus.ACTIVE:
+            self.status, self.message = GoalStatus.CANCELED, message
+            self.hold = self.q(data)
+            self._t = None
+
+    def abort(self, data: mujoco.MjData, message: str) -> None:
+        if self.status == GoalStatus.ACTIVE:
+            self.status, self.message = GoalStatus.ABORTED, message
+            self.hold = self.q(data)
+            self._t = None
+
+    # -- control, called before every physics step -------------------------------------------
+    def control(self, data: mujoco.MjData, now_s: float) -> None:
+        if self.status != GoalStatus.ACTIVE or self._t is None or self._q is None:
+            data.ctrl[self.act] = self.hold
+            return
+        t, q = self._t, self._q
+        if self.hung:  # fault: the controller accepted the goal but never moves
+            data.ctrl[self.act] = self.hold
+            return
+        tr = now_s - self._t_start
+        if tr >= t[-1]:
+            ref, vel = q[-1], np.zeros(6)
+        else:
+            i = int(np.searchsorted(t, tr, side="right")) - 1
+            i = max(0, min(i, len(t) - 2))
+            w = (tr - t[i]) / (t[i + 1] - t[i])
+            ref = q[i] + w * (q[i + 1] - q[i])
+            vel = (q[i + 1] - q[i]) / (t[i + 1] - t[i])
+        data.ctrl[self.act] = ref + self.lead_s * vel
+        self.hold = ref
+        self.progress = float(min(1.0, tr / t[-1])) if t[-1] > 0 else 1.0
+        err = np.abs(self.q(data) - ref)
+        if np.max(err) > PATH_TOLERANCE_RAD:
+            j = int(np.argmax(err))
+            self.abort(data, f"path tolerance: {ARM_JOINTS[j]} {err[j]:.3f} rad from the "
+                             "reference (blocked?)")
+            return
+        if tr >= t[-1]:
+            err_goal = np.abs(self.q(data) - q[-1])
+            if np.max(err_goal) <= GOAL_TOLERANCE_RAD and \
+                    np.max(np.abs(self.qd(data))) < SETTLED_SPEED_RAD_S:
+                self.status, self.message, self.progress = GoalStatus.SUCCEEDED, "", 1.0
+                self.hold = q[-1]
+                self._t = None
+            elif tr > t[-1] + GOAL_TIME_TOLERANCE_S:
+                j = int(np.argmax(err_goal))
+                self.abort(data, f"goal tolerance: {ARM_JOINTS[j]} {err_goal[j]:.4f} rad from "
+                                 f"the goal after {GOAL_TIME_TOLERANCE_S} s")

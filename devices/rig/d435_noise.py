@@ -1,0 +1,110 @@
+"""RealSense D435i depth noise and stereo-window artefacts (docs/camera-model.md).
+
+Input: the true z-depth image [m] from the depth sensor's pose and a mask of wire pixels (from
+the segmentation render). Output: uint16 millimetres, 0 = no depth. Deterministic for a given
+numpy Generator. The steps, in order:
+1. Thin structures (the wire): the stereo matcher correlates a WINDOW_PX x WINDOW_PX window, so a
+   wire pixel's match is only as good as the share of the window the wire fills ("support").
+   With probability p_valid = clip((support - SUPPORT_LO) / (SUPPORT_HI - SUPPORT_LO), 0, 1)
+   the pixel keeps the wire's depth; otherwise it takes the background's depth (the window's
+   farthest depth) with probability BLEED_SHARE, else it has no depth.
+2. Depth edges (near minus far in the window > EDGE_JUMP_M): "flying" pixels with probability
+   FLYING_P get a depth mixed between the near and far surfaces; HOLE_EDGE_P have no depth.
+3. Axial noise: Gaussian with sigma_z = z^2 * SUBPIXEL_PX / (f_px * BASELINE_M) (rig.md).
+4. Random dropout (DROPOUT_P), range limits (MIN_RANGE_M .. MAX_RANGE_M), rounding to mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+SUBPIXEL_PX = 0.08
+BASELINE_M = 0.050
+WINDOW_PX = 7
+SUPPORT_LO = 0.45
+SUPPORT_HI = 0.95
+BLEED_SHARE = 0.6
+EDGE_JUMP_M = 0.03
+FLYING_P = 0.35
+HOLE_EDGE_P = 0.15
+DROPOUT_P = 0.002
+MIN_RANGE_M = 0.28
+MAX_RANGE_M = 6.0
+
+
+@dataclass(frozen=True)
+class DepthNoiseParams:
+    f_px: float
+    subpixel_px: float = SUBPIXEL_PX
+    baseline_m: float = BASELINE_M
+    window_px: int = WINDOW_PX
+    enabled: bool = True
+
+
+def sigma_z(z_m: np.ndarray | float, f_px: float, subpixel_px: float = SUBPIXEL_PX,
+            baseline_m: float = BASELINE_M) -> np.ndarray:
+    z = np.asarray(z_m, dtype=float)
+    return np.asarray(z * z * subpixel_px / (f_px * baseline_m))
+
+
+def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: DepthNoiseParams,
+                      rng: np.random.Generator) -> np.ndarray:
+    """(H, W) float z-depth [m] + (H, W) bool wire mask -> (H, W) uint16 mm."""
+    z = z_true_m.astype(np.float32)
+    valid = (z >= MIN_RANGE_M) & (z <= MAX_RANGE_M)
+    if not params.enabled:
+        return np.where(valid, np.round(z * 1000.0), 0).astype(np.uint16)
+    h, w = z.shape
+    k = params.window_px
+    kernel = np.ones((k, k), np.uint8)
+    z_far = cv2.dilate(np.where(valid, z, 0.0).astype(np.float32), kernel)
+    z_near = cv2.erode(np.where(valid, z, MAX_RANGE_M).astype(np.float32), kernel)
+    u = rng.random((h, w), dtype=np.float32)
+    out = z.copy()
+    hole = ~valid
+    # 1. thin wire: support within the matching window
+    if np.any(wire_mask):
+        support = cv2.blur(wire_mask.astype(np.float32), (k, k))
+        p_valid = np.clip((support - SUPPORT_LO) / (SUPPORT_HI - SUPPORT_LO), 0.0, 1.0)
+        lost = wire_mask & (u >= p_valid)
+        u2 = rng.random((h, w), dtype=np.float32)
+        bleed = lost & (u2 < BLEED_SHARE)
+        out[bleed] = z_far[bleed]
+        hole |= lost & ~bleed
+    else:
+        lost = np.zeros_like(wire_mask)
+    # 2. depth edges elsewhere: flying pixels and holes
+    edge = valid & ~lost & ((z_far - z_near) > EDGE_JUMP_M)
+    n_edge = int(np.count_nonzero(edge))
+    if n_edge:
+        r = rng.random(n_edge, dtype=np.float32)
+        alpha = rng.random(n_edge, dtype=np.float32)
+        ez = out[edge]
+        fly = r < FLYING_P
+        ez[fly] = (alpha[fly] * z_near[edge][fly] + (1 - alpha[fly]) * z_far[edge][fly])
+        out[edge] = ez
+        hole_idx = np.flatnonzero(edge)[(r >= FLYING_P) & (r < FLYING_P + HOLE_EDGE_P)]
+        hole.flat[hole_idx] = True
+    # 3. axial noise, grows with z^2
+    sig = sigma_z(out, params.f_px, params.subpixel_px, params.baseline_m).astype(np.float32)
+    out = out + sig * rng.standard_normal((h, w), dtype=np.float32)
+    # 4. dropout and range limits
+    hole |= u < DROPOUT_P * (1.0 - wire_mask)
+    hole |= (out < MIN_RANGE_M) | (out > MAX_RANGE_M)
+    mm = np.round(out * 1000.0)
+    mm[hole] = 0
+    return mm.astype(np.uint16)
+
+
+def rgb_noise(rgb: np.ndarray, rng: np.random.Generator, sigma: float = 2.0,
+              tile: int = 256) -> np.ndarray:
+    """Sensor noise on the colour image: a random tile of Gaussian noise, shifted at random."""
+    h, w, _ = rgb.shape
+    noise = (rng.standard_normal((tile, tile, 3)) * sigma).astype(np.int16)
+    oy, ox = (int(v) for v in rng.integers(0, tile, size=2))
+    reps = (-(-(h + oy) // tile), -(-(w + ox) // tile), 1)
+    big = np.tile(noise, reps)[oy:oy + h, ox:ox + w]
+    return np.clip(rgb.astype(np.int16) + big, 0, 255).astype(np.uint8)

@@ -1,0 +1,113 @@
+"""One simulated gripper: two coupled sliding fingers driven with a force limit.
+
+Like the Interbotix gripper (a current-limited servo): "close" drives both fingers inward with
+at most `max_force_N` each, "open" drives them to the open limit. The grasp is pure friction
+between the pads and whatever is between them, so it slips when the pull exceeds what the squeeze
+can hold. The goal ends when the fingers stop moving: SUCCEEDED with the opening and effort in
+its result (`grasped` tells whether something stopped the fingers before they met).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from devices.interfaces import GoalStatus
+
+CLOSED_Q = 0.021
+OPEN_Q = 0.057
+PAD_INSET_M = 0.020  # joint value - pad inner face distance from the centre line
+MAX_FORCE_N = 20.0
+STILL_SPEED_M_S = 0.002
+MIN_TIME_S = 0.15
+TIMEOUT_S = 3.0
+
+
+class GripperDriver:
+    def __init__(self, model: mujoco.MjModel, side: str) -> None:
+        self.model = model
+        jids = [model.joint(f"{side}_{f}_finger").id for f in ("left", "right")]
+        self.qadr = np.array([model.jnt_qposadr[j] for j in jids])
+        self.dadr = np.array([model.jnt_dofadr[j] for j in jids])
+        self.act = np.array([model.actuator(f"{side}_{f}_finger_drive").id
+                             for f in ("left", "right")])
+        self.pad_geoms = np.array([g for g in range(model.ngeom)
+                                   if model.body(model.geom_bodyid[g]).name in
+                                   (f"{side}_left_finger_link", f"{side}_right_finger_link")])
+        self.base_friction = model.geom_friction[self.pad_geoms].copy()
+        self.status = GoalStatus.SUCCEEDED
+        self.message = ""
+        self.progress = 1.0
+        self.command = "open"
+        self.max_force_N = MAX_FORCE_N
+        self.force_scale = 1.0  # fault: slip
+        self._t_start = 0.0
+        self._still_since: float | None = None
+        self.result: dict[str, float | bool] = {}
+
+    def opening_m(self, data: mujoco.MjData) -> float:
+        return float(2.0 * (np.mean(data.qpos[self.qadr]) - PAD_INSET_M))
+
+    def effort_N(self, data: mujoco.MjData) -> float:
+        return float(np.mean(np.abs(data.actuator_force[self.act])))
+
+    def set_open(self, data: mujoco.MjData) -> None:
+        data.qpos[self.qadr] = OPEN_Q
+        data.ctrl[self.act] = OPEN_Q
+        self.command = "open"
+
+    def _apply_force(self) -> None:
+        f = self.max_force_N * self.force_scale
+        self.model.actuator_forcerange[self.act] = [-f, f]
+
+    def set_slip(self, force_scale: float, friction_scale: float) -> None:
+        self.force_scale = force_scale
+        self.model.geom_friction[self.pad_geoms] = self.base_friction * [friction_scale, 1, 1]
+        self._apply_force()
+
+    def start(self, command: str, max_force_N: float, now_s: float) -> str | None:
+        if command not in ("open", "close"):
+            return f"command: got {command!r}; accepted: open | close"
+        if not isinstance(max_force_N, int | float) or not np.isfinite(max_force_N) or \
+                not 0.0 < max_force_N <= MAX_FORCE_N:
+            return f"max_force_N: got {max_force_N!r}; accepted: 0 < force <= {MAX_FORCE_N} N"
+        if self.status == GoalStatus.ACTIVE:
+            self.status, self.message = GoalStatus.CANCELED, "preempted"
+        self.command = command
+        self.max_force_N = float(max_force_N)
+        self._apply_force()
+        self._t_start = now_s
+        self._still_since = None
+        self.status, self.message, self.progress, self.result = GoalStatus.ACTIVE, "", 0.0, {}
+        return None
+
+    def cancel(self, data: mujoco.MjData, message: str = "canceled") -> None:
+        if self.status == GoalStatus.ACTIVE:
+            self.status, self.message = GoalStatus.CANCELED, message
+            data.ctrl[self.act] = data.qpos[self.qadr]
+            self.command = "hold"
+
+    def control(self, data: mujoco.MjData, now_s: float) -> None:
+        if self.command == "close":
+            data.ctrl[self.act] = CLOSED_Q
+        elif self.command == "open":
+            data.ctrl[self.act] = OPEN_Q
+        if self.status != GoalStatus.ACTIVE:
+            return
+        elapsed = now_s - self._t_start
+        q = float(np.mean(data.qpos[self.qadr]))
+        goal = CLOSED_Q if self.command == "close" else OPEN_Q
+        self.progress = float(np.clip(1.0 - abs(q - goal) / (OPEN_Q - CLOSED_Q), 0.0, 1.0))
+        speed = float(np.max(np.abs(data.qvel[self.dadr])))
+        if speed < STILL_SPEED_M_S and elapsed >= MIN_TIME_S:
+            self._still_since = now_s if self._still_since is None else self._still_since
+        else:
+            self._still_since = None
+        if self._still_since is not None and now_s - self._still_since >= 0.1:
+            opening = self.opening_m(data)
+            grasped = self.command == "close" and q > CLOSED_Q + 0.0005
+            self.result = {"opening_m": opening, "effort_N": self.effort_N(data),
+                           "grasped": grasped}
+            self.status, self.progress = GoalStatus.SUCCEEDED, 1.0
+        elif elapsed > TIMEOUT_S:
+            self.status, self.message = GoalStatus.ABORTED, "fingers did not settle in time"
