@@ -1,0 +1,124 @@
+"""Estimation steps of thesis 3.3 with exact answers: K-means determinism, Algorithm 1
+(errata 7), the chain sort, the Bezier of eq 7 and the two node modes (errata 9)."""
+
+from __future__ import annotations
+
+from math import comb
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from perception.curve import bezier_nodes, polyline_nodes
+from perception.errors import TooFewPointsError
+from perception.kmeans import kmeans
+from perception.metrics import wire_errors
+from perception.ordering import (
+    chain_is_ambiguous,
+    end_indices_thesis,
+    nearest_neighbour_chain,
+    sort_thesis,
+)
+from perception.outliers import auto_max_dist, inlier_mask, inlier_mask_thesis
+
+
+def _wire_cloud(seed: int, n: int = 600) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    s = rng.random(n)
+    centre = np.stack([0.5 - 0.05 * np.sin(np.pi * s), 0.25 - 0.5 * s,
+                       0.45 - 0.1 * np.sin(np.pi * s)], axis=1)
+    return centre + rng.normal(0, 0.002, (n, 3))
+
+
+def test_kmeans_is_deterministic_for_a_seed_and_restarts_do_not_hurt() -> None:
+    cloud = _wire_cloud(3)
+    a = kmeans(cloud, 20, attempts=5, seed=11)
+    b = kmeans(cloud, 20, attempts=5, seed=11)
+    np.testing.assert_array_equal(a.centers, b.centers)
+    np.testing.assert_array_equal(a.labels, b.labels)
+    assert a.centers.shape == (20, 3) and a.counts.sum() == cloud.shape[0]
+    # compactness is the within-cluster sum of squares, recomputed here in metres^2
+    wcss = float(((cloud - a.centers[a.labels]) ** 2).sum())
+    assert a.compactness == pytest.approx(wcss, rel=1e-3)
+    # the best of 5 restarts is never worse than any single one of them
+    singles = [kmeans(cloud, 20, attempts=1, seed=s).compactness for s in range(5)]
+    assert a.compactness <= max(singles) + 1e-12
+    with pytest.raises(TooFewPointsError, match="kmeans: 5 valid points"):
+        kmeans(cloud[:5], 20)
+
+
+def test_algorithm1_removes_planted_outliers_and_the_literal_one_does_not() -> None:
+    t = np.linspace(0, 1, 18)
+    chain = np.stack([0.5 + 0 * t, 0.3 - 0.6 * t, 0.4 + 0.05 * np.sin(3 * t)], axis=1)
+    planted = np.array([[0.30, 0.0, 0.40], [0.5, 0.1, 0.80]])
+    pts = np.vstack([chain[:9], planted[:1], chain[9:], planted[1:]])
+    d = auto_max_dist(pts)
+    keep = inlier_mask(pts, d)
+    assert keep.sum() == 18
+    assert not keep[9] and not keep[-1]
+    # errata 7: with mindist never reset, only points before the first close pair can go
+    literal = inlier_mask_thesis(pts, d)
+    assert literal[9] and literal[-1]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_sort_recovers_the_order_of_a_shuffled_curve(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = 20
+    s = np.linspace(0, 1, n)
+    # a smooth random wire spanning the panel more in y than in z, nodes ~3 cm apart
+    amp = rng.uniform(-0.08, 0.08, 3)
+    curve = np.stack([0.5 + amp[0] * np.sin(np.pi * s), 0.3 - 0.6 * s + amp[1] * np.sin(
+        2 * np.pi * s) * 0.3, 0.4 + amp[2] * np.sin(np.pi * s)], axis=1)
+    perm = rng.permutation(n)
+    got = sort_thesis(curve[perm])
+    assert np.allclose(got, curve) or np.allclose(got, curve[::-1])
+    assert not chain_is_ambiguous(got)
+
+
+def test_end_points_follow_the_larger_spread() -> None:
+    vertical = np.array([[0.5, 0.00, 0.2], [0.5, 0.05, 0.6], [0.5, -0.05, 0.4]])
+    assert set(end_indices_thesis(vertical)) == {0, 1}
+    horizontal = np.array([[0.5, 0.3, 0.4], [0.5, -0.2, 0.45], [0.5, 0.0, 0.3]])
+    assert set(end_indices_thesis(horizontal)) == {0, 1}
+    order = nearest_neighbour_chain(np.array([[0.0, 0, 0], [3, 0, 0], [1, 0, 0], [2, 0, 0]]), 0)
+    assert order.tolist() == [0, 2, 3, 1]
+
+
+def test_bezier_matches_equation_7_and_the_two_node_modes() -> None:
+    rng = np.random.default_rng(5)
+    P = np.cumsum(rng.normal(0, 0.03, (20, 3)), axis=0)
+    fit = bezier_nodes(P, 20, "thesis", 100)
+    t = np.linspace(0, 1, 100)
+    n = 19
+    eq7 = sum(comb(n, i) * ((1 - t) ** (n - i) * t**i)[:, None] * P[i] for i in range(n + 1))
+    np.testing.assert_allclose(fit.samples, eq7, atol=1e-12)
+    # thesis mode: every fifth sample, 0..95 - the far end point is missed (errata 9)
+    np.testing.assert_allclose(fit.nodes, eq7[0:100:5], atol=1e-12)
+    assert np.linalg.norm(fit.nodes[-1] - P[-1]) > 1e-4
+    arc = bezier_nodes(P, 20, "arc_length", 100)
+    np.testing.assert_allclose(arc.nodes[0], P[0], atol=1e-12)
+    np.testing.assert_allclose(arc.nodes[-1], P[-1], atol=1e-12)
+    steps = np.linalg.norm(np.diff(arc.nodes, axis=0), axis=1)
+    assert steps.max() - steps.min() < 1e-6 * steps.mean()
+    assert arc.length_m == pytest.approx(steps.sum())
+
+
+def test_metrics_of_a_known_offset() -> None:
+    s = np.linspace(0, 1, 50)
+    truth = np.stack([0.5 + 0 * s, 0.3 - 0.6 * s, 0.4 + 0 * s], axis=1)
+    est = polyline_nodes(truth + [0.004, 0.0, 0.003], 20).nodes  # 5 mm off the line
+    e = wire_errors(est, truth)
+    assert e.mean_3d_m == pytest.approx(0.005, abs=1e-9)
+    assert e.var_3d_m2 == pytest.approx(0.0, abs=1e-12)
+    assert e.mean_2d_m == pytest.approx(0.003, abs=1e-9)  # only the z part is in the y-z plane
+    d = e.to_dict()
+    assert d["mean_3d_in"] == pytest.approx(0.005 / 0.0254)
+    assert d["mean_3d_mm"] == pytest.approx(5.0)
+    short = wire_errors(truth[:25], truth)  # half a wire is not a perfect estimate
+    # truth samples past the estimate's end are that far from it; est -> truth is 0
+    s_truth = np.linspace(0, 0.6, 100)
+    expected = np.maximum(s_truth - 0.6 * 24 / 49, 0.0).sum() / 200
+    assert short.mean_3d_m == pytest.approx(expected, rel=1e-9)
