@@ -33,7 +33,7 @@ Methods for the rotation about z_ee
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -49,6 +49,7 @@ METHODS: tuple[str, ...] = ("closed_form", "sweep", "thesis")
 R_EE_TOOL = np.eye(3)  # thesis ee frame -> ViperX tool frame (see module docstring)
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the gripper approaches along +x_tool
 X_WORLD = np.array([1.0, 0.0, 0.0])
+PAD_HALF_LENGTH_M = 0.0225  # the rig's finger pads: 0.045 m along x_tool, centred on the pinch
 _EPS = 1e-9
 
 FINGER_MIN_M, FINGER_MAX_M = FINGER_LIMITS_M  # finger joint: distance from the centre line
@@ -96,6 +97,7 @@ class WireGrasp:
     degenerate_frame: bool  # the TNB frame used the fallback normal (straight wire)
     method: str
     gripper: GripperCommand
+    pinch_offset_m: float = 0.0  # tool point short of the wire along the approach [m]
 
 
 def _unit(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
@@ -169,6 +171,25 @@ def algorithm3_rotation(
         if threshold > 1.0 + params.threshold_step:
             raise PlanningError("Algorithm 3 found no rotation satisfying eq 46")
         level += 1
+
+
+def shallower(grasp: WireGrasp, pinch_offset_m: float) -> WireGrasp:
+    """The same grasp with the tool point `pinch_offset_m` short of the wire along the approach
+    (the wire then sits nearer the fingertips, which reach PAD_HALF_LENGTH_M past the pinch
+    point): for a wire close in front of the panel or the target."""
+    if not 0.0 <= pinch_offset_m <= PAD_HALF_LENGTH_M:
+        raise InputError("pinch_offset_m", pinch_offset_m, f"0 .. {PAD_HALF_LENGTH_M} m")
+    d = -pinch_offset_m * grasp.approach_world
+
+    def moved(T: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        out = T.copy()
+        out[:3, 3] += d
+        return out
+
+    return replace(grasp, T_world_pregrasp=moved(grasp.T_world_pregrasp),
+                   T_world_grasp=moved(grasp.T_world_grasp),
+                   T_world_postgrasp=moved(grasp.T_world_postgrasp),
+                   pinch_offset_m=grasp.pinch_offset_m + pinch_offset_m)
 
 
 def _pose(R: npt.NDArray[np.float64], p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:

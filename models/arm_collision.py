@@ -1,0 +1,196 @@
+"""FCL collision checks of both arms against the environment, the wire and each other.
+
+Link shapes come from the URDF's collision elements: each cylinder becomes a capsule of the same
+radius and length (the caps add a margin of one radius at the ends), each box stays a box. Link
+poses come from the placo model (`DualArmKinematics`). The environment is the scene's FCL group
+(`models.collision.environment_from_scene`: panel, floor, target, obstacles); the wire, when
+given, is one sphere of the wire radius per node. The bases are not checked against the
+environment (they stand on the floor by construction).
+
+Allowed contacts: a side's gripper and fingers may touch the wire when that side holds it
+(`holding_wire`) and the target when it grasps it (`grasping_target`).
+
+A path is checked at joint-space steps small enough that no point of the arm moves more than
+`max_step_m` (1 cm) between checks, from a conservative bound on the distance of any arm point
+from each joint axis.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+import numpy.typing as npt
+
+from models.arm_side import SIDES, Side
+from models.collision import CollisionGroup
+from models.kinematics import DualArmKinematics
+
+# upper bound of the distance of any point of the arm distal to joint i from its axis [m]
+REACH_BOUND_M = np.array([0.85, 0.80, 0.50, 0.25, 0.25, 0.15])
+GRIPPER_LINKS = ("gripper_link", "left_finger_link", "right_finger_link")
+NOT_VS_ENV = ("base_link",)
+
+
+def _rpy(r: float, p: float, y: float) -> npt.NDArray[np.float64]:
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), \
+        math.cos(y), math.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+@dataclass(frozen=True)
+class LinkShape:
+    link: str  # full URDF link name, e.g. "left_wrist_link"
+    geometry: fcl.CollisionGeometry
+    T_link_shape: npt.NDArray[np.float64]
+
+
+def link_shapes(urdf_path: str) -> list[LinkShape]:
+    out: list[LinkShape] = []
+    for link in ET.parse(urdf_path).getroot().iter("link"):
+        for col in link.iter("collision"):
+            org = col.find("origin")
+            xyz = [float(v) for v in (org.get("xyz", "0 0 0") if org is not None
+                                      else "0 0 0").split()]
+            rpy = [float(v) for v in (org.get("rpy", "0 0 0") if org is not None
+                                      else "0 0 0").split()]
+            T = np.eye(4)
+            T[:3, :3] = _rpy(*rpy)
+            T[:3, 3] = xyz
+            geo = col.find("geometry")
+            if geo is None:
+                continue
+            box, cyl = geo.find("box"), geo.find("cylinder")
+            g: fcl.CollisionGeometry
+            if box is not None:
+                g = fcl.Box(*[float(v) for v in box.get("size", "0 0 0").split()])
+            elif cyl is not None:
+                g = fcl.Capsule(float(cyl.get("radius", "0")), float(cyl.get("length", "0")))
+            else:
+                continue
+            out.append(LinkShape(str(link.get("name")), g, T))
+    return out
+
+
+@dataclass(frozen=True)
+class CollisionResult:
+    ok: bool
+    hits: tuple[tuple[str, str], ...]  # (link, object) pairs in contact, sorted
+    min_pair_distance_m: float  # placo collision pairs (arm-arm and arm-self)
+
+
+class ArmCollisionChecker:
+    def __init__(self, kinematics: DualArmKinematics, env: CollisionGroup) -> None:
+        self.kin = kinematics
+        self.env = env
+        self._shapes = {s: [sh for sh in link_shapes(str(kinematics.urdf_path))
+                            if sh.link.startswith(f"{s}_")] for s in SIDES}
+        self._objs = {s: [fcl.CollisionObject(sh.geometry, fcl.Transform())
+                          for sh in self._shapes[s]] for s in SIDES}
+        self._owner = {id(sh.geometry): sh.link for s in SIDES for sh in self._shapes[s]}
+        self._mgr: dict[Side, fcl.DynamicAABBTreeCollisionManager] = {}
+        for s in SIDES:
+            m = fcl.DynamicAABBTreeCollisionManager()
+            m.registerObjects([o for o, sh in zip(self._objs[s], self._shapes[s], strict=True)
+                               if sh.link.split("_", 1)[1] not in NOT_VS_ENV])
+            m.setup()
+            self._mgr[s] = m
+        self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
+        self._wire: CollisionGroup | None = None
+        self._wire_key: bytes = b""
+        self.wire_nodes: npt.NDArray[np.float64] | None = None
+        self.wire_radius_m = 0.0
+
+    def set_wire(self, nodes: npt.NDArray[np.float64] | None, radius_m: float) -> None:
+        self.wire_nodes = None if nodes is None else np.asarray(nodes, dtype=np.float64).copy()
+        self.wire_radius_m = float(radius_m)
+        if nodes is None:
+            self._wire, self._wire_key = None, b""
+            return
+        key = np.asarray(nodes, dtype=np.float64).tobytes() + np.float64(radius_m).tobytes()
+        if key == self._wire_key:
+            return
+        g = CollisionGroup()
+        for i, p in enumerate(np.asarray(nodes, dtype=np.float64)[1:-1], start=1):
+            g.make_sphere(f"wire_{i}", p, radius_m)
+        self._wire, self._wire_key = g, key
+
+    def _place(self, q: dict[Side, npt.NDArray[np.float64]]) -> None:
+        self.kin.set_configuration(q)
+        for s in SIDES:
+            for o, sh in zip(self._objs[s], self._shapes[s], strict=True):
+                T = self.kin.frame_pose(sh.link) @ sh.T_link_shape
+                o.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
+            self._mgr[s].update()
+
+    def _collide(self, a: fcl.DynamicAABBTreeCollisionManager,
+                 b: fcl.DynamicAABBTreeCollisionManager,
+                 name_b: CollisionGroup | None) -> set[tuple[str, str]]:
+        found: set[tuple[str, str]] = set()
+        request = self._request
+
+        def cb(o1: fcl.CollisionObject, o2: fcl.CollisionObject, _d: object) -> bool:
+            res = fcl.CollisionResult()
+            if fcl.collide(o1, o2, request, res) and res.contacts:
+                c = res.contacts[0]
+                la, lb = self._owner.get(id(c.o1)), self._owner.get(id(c.o2))
+                if la is not None and lb is not None:
+                    found.add(tuple(sorted((la, lb))))  # type: ignore[arg-type]
+                else:
+                    link = la if la is not None else lb
+                    other = c.o2 if la is not None else c.o1
+                    idx = name_b.index_of_geometry(other) if name_b is not None else None
+                    if link is not None and idx is not None and name_b is not None:
+                        found.add((link, name_b.names[idx]))
+            return False
+
+        a.collide(b, None, cb)
+        return found
+
+    def check(self, q: dict[Side, npt.NDArray[np.float64]], holding_wire: Side | None = None,
+              grasping_target: Side | None = None) -> CollisionResult:
+        self._place(q)
+        hits: set[tuple[str, str]] = set()
+        for s in SIDES:
+            for link, obj in self._collide(self._mgr[s], self.env.manager(), self.env):
+                if obj == "target" and s == grasping_target and \
+                        link.split("_", 1)[1] in GRIPPER_LINKS:
+                    continue
+                hits.add((link, obj))
+            if self._wire is not None:
+                for link, obj in self._collide(self._mgr[s], self._wire.manager(), self._wire):
+                    if s == holding_wire and link.split("_", 1)[1] in GRIPPER_LINKS:
+                        continue
+                    hits.add((link, obj))
+        hits |= self._collide(self._mgr["left"], self._mgr["right"], None)
+        d = self.kin.min_distance()
+        return CollisionResult(not hits and d >= 0.0, tuple(sorted(hits)), d)
+
+    def check_path(self, side: Side, q_path: npt.NDArray[np.float64],
+                   q_other: npt.NDArray[np.float64], holding_wire: Side | None = None,
+                   grasping_target: Side | None = None,
+                   max_step_m: float = 0.01) -> tuple[bool, int, CollisionResult | None]:
+        """(ok, index of the first colliding sample or -1, that sample's result).
+
+        Consecutive samples are subdivided so no arm point moves more than max_step_m."""
+        other: Side = "right" if side == "left" else "left"
+        path = np.asarray(q_path, dtype=np.float64)
+        prev: npt.NDArray[np.float64] | None = None
+        for i, q in enumerate(path):
+            if prev is None:
+                subs = [q]
+            else:
+                bound = float(np.abs(q - prev) @ REACH_BOUND_M)
+                n = max(int(math.ceil(bound / max_step_m)), 1)
+                subs = [prev + (q - prev) * (k / n) for k in range(1, n + 1)]
+            for qs in subs:
+                r = self.check({side: qs, other: q_other}, holding_wire, grasping_target)
+                if not r.ok:
+                    return False, i, r
+            prev = q
+        return True, -1, None

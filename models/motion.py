@@ -1,0 +1,220 @@
+"""Motion facade: one arm's collision-checked trajectories, the other arm held where it is.
+
+`MotionPlanner(kinematics, scene)` plans for one side at a time and returns a frozen
+`TrajectoryPlan(t_s, q_rad, ok, reason)` for that side (the other side's joints stay at their
+given values throughout). Every trajectory is checked with FCL against the scene, the wire (if
+known) and the other arm, with no arm point moving more than 1 cm between checks.
+
+- `joint_move`: direct joint-space move, else a raised/retracted waypoint, else RRT-Connect
+  (models/path_planner.py), timed by ruckig (stop-and-go at waypoints).
+- `cartesian_line`: a straight tool line (models/cartesian.py).
+- `plan_wire_grasp_motion`: joint move to the wire pre-grasp, then the straight approach along
+  the tool's x axis to the grasp (the gripper may touch the wire on that line only).
+- `plan_move_wire`: the grasp -> post-grasp line along the push vector (the wire travels with
+  the gripper, so it is not an obstacle on that line).
+- `plan_target_grasp`: predefined grasps (models/target_grasp.py) tried in order until one has
+  IK solutions and collision-free approach, grasp and extraction with the wire in its moved
+  position and the other arm holding it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from models.arm_collision import ArmCollisionChecker
+from models.arm_side import SIDES, Side, check_side, other_side
+from models.cartesian import CartesianLimits, cartesian_line
+from models.collision import environment_from_scene
+from models.errors import InputError
+from models.kinematics import DualArmKinematics
+from models.path_planner import JointPathPlanner, PlannerParams
+from models.scene import Scene
+from models.target_grasp import grasp_candidates
+from models.trajectory import waypoint_trajectory
+from models.wire_grasp import WireGrasp, shallower
+
+
+@dataclass(frozen=True)
+class TrajectoryPlan:
+    t_s: npt.NDArray[np.float64]  # (M,)
+    q_rad: npt.NDArray[np.float64]  # (M, 6) of `side`
+    ok: bool
+    reason: str
+    side: str = ""
+    method: str = ""  # "direct" | "waypoint" | "rrt_connect" | "line" | ...
+    compute_ms: float = 0.0
+
+    @property
+    def q_end(self) -> npt.NDArray[np.float64]:
+        return np.asarray(self.q_rad[-1], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class GraspMotion:
+    """A multi-stage motion: stages in execution order; ok only if every stage is."""
+
+    stages: tuple[tuple[str, TrajectoryPlan], ...]
+    ok: bool
+    reason: str
+    grasp_name: str = ""
+    tried: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # (grasp, why rejected)
+    compute_ms: float = 0.0
+    grasp: WireGrasp | None = None  # wire grasps: the grasp planned (maybe shallower)
+
+
+PINCH_OFFSETS_M = (0.0, 0.010, 0.016)
+
+
+def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "") -> TrajectoryPlan:
+    return TrajectoryPlan(np.zeros(1), q[None, :].copy(), False, reason, side, method)
+
+
+class MotionPlanner:
+    def __init__(self, kinematics: DualArmKinematics, scene: Scene,
+                 planner_params: PlannerParams | None = None,
+                 line_limits: CartesianLimits | None = None) -> None:
+        self.kin = kinematics
+        self.scene = scene
+        self.checker = ArmCollisionChecker(kinematics, environment_from_scene(scene))
+        self.paths = JointPathPlanner(self.checker, planner_params)
+        self.line_limits = line_limits or CartesianLimits()
+        self.wire_radius_m = scene.wire.radius_m if scene.wire is not None else 0.0
+        self.set_wire(scene.wire.nodes_m if scene.wire is not None else None)
+
+    def set_wire(self, nodes: npt.ArrayLike | None) -> None:
+        """The wire's current (or predicted) nodes, checked as spheres; None = no wire."""
+        arr = None if nodes is None else np.asarray(nodes, dtype=np.float64)
+        self.checker.set_wire(arr, self.wire_radius_m)
+
+    @staticmethod
+    def _q(q: Mapping[Side, npt.ArrayLike]) -> dict[Side, npt.NDArray[np.float64]]:
+        if not isinstance(q, Mapping) or set(q) != set(SIDES):
+            raise InputError("q_start", q, "a dict with 'left' and 'right' joint vectors")
+        return {k: np.asarray(q[k], dtype=np.float64).copy() for k in SIDES}
+
+    # ---- primitives ---------------------------------------------------------------------
+    def joint_move(self, side: Side, q_start: Mapping[Side, npt.ArrayLike], q_goal: npt.ArrayLike,
+                   holding_wire: Side | None = None,
+                   grasping_target: Side | None = None) -> TrajectoryPlan:
+        t0 = time.perf_counter()
+        s = check_side(side)
+        q = self._q(q_start)
+        qg = np.asarray(q_goal, dtype=np.float64)
+        if qg.shape != (6,) or not np.all(np.isfinite(qg)):
+            raise InputError("q_goal", q_goal, "a finite (6,) joint vector [rad]")
+        path = self.paths.plan(s, q[s], qg, q[other_side(s)], holding_wire, grasping_target)
+        ms = (time.perf_counter() - t0) * 1e3
+        if not path.ok:
+            return _fail(s, q[s], path.reason, path.method)
+        tr = waypoint_trajectory(path.waypoints)
+        return TrajectoryPlan(tr.t_s, tr.q_rad, True, "", s, path.method, ms)
+
+    def cartesian_line(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
+                       T_world_goal: npt.ArrayLike, holding_wire: Side | None = None,
+                       grasping_target: Side | None = None,
+                       limits: CartesianLimits | None = None) -> TrajectoryPlan:
+        t0 = time.perf_counter()
+        s = check_side(side)
+        q = self._q(q_start)
+        line = cartesian_line(self.kin, s, q, T_world_goal, limits or self.line_limits)
+        if not line.ok:
+            return _fail(s, q[s], line.reason, "line")
+        ok, i, res = self.checker.check_path(s, line.q_rad, q[other_side(s)], holding_wire,
+                                             grasping_target)
+        ms = (time.perf_counter() - t0) * 1e3
+        if not ok and res is not None:
+            return _fail(s, q[s], f"line collides at t={line.t_s[i]:.2f} s: {res.hits[:3]}",
+                         "line")
+        return TrajectoryPlan(line.t_s, line.q_rad, True, "", s, "line", ms)
+
+    def _reach(self, side: Side, q: dict[Side, npt.NDArray[np.float64]],
+               T: npt.NDArray[np.float64], holding_wire: Side | None,
+               grasping_target: Side | None) -> TrajectoryPlan:
+        ik = self.kin.ik(side, T, q, hold_other=True)
+        if not ik.success:
+            return _fail(side, q[side], f"pre-grasp IK: {ik.reason}", "ik")
+        return self.joint_move(side, q, ik.q[side], holding_wire, grasping_target)
+
+    # ---- skills' motions ------------------------------------------------------------------
+    def plan_wire_grasp_motion(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
+                               grasp: WireGrasp) -> GraspMotion:
+        """Reach the pre-grasp, then the approach line. If the fingertips would hit something
+        beyond the wire (the target or the panel just behind it), the grasp is retried shallower
+        (`PINCH_OFFSETS_M`: the wire nearer the fingertips). The grasp actually planned is in
+        `GraspMotion.grasp`."""
+        t0 = time.perf_counter()
+        s = check_side(side)
+        q0 = self._q(q_start)
+        tried: list[tuple[str, str]] = []
+        for off in PINCH_OFFSETS_M:
+            g = shallower(grasp, off) if off > 0.0 else grasp
+            q = dict(q0)
+            reach = self._reach(s, q, g.T_world_pregrasp, None, None)
+            if not reach.ok:
+                tried.append((f"offset {off * 1e3:.0f} mm", reach.reason))
+                continue
+            q[s] = reach.q_end
+            line = self.cartesian_line(s, q, g.T_world_grasp, holding_wire=s)
+            if not line.ok:
+                tried.append((f"offset {off * 1e3:.0f} mm", line.reason))
+                continue
+            ms = (time.perf_counter() - t0) * 1e3
+            return GraspMotion((("reach", reach), ("approach", line)), True, "",
+                               f"pinch offset {off * 1e3:.0f} mm", tuple(tried), ms, g)
+        ms = (time.perf_counter() - t0) * 1e3
+        why = "; ".join(f"{n}: {r}" for n, r in tried)
+        return GraspMotion((), False, f"wire grasp infeasible: {why}", "", tuple(tried), ms)
+
+    def plan_move_wire(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
+                       grasp: WireGrasp) -> TrajectoryPlan:
+        s = check_side(side)
+        saved = self.checker.wire_nodes
+        self.set_wire(None)  # the wire moves with the gripper
+        try:
+            return self.cartesian_line(s, q_start, grasp.T_world_postgrasp)
+        finally:
+            self.set_wire(saved)
+
+    def plan_target_grasp(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
+                          moved_wire_nodes: npt.ArrayLike | None = None,
+                          max_candidates: int | None = None) -> GraspMotion:
+        """Grasp and extract the target with `side` while the other arm holds the wire."""
+        t0 = time.perf_counter()
+        s = check_side(side)
+        o = other_side(s)
+        q = self._q(q_start)
+        if moved_wire_nodes is not None:
+            self.set_wire(moved_wire_nodes)
+        tried: list[tuple[str, str]] = []
+        cands = grasp_candidates(self.scene.target)
+        for c in cands[:max_candidates]:
+            ik = self.kin.ik(s, c.T_world_grasp, q, hold_other=True)
+            if not ik.success:
+                tried.append((c.name, f"grasp IK: {ik.reason}"))
+                continue
+            reach = self._reach(s, q, c.T_world_pregrasp, o, None)
+            if not reach.ok:
+                tried.append((c.name, reach.reason))
+                continue
+            q1 = {s: reach.q_end, o: q[o]}
+            app = self.cartesian_line(s, q1, c.T_world_grasp, o, s)
+            if not app.ok:
+                tried.append((c.name, f"approach: {app.reason}"))
+                continue
+            q2 = {s: app.q_end, o: q[o]}
+            ext = self.cartesian_line(s, q2, c.T_world_postgrasp, o, s)
+            if not ext.ok:
+                tried.append((c.name, f"extraction: {ext.reason}"))
+                continue
+            ms = (time.perf_counter() - t0) * 1e3
+            return GraspMotion((("reach", reach), ("approach", app), ("extract", ext)), True,
+                               "", c.name, tuple(tried), ms)
+        ms = (time.perf_counter() - t0) * 1e3
+        why = "; ".join(f"{n}: {r}" for n, r in tried[:3])
+        return GraspMotion((), False, f"no feasible target grasp of {len(tried)}: {why}", "",
+                           tuple(tried), ms)
