@@ -1,0 +1,420 @@
+"""The sim device process: one Zenoh session serving the `left` arm, the `right` arm and the
+`camera` as separate devices (each with its own liveliness token), plus the sim-only keys.
+
+Threads: Zenoh delivers queries and puts on its own threads; those callbacks only decode and
+validate (cheap) and hand valid commands to the sim thread through a queue, so they never block.
+The sim thread owns the rig: it runs the commands between steps, steps the rig in sim time,
+polls goal status, publishes state, feedback and results, and answers the queued queries.
+
+Time: sim time. Default: as fast as the machine allows while any goal runs, real time while idle
+(the wire keeps settling without burning a core). `--realtime`: always paced to the wall clock.
+
+Goal policy: PREEMPT. A valid new goal of the same kind on the same arm cancels the running one
+(its result is `canceled`, message "preempted by <id>") and starts at once; an invalid goal is
+rejected and leaves the running one alone. See docs/protocol.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import queue
+import signal
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+
+from devices import protocol as P
+from devices.commands import Command, GoalBook
+from devices.interfaces import SIDES, GoalStatus
+from devices.session import open_listening
+from models.errors import InputError, WireclearError
+
+log = logging.getLogger("wireclear.devices.server")
+
+CONTROL_DT_S = 0.005  # sim time advanced per loop iteration [s]
+STATE_PERIOD_S = 0.01  # arm state publication period in sim time [s]
+MIN_PUBLISH_WALL_S = 0.004  # at most one state message per arm per 4 ms of wall time
+FEEDBACK_PERIOD_S = 0.05  # feedback period in sim time [s]
+MAX_LAG_S = 0.25  # --realtime: re-anchor the clock when the sim falls this far behind
+DEFAULT_SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"
+_EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest)
+
+
+class DeviceServer:
+    def __init__(self, rig: Any, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
+                 realtime: bool = False, parse_scenario: Callable[[str], Any] = str,
+                 control_dt_s: float = CONTROL_DT_S) -> None:
+        self.rig = rig
+        self.session = session
+        self.keys = P.Keys(rig_id)
+        self.realtime = realtime
+        self.parse_scenario = parse_scenario
+        self.dt_s = control_dt_s
+        self._commands: queue.SimpleQueue[Command] = queue.SimpleQueue()
+        self._stop = threading.Event()
+        self._stats_lock = threading.Lock()
+        self.errors: Counter[str] = Counter()
+        self.handled = 0
+        self.goals = GoalBook(self, rig)
+        self._entities: list[Any] = []
+        self._tokens: list[Any] = []
+        self._thread = threading.Thread(target=self._run, name="sim-loop", daemon=True)
+        self._rtf = 0.0
+        self._publishers = {side: session.declare_publisher(self.keys.arm(side, "state"))
+                            for side in SIDES}
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        k = self.keys
+        s = self.session
+        self._entities += [
+            s.declare_queryable(k.arm_all(), self._on_arm_query),
+            s.declare_subscriber(k.arm_all(), self._on_arm_put,
+                                 allowed_origin=zenoh.Locality.REMOTE),
+            s.declare_queryable(k.camera_capture(), self._query_handler(
+                P.CaptureRequest, self._do_capture)),
+            s.declare_queryable(k.world(), self._query_handler(P.WorldRequest, self._do_world)),
+            s.declare_queryable(k.diagnostics(), self._query_handler(
+                P.DiagnosticsRequest, self._do_diag, in_sim_thread=False)),
+            s.declare_queryable(k.sim("reset"), self._query_handler(P.ResetRequest,
+                                                                     self._do_reset)),
+            s.declare_queryable(k.sim("ground_truth"), self._query_handler(
+                P.GroundTruthRequest, self._do_truth)),
+            s.declare_queryable(k.sim("fault"), self._query_handler(P.FaultRequest,
+                                                                     self._do_fault)),
+            s.declare_queryable(k.sim("estop"), self._query_handler(P.EstopRequest,
+                                                                     self._do_estop)),
+        ]
+        self._thread.start()
+        self._tokens = [s.liveliness().declare_token(k.alive(d)) for d in P.DEVICES]
+        log.info("serving %s (realtime=%s)", k.root, self.realtime)
+
+    def stop(self) -> None:
+        for token in self._tokens:
+            token.undeclare()
+        self._tokens = []
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+        while not self._commands.empty():
+            command = self._commands.get_nowait()
+            if command.query is not None:
+                self.reply_error(command.query, P.ProtocolError("rejected", "shutting down"))
+        for entity in self._entities:
+            entity.undeclare()
+        self._entities = []
+
+    def wait(self, stop: threading.Event) -> None:
+        while not stop.wait(0.2):
+            if not self._thread.is_alive():
+                log.error("sim loop ended unexpectedly")
+                return
+
+    # --- error accounting ------------------------------------------------------------------
+    def count_error(self, code: str) -> None:
+        with self._stats_lock:
+            self.errors[code] += 1
+
+    def reply_error(self, query: zenoh.Query, exc: Exception, goal_id: str | None = None,
+                    ) -> None:
+        if isinstance(exc, P.ProtocolError):
+            err = exc
+        elif isinstance(exc, WireclearError):
+            err = P.ProtocolError("invalid", str(exc))
+        else:
+            err = P.ProtocolError("internal", f"{type(exc).__name__}: {exc}")
+        self.count_error(err.code)
+        try:
+            query.reply_err(P.error_bytes(err, goal_id))
+            query.drop()  # finalize now: the querier's get ends at once, not at GC time
+        except Exception:  # the querier may be gone; never let that kill a handler
+            log.exception("could not send the error reply")
+
+    def reply(self, query: zenoh.Query, msg: Any) -> None:
+        """The one reply to a query, then finalize it (each query gets exactly one reply)."""
+        query.reply(query.key_expr, P.encode(msg))
+        query.drop()
+        with self._stats_lock:
+            self.handled += 1
+
+    def publish(self, key: str, msg: Any) -> None:
+        self.session.put(key, P.encode(msg))
+
+    # --- callbacks (Zenoh threads: decode, validate, enqueue; never block) ------------------
+    def _payload(self, query: zenoh.Query, expect: type) -> Any:
+        payload = query.payload
+        if payload is None or len(payload.to_bytes()) == 0:
+            if expect in _EMPTY_OK:
+                return expect()
+            raise P.ProtocolError("malformed", "empty payload")
+        return P.decode(payload.to_bytes(), expect)
+
+    def _query_handler(self, expect: type, action: Callable[[zenoh.Query, Any], None],
+                       in_sim_thread: bool = True) -> Callable[[zenoh.Query], None]:
+        def handler(query: zenoh.Query) -> None:
+            try:
+                msg = self._payload(query, expect)
+                if in_sim_thread:
+                    self._commands.put(Command(action, query, msg))
+                else:
+                    action(query, msg)
+            except WireclearError as exc:
+                log.debug("rejected query on %s: %s", query.key_expr, exc)
+                self.reply_error(query, exc)
+            except Exception as exc:  # every failure becomes an error reply
+                log.exception("query handler failed on %s", query.key_expr)
+                self.reply_error(query, exc)
+        return handler
+
+    def _on_arm_query(self, query: zenoh.Query) -> None:
+        goal_id = None
+        try:
+            side, leaf = self.keys.split_arm_key(str(query.key_expr))
+            side = P.check_side(side)
+            if leaf == "goal/trajectory":
+                goal = self._payload(query, P.TrajectoryGoal)
+                goal_id = goal.goal_id
+                t, q = P.trajectory_arrays(goal)
+                self._commands.put(Command(self.goals.start_trajectory, query, (side, goal, t, q)))
+            elif leaf == "goal/gripper":
+                goal = self._payload(query, P.GripperGoal)
+                goal_id = goal.goal_id
+                P.check_gripper(goal)
+                self._commands.put(Command(self.goals.start_gripper, query, (side, goal)))
+            elif leaf == "status":
+                req = self._payload(query, P.StatusRequest)
+                self._commands.put(Command(self.goals.status, query, (side, req.goal_id)))
+            elif leaf == "cancel":
+                req = self._payload(query, P.CancelGoal)
+                self._commands.put(Command(self.goals.cancel, query, (side, req.goal_id)))
+            else:
+                raise P.ProtocolError("unknown_device", f"arm key leaf {leaf[:40]!r}; accepted: "
+                                      "goal/trajectory, goal/gripper, cancel, status")
+        except WireclearError as exc:
+            log.debug("rejected arm query on %s: %s", query.key_expr, exc)
+            self.reply_error(query, exc, goal_id)
+        except Exception as exc:  # every failure becomes an error reply
+            log.exception("arm query handler failed on %s", query.key_expr)
+            self.reply_error(query, exc, goal_id)
+
+    def _on_arm_put(self, sample: zenoh.Sample) -> None:
+        """Puts are accepted on <arm>/cancel only; anything else is logged and counted."""
+        key = str(sample.key_expr)
+        try:
+            side, leaf = self.keys.split_arm_key(key)
+            side = P.check_side(side)
+            if leaf != "cancel":
+                raise P.ProtocolError("unknown_device", f"put on {key!r}; accepted: "
+                                      "<arm>/cancel (goals are queries)")
+            req = P.decode(sample.payload.to_bytes(), P.CancelGoal)
+            self._commands.put(Command(self.goals.cancel, None, (side, req.goal_id)))
+        except P.ProtocolError as exc:
+            self.count_error(exc.code)
+            log.warning("bad put on %s: %s", key, exc)
+        except Exception:
+            self.count_error("internal")
+            log.exception("put handler failed on %s", key)
+
+    # --- actions (sim thread) ----------------------------------------------------------------
+    def _do_capture(self, query: zenoh.Query, req: P.CaptureRequest) -> None:
+        self.reply(query, P.capture_reply(self.rig.capture(), req.request_id))
+
+    def _do_world(self, query: zenoh.Query, _req: P.WorldRequest) -> None:
+        world = dict(self.rig.world_model())
+        world.pop("wire", None)
+        self.reply(query, P.WorldReply(world=world))
+
+    def _do_diag(self, query: zenoh.Query, _req: P.DiagnosticsRequest) -> None:
+        with self._stats_lock:
+            errors, handled = dict(self.errors), self.handled
+        self.reply(query, P.DiagnosticsReply(errors=errors, handled=handled,
+                                             sim_time_s=float(self.rig.time_s),
+                                             real_time_factor=self._rtf, realtime=self.realtime))
+
+    def _do_reset(self, query: zenoh.Query, req: P.ResetRequest) -> None:
+        scenario = self.parse_scenario(req.scenario)
+        self.goals.abort_all("reset to a new scenario")
+        self.rig.reset(scenario)
+        world = dict(self.rig.world_model())
+        world.pop("wire", None)
+        self.reply(query, P.SimReply(data={"scenario": _plain(scenario), "world": world,
+                                           "time_s": float(self.rig.time_s)}))
+
+    def _do_truth(self, query: zenoh.Query, _req: P.GroundTruthRequest) -> None:
+        self.reply(query, P.SimReply(data=_plain(self.rig.ground_truth())))
+
+    def _do_fault(self, query: zenoh.Query, req: P.FaultRequest) -> None:
+        out = self.rig.set_fault(req.name, dict(req.params))
+        self.reply(query, P.SimReply(data=_plain(out) if isinstance(out, dict)
+                                     else {"name": req.name, "applied": True}))
+
+    def _do_estop(self, query: zenoh.Query, req: P.EstopRequest) -> None:
+        self.rig.estop(bool(req.on))
+        if req.on:
+            self.goals.abort_all("e-stop")
+        self.reply(query, P.SimReply(data={"estop": bool(req.on)}))
+
+    # --- the sim loop ------------------------------------------------------------------------
+    def _run_commands(self, first: Command | None) -> None:
+        command = first
+        while command is not None:
+            try:
+                command.action(command.query, command.payload)
+            except WireclearError as exc:  # a refusal: answer it (or count it) and go on
+                log.debug("handler %s refused: %s", _name(command.action), exc)
+                self._fail(command, exc)
+            except Exception as exc:  # a failing handler answers with an error and we go on
+                log.exception("handler %s failed", _name(command.action))
+                self._fail(command, exc)
+            try:
+                command = self._commands.get_nowait()
+            except queue.Empty:
+                command = None
+
+    def _fail(self, command: Command, exc: Exception) -> None:
+        if command.query is not None:
+            self.reply_error(command.query, exc, _goal_id(command.payload))
+        else:
+            self.count_error(exc.code if isinstance(exc, P.ProtocolError) else "internal")
+
+    def _run(self) -> None:
+        wall0, sim0 = time.monotonic(), float(self.rig.time_s)
+        next_state = next_feedback = sim0
+        last_pub_wall = 0.0
+        rtf_wall, rtf_sim = wall0, sim0
+        while not self._stop.is_set():
+            try:
+                self._run_commands(None if self._commands.empty() else self._commands.get())
+                fast = not self.realtime and self.goals.any_active()
+                if not fast:
+                    wait_s = (wall0 + (float(self.rig.time_s) - sim0)) - time.monotonic()
+                    if wait_s < -MAX_LAG_S:
+                        wall0, sim0 = time.monotonic(), float(self.rig.time_s)
+                    elif wait_s > 0:
+                        try:
+                            self._run_commands(self._commands.get(timeout=wait_s))
+                        except queue.Empty:
+                            pass
+                        continue  # re-evaluate pacing after the commands
+                else:
+                    wall0, sim0 = time.monotonic(), float(self.rig.time_s)
+                self.rig.step(self.dt_s)
+                now_sim, now_wall = float(self.rig.time_s), time.monotonic()
+                if now_sim >= next_feedback:
+                    next_feedback = now_sim + FEEDBACK_PERIOD_S
+                    self.goals.poll(feedback=True)
+                else:
+                    self.goals.poll(feedback=False)
+                if now_sim >= next_state and now_wall - last_pub_wall >= MIN_PUBLISH_WALL_S:
+                    next_state, last_pub_wall = now_sim + STATE_PERIOD_S, now_wall
+                    for side in SIDES:
+                        self._publishers[side].put(P.encode(P.arm_state_msg(
+                            side, self.rig.arm_state(side))))
+                if now_wall - rtf_wall >= 1.0:
+                    self._rtf = (now_sim - rtf_sim) / (now_wall - rtf_wall)
+                    rtf_wall, rtf_sim = now_wall, now_sim
+            except Exception:  # the loop survives a failing step; count it and go on
+                self.count_error("internal")
+                log.exception("sim loop iteration failed")
+                time.sleep(0.01)
+
+
+def _name(action: Any) -> str:
+    return str(getattr(action, "__name__", type(action).__name__))
+
+
+def _goal_id(payload: Any) -> str | None:
+    if isinstance(payload, tuple) and len(payload) > 1:
+        return getattr(payload[1], "goal_id", None)
+    return None
+
+
+def _plain(obj: Any) -> Any:
+    """Dataclasses and numpy values -> msgpack-friendly builtins (recursively)."""
+    import dataclasses
+
+    import numpy as np
+
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, GoalStatus):
+        return obj.value
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    return str(obj)
+
+
+def make_rig(backend: str, scenario_spec: str) -> tuple[Any, Callable[[str], Any]]:
+    if backend == "fake":
+        from devices.fake_rig import FakeRig
+
+        return FakeRig(scenario_spec), str
+    from devices.rig.scenario import parse_spec
+    from devices.rig.sim import SimRig
+
+    return SimRig(parse_spec(scenario_spec)), parse_spec
+
+
+def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
+          realtime: bool = False, backend: str = "sim",
+          ready: Callable[[str], None] | None = None) -> int:
+    """Run the device process until SIGINT or SIGTERM; bad input raises InputError."""
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        rig, parse = make_rig(backend, scenario_spec)
+        try:
+            session = open_listening(endpoint)
+        except zenoh.ZError as exc:
+            raise InputError("endpoint", endpoint, f"a free local port ({exc})") from None
+        server = DeviceServer(rig, session, rig_id, realtime, parse)
+        server.start()
+        try:
+            if ready is not None:
+                ready(f"ready {endpoint} {server.keys.root}")
+            server.wait(stop)
+        finally:
+            server.stop()
+            session.close()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m devices.server",
+                                     description="The simulated rig's device process.")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO)
+    parser.add_argument("--endpoint", required=True, help="listen endpoint, tcp/127.0.0.1:PORT")
+    parser.add_argument("--rig-id", default=P.DEFAULT_RIG_ID)
+    parser.add_argument("--realtime", action="store_true")
+    parser.add_argument("--backend", choices=("sim", "fake"), default="sim")
+    parser.add_argument("--log-level", default="INFO")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s "
+                        "%(levelname)s %(message)s")
+    try:
+        return serve(args.scenario, args.endpoint, args.rig_id, args.realtime, args.backend,
+                     ready=lambda line: print(line, flush=True))
+    except WireclearError as exc:
+        print(f"error: {exc}", flush=True)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,78 @@
+"""Zenoh session configuration for the rig: peer mode on an explicit endpoint, no scouting.
+
+The device process listens on one endpoint (tcp/127.0.0.1:PORT by default); the executive
+connects to it. Multicast and gossip scouting are off, so two rigs on one machine never find each
+other by accident. The transport lease is lowered to 1 s so that a hung (not killed) process's
+liveliness tokens disappear within about a second (a killed one's vanish at once: its socket
+closes).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import socket
+
+import zenoh
+
+from models.errors import InputError
+
+LEASE_MS = 1000  # transport lease [ms]: a silent peer is dropped after this
+KEEP_ALIVE_PER_LEASE = 4  # keep-alive messages per lease period
+CONNECT_RETRY_MS = 100  # first retry period while the listener is not up yet
+_ENDPOINT_RE = re.compile(r"^tcp/(\d{1,3}(?:\.\d{1,3}){3}|localhost|\[[0-9a-fA-F:]+\]):(\d{1,5})$")
+
+
+def check_endpoint(endpoint: str) -> str:
+    """Accept tcp/<host>:<port>; raise InputError naming the option otherwise."""
+    match = _ENDPOINT_RE.match(endpoint)
+    if match is None or not 0 < int(match.group(2)) < 65536:
+        raise InputError("endpoint", endpoint, "tcp/<ip>:<port>, e.g. tcp/127.0.0.1:7447")
+    return endpoint
+
+
+def free_endpoint(host: str = "127.0.0.1") -> str:
+    """A loopback endpoint on a port the OS just reported free."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        port = sock.getsockname()[1]
+    return f"tcp/{host}:{port}"
+
+
+def _base_config() -> zenoh.Config:
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps("peer"))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("scouting/gossip/enabled", "false")
+    config.insert_json5("transport/link/tx/lease", str(LEASE_MS))
+    config.insert_json5("transport/link/tx/keep_alive", str(KEEP_ALIVE_PER_LEASE))
+    return config
+
+
+def listen_config(endpoint: str) -> zenoh.Config:
+    """Device process: listen on `endpoint`, connect nowhere; fail if the port is taken."""
+    config = _base_config()
+    config.insert_json5("listen/endpoints", json.dumps([check_endpoint(endpoint)]))
+    config.insert_json5("listen/exit_on_failure", "true")
+    config.insert_json5("connect/endpoints", "[]")
+    return config
+
+
+def connect_config(endpoint: str) -> zenoh.Config:
+    """Executive: connect to the device process, listen nowhere; keep retrying while it starts."""
+    config = _base_config()
+    config.insert_json5("listen/endpoints", "[]")
+    config.insert_json5("connect/endpoints", json.dumps([check_endpoint(endpoint)]))
+    config.insert_json5("connect/timeout_ms", "300")  # then retry in the background
+    config.insert_json5("connect/exit_on_failure", "false")
+    config.insert_json5("connect/retry", json.dumps(
+        {"period_init_ms": CONNECT_RETRY_MS, "period_max_ms": 500, "period_increase_factor": 2}))
+    return config
+
+
+def open_listening(endpoint: str) -> zenoh.Session:
+    return zenoh.open(listen_config(endpoint))
+
+
+def open_connecting(endpoint: str) -> zenoh.Session:
+    return zenoh.open(connect_config(endpoint))

@@ -1,0 +1,193 @@
+"""Launch the simulated rig as a device process, and connect the executive's clients to a rig.
+
+`start_sim` runs `python -m devices.server ...` as a subprocess listening on a loopback endpoint
+and returns once all three devices (left, right, camera) show their liveliness tokens. `connect`
+opens one Zenoh session to an endpoint and returns the client bundle. Neither knows, beyond the
+sim control it may add, whether the devices are simulated.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import zenoh
+
+from devices import protocol as P
+from devices.interfaces import SIDES, Side
+from devices.session import check_endpoint, free_endpoint, open_connecting
+from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohRigInfo, ZenohSimControl
+from models.errors import WireclearError
+
+START_TIMEOUT_S = 120.0  # compiling the MuJoCo scene and the first render take a while
+STOP_TIMEOUT_S = 10.0
+
+
+class LaunchError(WireclearError):
+    """The device process did not come up (or died); the message carries its last output."""
+
+
+class SimProcess:
+    """A running device process. Context manager; `.stop()` is SIGINT, then SIGKILL."""
+
+    def __init__(self, proc: subprocess.Popen[str], endpoint: str, rig_id: str) -> None:
+        self.proc = proc
+        self.endpoint = endpoint
+        self.rig_id = rig_id
+        self._output: list[str] = []
+        self._reader = threading.Thread(target=self._read, name="sim-output", daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        if self.proc.stdout is None:
+            return
+        for line in self.proc.stdout:
+            self._output.append(line.rstrip())
+            del self._output[:-200]
+
+    def output(self) -> str:
+        return "\n".join(self._output[-20:])
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def running(self) -> bool:
+        return self.proc.poll() is None
+
+    def wait_ready(self, timeout_s: float) -> None:
+        keys = P.Keys(self.rig_id)
+        session = open_connecting(self.endpoint)
+        seen: set[str] = set()
+        lock = threading.Lock()
+
+        def on_token(sample: zenoh.Sample) -> None:
+            with lock:
+                if sample.kind == zenoh.SampleKind.PUT:
+                    seen.add(str(sample.key_expr).rsplit("/", 1)[-1])
+
+        sub = session.liveliness().declare_subscriber(keys.alive_all(), on_token, history=True)
+        try:
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                with lock:
+                    if seen >= set(P.DEVICES):
+                        return
+                if not self.running():
+                    raise LaunchError(f"device process exited with code {self.proc.returncode}:"
+                                      f" {self.output()}")
+                time.sleep(0.05)
+            raise LaunchError(f"devices {sorted(set(P.DEVICES) - seen)} not alive after "
+                              f"{timeout_s:g} s: {self.output()}")
+        finally:
+            sub.undeclare()
+            session.close()
+
+    def stop(self) -> int | None:
+        """SIGINT (clean shutdown: tokens undeclared), then SIGKILL after STOP_TIMEOUT_S."""
+        if self.running():
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(STOP_TIMEOUT_S)
+        self._reader.join(timeout=2.0)
+        return self.proc.returncode
+
+    def kill(self) -> None:
+        """SIGKILL, as a crash would (tests of liveliness)."""
+        if self.running():
+            self.proc.kill()
+            self.proc.wait(STOP_TIMEOUT_S)
+
+    def __enter__(self) -> SimProcess:
+        return self
+
+    def __exit__(self, *_exc: Any) -> None:
+        self.stop()
+
+
+def start_sim(scenario_spec: str, endpoint: str | None = None, realtime: bool = False,
+              rig_id: str = P.DEFAULT_RIG_ID, backend: str = "sim",
+              timeout_s: float = START_TIMEOUT_S) -> SimProcess:
+    """Start the device process and wait until left, right and camera are alive."""
+    endpoint = check_endpoint(endpoint) if endpoint else free_endpoint()
+    cmd = [sys.executable, "-m", "devices.server", "--scenario", scenario_spec,
+           "--endpoint", endpoint, "--rig-id", rig_id, "--backend", backend]
+    if realtime:
+        cmd.append("--realtime")
+    env = dict(os.environ)
+    env.setdefault("MUJOCO_GL", "egl")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env)
+    sim = SimProcess(proc, endpoint, rig_id)
+    try:
+        sim.wait_ready(timeout_s)
+    except BaseException:
+        sim.stop()
+        raise
+    return sim
+
+
+@dataclass
+class Devices:
+    """The executive's handles on one rig. `sim` is for evaluation only; skills never get it."""
+
+    session: zenoh.Session
+    arms: dict[Side, ZenohArmClient]
+    camera: ZenohCameraClient
+    world_model: dict[str, Any]
+    info: ZenohRigInfo
+    sim: ZenohSimControl | None = None
+    _closed: bool = field(default=False, repr=False)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        for arm in self.arms.values():
+            arm.disconnect()
+        self.camera.disconnect()
+        self.session.close()
+
+    def __enter__(self) -> Devices:
+        return self
+
+    def __exit__(self, *_exc: Any) -> None:
+        self.close()
+
+
+def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = True,
+            timeout_s: float = 10.0) -> Devices:
+    """Open a session to `endpoint`, connect the arm and camera clients, fetch the world model.
+
+    Raises LaunchError if the world model does not arrive within `timeout_s`.
+    """
+    session = open_connecting(check_endpoint(endpoint))
+    try:
+        arms = {side: ZenohArmClient(session, side, rig_id) for side in SIDES}
+        camera = ZenohCameraClient(session, rig_id)
+        for device in (*arms.values(), camera):
+            device.connect()
+        info = ZenohRigInfo(session, rig_id)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                world = info.world_model(timeout_s=min(2.0, timeout_s))
+                break
+            except P.ProtocolError as exc:
+                if exc.code != "no_reply" or time.monotonic() > deadline:
+                    raise LaunchError(f"world model from {endpoint}: {exc}") from None
+                time.sleep(0.1)
+        sim = ZenohSimControl(session, rig_id) if sim_control else None
+        return Devices(session, arms, camera, world, info, sim)
+    except BaseException:
+        session.close()
+        raise
