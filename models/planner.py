@@ -1,0 +1,274 @@
+"""The clearing planner (thesis 3.4.3-3.4.5, errata 11-13): which node to grasp and which way
+to push so that the target and the end effector can travel along the grasp axis.
+
+Pipeline, all K candidates at once:
+1. Project the wire on the target plane (eqs 35-36). If the wire (with its radius) already keeps
+   out of the swept area (target | end-effector polygons), nothing needs doing: `already_clear`.
+2. Grasp node: the interior node whose projection is closest to the target origin; with
+   `grasp_nodes > 1`, the next closest too, at least two node indices apart from each other.
+3. Frenet frame at the grasp node on the Bezier curve through the nodes (t = i / (N-1)),
+   falling back to the direction toward the panel where the curvature vanishes (errata 11).
+   `directions` push/pull vectors evenly spaced in the N-B plane (8 -> 45 degrees, errata 12).
+4. Simulate all K = grasp_nodes x directions forces as one (K, N, 3) batch (dynamic
+   Newmark-beta or the quasi-static equilibrium, `solver`).
+5. FCL: drop candidates whose wire touches the panel, floor, target or an obstacle.
+6. Free-space polygon per candidate and the area test (errata 13), plus (beyond the thesis) the
+   projected wire polyline must keep its radius out of the swept area.
+7. Rank. `method="batched"` ranks the clearing candidates by margin (the smaller of the
+   free-space clearance and the wire clearance). `method="thesis"` keeps the thesis's choice:
+   the area test alone decides, and the first clearing candidate in generation order wins.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from shapely.geometry import Polygon
+
+from models import wire_dynamics
+from models.bezier import BezierCurve
+from models.collision import (
+    DEFAULT_CONTACT_TOLERANCE_M,
+    WireCollisionChecker,
+    environment_from_scene,
+)
+from models.errors import InputError
+from models.free_space import (
+    PathCheck,
+    TargetPlane,
+    check_paths,
+    end_effector_polygon,
+    free_space_polygons,
+    mirror_across_lines,
+    swept_area,
+    target_plane,
+    target_polygon,
+    wire_clearance,
+)
+from models.frenet import frenet_frames
+from models.scene import Scene, Wire
+
+FloatArray = NDArray[np.float64]
+Verdict = Literal["clears", "collides", "not_contained"]
+METHODS = ("batched", "thesis")
+SOLVERS = ("dynamic", "equilibrium")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    grasp_nodes: int = 1
+    directions: int = 8
+    force_N: float = 2.0
+    method: Literal["batched", "thesis"] = "batched"
+    solver: Literal["dynamic", "equilibrium"] = "dynamic"
+    contact_tolerance_m: float = DEFAULT_CONTACT_TOLERANCE_M
+    wire: wire_dynamics.WireParams = field(default_factory=wire_dynamics.WireParams)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.grasp_nodes, bool) or not isinstance(self.grasp_nodes, int) \
+                or self.grasp_nodes < 1:
+            raise InputError("grasp_nodes", self.grasp_nodes, "an integer >= 1")
+        if isinstance(self.directions, bool) or not isinstance(self.directions, int) \
+                or self.directions < 1:
+            raise InputError("directions", self.directions, "an integer >= 1")
+        if not np.isfinite(self.force_N) or self.force_N <= 0:
+            raise InputError("force_N", self.force_N, "a positive finite force [N]")
+        if self.method not in METHODS:
+            raise InputError("method", self.method, " or ".join(METHODS))
+        if self.solver not in SOLVERS:
+            raise InputError("solver", self.solver, " or ".join(SOLVERS))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    order: int  # generation order (grasp-node rank, then direction)
+    grasp_index: int
+    grasp_point: FloatArray  # (3,) world [m], before the push
+    push_vector: FloatArray  # (3,) unit, world
+    force_N: float
+    final_nodes: FloatArray  # (N, 3) world [m], where the wire comes to rest
+    verdict: Verdict
+    collides_with: tuple[str, ...]
+    margin_m: float  # min(free-space clearance, wire clearance); < 0 when it fails
+    contained: bool  # the thesis's area test
+    wire_clearance_m: float
+    free_space_uv: FloatArray  # (4, 2) the free-space polygon on the target plane [m]
+    iterations: int
+    at_rest: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    action: Candidate | None
+    candidates: tuple[Candidate, ...]  # ranked best first
+    already_clear: bool
+    current_clearance_m: float  # the unmoved wire's clearance from the swept area
+    timing_ms: dict[str, float]
+    plane: TargetPlane
+    target_uv: FloatArray  # (M, 2) target polygon on the target plane
+    end_effector_uv: FloatArray  # (4, 2)
+    params: PlannerParams
+
+    @property
+    def clears(self) -> bool:
+        return self.action is not None
+
+
+def choose_grasp_nodes(nodes_uv: FloatArray, count: int) -> NDArray[np.intp]:
+    """Interior nodes ranked by the distance of their projection to the target origin; with
+    count > 1, each next pick at least two indices from those already chosen."""
+    dist = np.linalg.norm(nodes_uv, axis=1)
+    interior = np.arange(1, len(nodes_uv) - 1)
+    ranked = interior[np.argsort(dist[interior], kind="stable")]
+    chosen: list[int] = []
+    for i in ranked:
+        if all(abs(int(i) - c) >= 2 for c in chosen):
+            chosen.append(int(i))
+        if len(chosen) == count:
+            break
+    return np.array(chosen, dtype=np.intp)
+
+
+def push_vectors(nodes: FloatArray, grasp: NDArray[np.intp], directions: int,
+                 toward_panel: FloatArray) -> FloatArray:
+    """(G, D, 3) unit vectors cos(theta) N + sin(theta) B, theta = 2 pi j / D, at each grasp
+    node's Frenet frame on the Bezier curve through the nodes."""
+    curve = BezierCurve(nodes)
+    t = grasp / (len(nodes) - 1)
+    frames = frenet_frames(curve.d1(t), curve.d2(t), fallback_normal=toward_panel)
+    theta = 2 * np.pi * np.arange(directions) / directions
+    vec = (np.cos(theta)[None, :, None] * frames.N[:, None, :]
+           + np.sin(theta)[None, :, None] * frames.B[:, None, :])
+    out: FloatArray = vec / np.linalg.norm(vec, axis=2, keepdims=True)
+    return out
+
+
+def _wire(scene: Scene) -> Wire:
+    if scene.wire is None:
+        raise InputError("wire", None, "a wire with nodes and radius (required for planning)")
+    return scene.wire
+
+
+class ClearingPlanner:
+    """Holds what does not change between plans of one scene (polygons, FCL managers)."""
+
+    def __init__(self, scene: Scene, params: PlannerParams | None = None) -> None:
+        self.scene = scene
+        self.params = params or PlannerParams()
+        wire = _wire(scene)
+        self.plane = target_plane(scene.target)
+        self.target_poly: Polygon = target_polygon(scene.target, self.plane)
+        self.ee_poly: Polygon = end_effector_polygon(scene.end_effector, self.plane)
+        self.swept: Polygon = swept_area(self.target_poly, self.ee_poly)
+        self.checker = WireCollisionChecker(environment_from_scene(scene), wire.radius_m,
+                                            self.params.contact_tolerance_m)
+
+    def simulate(self, nodes: FloatArray, grasp_index: NDArray[np.intp],
+                 forces_N: FloatArray) -> wire_dynamics.SimResult:
+        solve = (wire_dynamics.simulate_batch if self.params.solver == "dynamic"
+                 else wire_dynamics.equilibrium_batch)
+        return solve(nodes, grasp_index, forces_N, self.params.wire)
+
+    def plan(self, nodes_m: FloatArray | None = None) -> PlanResult:
+        """Plan for the scene's wire, or for other nodes of the same wire (e.g. a new estimate)."""
+        p = self.params
+        t0 = time.perf_counter()
+        wire = _wire(self.scene)
+        nodes = np.asarray(wire.nodes_m if nodes_m is None else nodes_m, dtype=float)
+        uv = self.plane.to_2d(nodes)
+        current = float(wire_clearance(uv[None], wire.radius_m, self.swept)[0])
+        timing: dict[str, float] = {}
+        if current > 0:
+            timing["total"] = (time.perf_counter() - t0) * 1e3
+            return self._result(None, (), True, current, timing)
+
+        grasp = choose_grasp_nodes(uv, p.grasp_nodes)
+        vectors = push_vectors(nodes, grasp, p.directions, -self.plane.normal)
+        grasp_k = np.repeat(grasp, p.directions)
+        vec_k = vectors.reshape(-1, 3)
+        t1 = time.perf_counter()
+        timing["frames"] = (t1 - t0) * 1e3
+
+        sim = self.simulate(nodes, grasp_k, p.force_N * vec_k)
+        t2 = time.perf_counter()
+        timing["simulate"] = (t2 - t1) * 1e3
+
+        report = self.checker.check(sim.positions)
+        t3 = time.perf_counter()
+        timing["collision"] = (t3 - t2) * 1e3
+
+        final_uv = self.plane.to_2d(sim.positions)  # (K, N, 2)
+        k_idx = np.arange(len(grasp_k))
+        ends_a, grasp_uv, ends_b = final_uv[:, 0], final_uv[k_idx, grasp_k], final_uv[:, -1]
+        free = free_space_polygons(ends_a, grasp_uv, ends_b)
+        check = check_paths(free, final_uv, wire.radius_m, self.target_poly, self.ee_poly)
+        quads = np.stack([ends_a, grasp_uv, ends_b,
+                          mirror_across_lines(grasp_uv, ends_a, ends_b)], axis=1)
+        candidates = _candidates(nodes, grasp_k, vec_k, p, sim, report.hits, check, quads)
+        ranked = rank(candidates, p.method)
+        action = ranked[0] if ranked and ranked[0].verdict == "clears" else None
+        t4 = time.perf_counter()
+        timing["polygons"] = (t4 - t3) * 1e3
+        timing["total"] = (t4 - t0) * 1e3
+        return self._result(action, ranked, False, current, timing)
+
+    def _result(self, action: Candidate | None, ranked: tuple[Candidate, ...], clear: bool,
+                current: float, timing: dict[str, float]) -> PlanResult:
+        return PlanResult(action, ranked, clear, current, timing, self.plane,
+                          np.asarray(self.target_poly.exterior.coords)[:-1],
+                          np.asarray(self.ee_poly.exterior.coords)[:-1], self.params)
+
+
+def verdict_of(hits: tuple[str, ...], contained: bool, wire_clear_m: float,
+               method: str) -> tuple[Verdict, str]:
+    if hits:
+        return "collides", "collides with " + ", ".join(hits)
+    if not contained:
+        return "not_contained", "free-space polygon does not contain the target and end effector"
+    if method == "batched" and wire_clear_m <= 0:
+        return "not_contained", (f"wire crosses the swept area ({wire_clear_m * 1e3:.1f} mm "
+                                 "clearance)")
+    return "clears", "clears"
+
+
+def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
+                p: PlannerParams, sim: wire_dynamics.SimResult, hits: tuple[tuple[str, ...], ...],
+                check: PathCheck, quads: FloatArray) -> list[Candidate]:
+    margin = check.margin_m
+    out = []
+    for k in range(len(grasp_k)):
+        verdict, reason = verdict_of(hits[k], bool(check.contained[k]),
+                                     float(check.wire_clearance_m[k]), p.method)
+        if verdict == "clears":
+            reason = f"clears with margin {margin[k] * 1e3:.1f} mm"
+        out.append(Candidate(
+            order=k, grasp_index=int(grasp_k[k]), grasp_point=nodes[grasp_k[k]].copy(),
+            push_vector=vec_k[k].copy(), force_N=p.force_N, final_nodes=sim.positions[k].copy(),
+            verdict=verdict, collides_with=hits[k], margin_m=float(margin[k]),
+            contained=bool(check.contained[k]), wire_clearance_m=float(check.wire_clearance_m[k]),
+            free_space_uv=quads[k], iterations=int(sim.iterations[k]),
+            at_rest=bool(sim.at_rest[k]), reason=reason))
+    return out
+
+
+_VERDICT_RANK = {"clears": 0, "not_contained": 1, "collides": 2}
+
+
+def rank(candidates: list[Candidate], method: str) -> tuple[Candidate, ...]:
+    """batched: clears by margin (largest first), then not_contained by margin, then collides.
+    thesis: clears first, each group in generation order (the first clearing one is chosen)."""
+    if method == "thesis":
+        return tuple(sorted(candidates, key=lambda c: (c.verdict != "clears", c.order)))
+    return tuple(sorted(candidates, key=lambda c: (_VERDICT_RANK[c.verdict],
+                                                   -c.margin_m if c.verdict != "collides" else 0,
+                                                   c.order)))
+
+
+def plan_clearing(scene: Scene, params: PlannerParams | None = None) -> PlanResult:
+    """docs/contracts.md: plan the clearing action for a scene (builds a ClearingPlanner)."""
+    return ClearingPlanner(scene, params).plan()

@@ -1,0 +1,229 @@
+"""The clearing planner on the shipped scenes, checked independently of shapely and FCL."""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+
+import numpy as np
+import pytest
+
+from models.errors import InputError
+from models.free_space import target_plane
+from models.planner import (
+    ClearingPlanner,
+    PlannerParams,
+    PlanResult,
+    choose_grasp_nodes,
+    plan_clearing,
+    push_vectors,
+    verdict_of,
+)
+from models.scene import Box, Scene, Sphere, load_scene
+
+EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"
+BLOCKING = ["horizontal_blocking", "vertical_blocking"]
+_CACHE: dict[tuple[str, PlannerParams], PlanResult] = {}
+
+
+def scene_of(name: str) -> Scene:
+    return load_scene(EXAMPLES / f"{name}.json")
+
+
+def planned(name: str, params: PlannerParams | None = None) -> PlanResult:
+    key = (name, params or PlannerParams())
+    if key not in _CACHE:
+        _CACHE[key] = plan_clearing(scene_of(name), key[1])
+    return _CACHE[key]
+
+
+def swept_rectangles(scene: Scene) -> list[tuple[float, float]]:
+    """Half extents (u, v) of the target square and the gripper rectangle, both centred on the
+    target origin (the example targets are axis-aligned on the plane)."""
+    t = scene.target
+    return [(t.size_m[1] / 2, t.size_m[2] / 2),
+            (scene.end_effector.width_m / 2, scene.end_effector.height_m / 2)]
+
+
+def nodes_outside_swept(scene: Scene, nodes: np.ndarray) -> bool:
+    """Independent check: every projected node, grown by the wire radius, outside both
+    rectangles (plain numpy, no shapely)."""
+    n = scene.target.grasp_axis_world
+    r = nodes - scene.target.position_m
+    proj = r - np.outer(r @ n, n)  # eq 36 relative to the target origin
+    # in-plane axes for these scenes: world y and z
+    uy, vz = np.abs(proj[:, 1]), np.abs(proj[:, 2])
+    rad = scene.wire.radius_m
+    for hu, hv in swept_rectangles(scene):
+        inside = (uy < hu + rad) & (vz < hv + rad)
+        if np.any(inside):
+            return False
+    return True
+
+
+def sphere_box_gap(p: np.ndarray, radius: float, box: Box) -> np.ndarray:
+    local = (p - box.center_m) @ box.R_world_box
+    excess = np.maximum(np.abs(local) - box.size_m / 2, 0)
+    inside = np.all(np.abs(local) <= box.size_m / 2, axis=-1)
+    return np.where(inside, -1.0, np.linalg.norm(excess, axis=-1)) - radius
+
+
+def touched(scene: Scene, nodes: np.ndarray) -> set[str]:
+    """Independent collision check of the interior nodes (analytic sphere-box distances)."""
+    inner = nodes[1:-1]
+    rad = scene.wire.radius_m
+    out = set()
+    t = scene.target
+    boxes = [scene.panel, Box("target", t.position_m, t.size_m, t.quat_wxyz)]
+    boxes += [ob for ob in scene.obstacles if isinstance(ob, Box)]
+    for box in boxes:
+        if np.any(sphere_box_gap(inner, rad, box) < -1e-6):
+            out.add(box.name)
+    for ob in scene.obstacles:
+        if isinstance(ob, Sphere) and np.any(
+                np.linalg.norm(inner - ob.center_m, axis=1) < ob.radius_m + rad - 1e-6):
+            out.add(ob.name)
+    if np.any(inner[:, 2] - rad < scene.floor_z_m - 1e-6):
+        out.add("floor")
+    return out
+
+
+@pytest.mark.parametrize("name", BLOCKING)
+def test_blocking_example_is_blocked_and_the_chosen_push_clears_it(name: str) -> None:
+    scene = scene_of(name)
+    assert not nodes_outside_swept(scene, np.asarray(scene.wire.nodes_m))  # blocked as seen
+    result = planned(name)
+    assert not result.already_clear
+    assert result.action is not None and result.clears
+    a = result.action
+    assert a.verdict == "clears" and a.margin_m > 0 and a.collides_with == ()
+    assert nodes_outside_swept(scene, a.final_nodes)
+    assert touched(scene, a.final_nodes) == set()
+    assert a.force_N == 2.0
+    assert np.linalg.norm(a.push_vector) == pytest.approx(1.0, abs=1e-12)
+    assert result.candidates[0] is a
+
+
+@pytest.mark.parametrize("name", BLOCKING)
+def test_every_verdict_agrees_with_independent_checks(name: str) -> None:
+    scene = scene_of(name)
+    result = planned(name)
+    assert len(result.candidates) == 8
+    for c in result.candidates:
+        hits = touched(scene, c.final_nodes)
+        # FCL inflates spheres by 0.1 mm: an analytic gap inside that band may differ
+        gaps = [sphere_box_gap(c.final_nodes[1:-1], scene.wire.radius_m, scene.panel).min()]
+        if min(gaps) > 2e-4 or min(gaps) < -2e-4:
+            assert set(c.collides_with) == hits, c
+        if c.verdict == "clears":
+            assert nodes_outside_swept(scene, c.final_nodes)
+        assert (c.verdict == "collides") == bool(c.collides_with)
+    # ranked: clears first, by decreasing margin
+    verdicts = [c.verdict for c in result.candidates]
+    assert verdicts == sorted(verdicts, key=["clears", "not_contained", "collides"].index)
+    margins = [c.margin_m for c in result.candidates if c.verdict == "clears"]
+    assert margins == sorted(margins, reverse=True)
+
+
+def test_pushes_into_the_panel_collide() -> None:
+    """A push with a component toward the panel that carries the wire past the panel face is
+    dropped; the example's straight +x push must be one of them."""
+    result = planned("horizontal_blocking")
+    n = target_plane(scene_of("horizontal_blocking").target).normal
+    most_inward = min(result.candidates, key=lambda c: c.push_vector @ n)
+    assert most_inward.verdict == "collides"
+    assert "panel" in most_inward.collides_with or "target" in most_inward.collides_with
+
+
+def test_already_clear_example() -> None:
+    result = planned("already_clear")
+    assert result.already_clear and result.action is None and result.candidates == ()
+    scene = scene_of("already_clear")
+    assert nodes_outside_swept(scene, np.asarray(scene.wire.nodes_m))
+    assert result.current_clearance_m > 0
+    assert "total" in result.timing_ms
+
+
+def test_grasp_node_is_the_closest_projection() -> None:
+    uv = np.stack([np.linspace(-0.3, 0.3, 20), np.full(20, 0.01)], axis=1)
+    uv[:, 0] -= 0.06  # the target sits 6 cm along u from the middle
+    expected = int(np.argmin(np.hypot(uv[:, 0], uv[:, 1])))
+    assert choose_grasp_nodes(uv, 1).tolist() == [expected]
+    three = choose_grasp_nodes(uv, 3).tolist()
+    assert three[0] == expected and len(set(three)) == 3
+    assert all(abs(a - b) >= 2 for a in three for b in three if a != b)
+    # the ends are never grasped, even when closest
+    uv[0] = [0.0, 0.0]
+    assert 0 not in choose_grasp_nodes(uv, 5)
+
+
+def test_push_vectors_span_the_normal_plane_45_degrees_apart() -> None:
+    scene = scene_of("horizontal_blocking")
+    nodes = np.asarray(scene.wire.nodes_m)
+    vec = push_vectors(nodes, np.array([11]), 8, np.array([1.0, 0, 0]))[0]
+    tangent = nodes[12] - nodes[10]
+    tangent /= np.linalg.norm(tangent)
+    np.testing.assert_allclose(np.linalg.norm(vec, axis=1), 1, atol=1e-12)
+    assert np.max(np.abs(vec @ tangent)) < 0.05  # the Bezier tangent ~ the chord tangent
+    cos = np.clip(np.sum(vec * np.roll(vec, -1, axis=0), axis=1), -1, 1)
+    np.testing.assert_allclose(np.degrees(np.arccos(cos)), 45, atol=1e-9)
+    np.testing.assert_allclose(vec[:4], -vec[4:], atol=1e-12)  # push and pull pairs
+    # a straight wire has no curvature: the fallback (toward the panel) is the first vector
+    straight = np.stack([np.full(20, 0.45), np.linspace(-0.3, 0.3, 20), np.full(20, 0.4)], 1)
+    v0 = push_vectors(straight, np.array([10]), 8, np.array([1.0, 0, 0]))[0, 0]
+    np.testing.assert_allclose(v0, [1, 0, 0], atol=1e-9)
+
+
+def test_widened_search_48_candidates() -> None:
+    params = PlannerParams(grasp_nodes=3, directions=16)
+    result = planned("horizontal_blocking", params)
+    assert len(result.candidates) == 48
+    keys = {(c.grasp_index, tuple(np.round(c.push_vector, 9))) for c in result.candidates}
+    assert len(keys) == 48
+    assert len({c.grasp_index for c in result.candidates}) == 3
+    assert result.action is not None
+    assert nodes_outside_swept(scene_of("horizontal_blocking"), result.action.final_nodes)
+    # the wider search can only do as well or better than the eight of the thesis
+    assert result.action.margin_m >= planned("horizontal_blocking").action.margin_m - 1e-9
+
+
+def test_thesis_method_takes_the_first_clearing_candidate_in_order() -> None:
+    thesis = planned("horizontal_blocking", PlannerParams(method="thesis"))
+    batched = planned("horizontal_blocking")
+    clearing = [c for c in thesis.candidates if c.verdict == "clears"]
+    assert thesis.action is not None
+    assert thesis.action.order == min(c.order for c in clearing)
+    # the thesis's test is the area test alone, so it clears at least what batched clears
+    batched_clear = {c.order for c in batched.candidates if c.verdict == "clears"}
+    assert batched_clear <= {c.order for c in clearing}
+    assert batched.action.margin_m == max(c.margin_m for c in batched.candidates
+                                          if c.verdict == "clears")
+
+
+def test_verdict_rules() -> None:
+    assert verdict_of(("panel",), True, 0.1, "batched")[0] == "collides"
+    assert verdict_of((), False, 0.1, "batched")[0] == "not_contained"
+    # the polygon holds the target but a stretch of wire still crosses the path
+    assert verdict_of((), True, -0.002, "batched")[0] == "not_contained"
+    assert verdict_of((), True, -0.002, "thesis")[0] == "clears"
+    assert verdict_of((), True, 0.002, "batched")[0] == "clears"
+
+
+def test_a_weak_push_clears_nothing() -> None:
+    result = planned("horizontal_blocking", PlannerParams(force_N=0.01))
+    assert result.action is None and not result.clears and not result.already_clear
+    assert all(c.verdict != "clears" for c in result.candidates)
+
+
+def test_planner_reuse_and_bad_parameters() -> None:
+    scene = scene_of("vertical_blocking")
+    planner = ClearingPlanner(scene)
+    first, second = planner.plan(), planner.plan()
+    assert first.action is not None and second.action is not None
+    np.testing.assert_allclose(first.action.final_nodes, second.action.final_nodes, atol=0)
+    with pytest.raises(InputError, match="directions"):
+        PlannerParams(directions=0)
+    with pytest.raises(InputError, match="solver"):
+        PlannerParams(solver="magic")  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="wire"):
+        plan_clearing(dataclasses.replace(scene, wire=None))
