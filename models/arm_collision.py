@@ -116,8 +116,16 @@ class ArmCollisionChecker:
         if key == self._wire_key:
             return
         g = CollisionGroup()
-        for i, p in enumerate(np.asarray(nodes, dtype=np.float64)[1:-1], start=1):
-            g.make_sphere(f"wire_{i}", p, radius_m)
+        pts = np.asarray(nodes, dtype=np.float64)
+        # spheres at most one radius apart along each segment, so the wire has no gaps; the
+        # end nodes sit in their glands on the panel and are left out
+        for i in range(pts.shape[0] - 1):
+            seg = pts[i + 1] - pts[i]
+            n = max(int(np.ceil(float(np.linalg.norm(seg)) / max(radius_m, 1e-4))), 1)
+            for k in range(n):
+                if i == 0 and k == 0:
+                    continue
+                g.make_sphere(f"wire_{i}", pts[i] + seg * (k / n), radius_m)
         self._wire, self._wire_key = g, key
 
     def _place(self, q: dict[Side, npt.NDArray[np.float64]]) -> None:

@@ -30,6 +30,7 @@ class PlannerParams:
     max_iterations: int = 1500
     shortcut_attempts: int = 40
     seed: int = 0
+    use_waypoints: bool = True  # False: straight to RRT-Connect after the direct try
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class JointPathPlanner:
         kin = self.checker.kin
         lo, hi = kin.lower[side], kin.upper[side]
         mid = 0.5 * (qs + qg)
-        for ds, de in RETRACTS_RAD:
+        for ds, de in RETRACTS_RAD if self.params.use_waypoints else ():
             w = mid.copy()
             w[1] += ds
             w[2] += de

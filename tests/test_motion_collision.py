@@ -1,0 +1,118 @@
+"""Arm collision checks (FCL), planted collisions, and planning around them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models.arm_collision import ArmCollisionChecker
+from models.collision import CollisionGroup
+from models.kinematics import DualArmKinematics
+from models.path_planner import JointPathPlanner, PlannerParams
+
+HOME = np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0])
+
+
+@pytest.fixture(scope="module")
+def kin() -> DualArmKinematics:
+    return DualArmKinematics()
+
+
+def _env(box_center: list[float] | None, size: list[float] | None = None) -> CollisionGroup:
+    env = CollisionGroup()
+    env.make_box("floor", [0.0, 0.0, -0.5], [20.0, 20.0, 1.0])
+    if box_center is not None:
+        env.make_box("box", box_center, size or [0.06, 0.06, 0.06])
+    return env
+
+
+def _sweep(kin: DualArmKinematics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Right arm: waist sweeps from -0.8 to 0.3 rad with the arm stretched forward."""
+    q0 = np.array([-0.8, 0.2, 0.0, 0.0, 0.4, 0.0])
+    q1 = np.array([0.3, 0.2, 0.0, 0.0, 0.4, 0.0])
+    mid = kin.fk("right", np.array([-0.25, 0.2, 0.0, 0.0, 0.4, 0.0]))[:3, 3]
+    return q0, q1, mid
+
+
+def test_free_path_is_free(kin: DualArmKinematics) -> None:
+    chk = ArmCollisionChecker(kin, _env(None))
+    q0, q1, _ = _sweep(kin)
+    ok, i, _ = chk.check_path("right", np.stack([q0, q1]), HOME)
+    assert ok and i == -1
+
+
+def test_box_on_the_path_is_found(kin: DualArmKinematics) -> None:
+    """A 6 cm box where the tool passes halfway: the two end samples are free, only the
+    1 cm subdivision between them can find it."""
+    q0, q1, mid = _sweep(kin)
+    chk = ArmCollisionChecker(kin, _env(list(mid)))
+    assert chk.check({"right": q0, "left": HOME}).ok
+    assert chk.check({"right": q1, "left": HOME}).ok
+    ok, i, res = chk.check_path("right", np.stack([q0, q1]), HOME)
+    assert not ok and i == 1 and res is not None
+    assert any(obj == "box" for _link, obj in res.hits)
+
+
+def test_small_box_between_samples_is_found(kin: DualArmKinematics) -> None:
+    """A 2.5 cm sphere-sized box: found though the tool moves ~0.6 m along the sweep."""
+    q0, q1, mid = _sweep(kin)
+    chk = ArmCollisionChecker(kin, _env(list(mid), [0.025, 0.025, 0.025]))
+    ok, _, res = chk.check_path("right", np.stack([q0, q1]), HOME)
+    assert not ok and res is not None
+
+
+def test_other_arm_in_the_way_is_found(kin: DualArmKinematics) -> None:
+    """The left arm's gripper waits, pointing along -y, where the right arm's tool passes
+    halfway through a waist sweep; both ends are free, the sweep is not."""
+    chk = ArmCollisionChecker(kin, _env(None))
+    q0 = np.array([-0.3, -0.2, 0.6, 0.0, 0.8, 0.0])
+    q1 = np.array([1.0, -0.2, 0.6, 0.0, 0.8, 0.0])
+    T = kin.fk("right", np.array([0.35, -0.2, 0.6, 0.0, 0.8, 0.0]))
+    T[:3, :3] = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    ik = kin.ik("left", T, {"left": HOME, "right": q0})
+    assert ik.success, ik.reason
+    q_left = ik.q["left"]
+    assert chk.check({"right": q0, "left": q_left}).ok
+    assert chk.check({"right": q1, "left": q_left}).ok
+    ok, _, res = chk.check_path("right", np.stack([q0, q1]), q_left)
+    assert not ok and res is not None
+    assert any(a.startswith("left_") and b.startswith("right_") for a, b in res.hits) or \
+        res.min_pair_distance_m < 0.0
+
+
+def test_wire_spheres_and_allowed_holding(kin: DualArmKinematics) -> None:
+    chk = ArmCollisionChecker(kin, _env(None))
+    q = np.array([0.0, 0.2, 0.0, 0.0, 0.4, 0.0])
+    p = kin.fk("right", q)[:3, 3]
+    nodes = np.column_stack([np.full(11, p[0]), p[1] + np.linspace(-0.3, 0.3, 11),
+                             np.full(11, p[2])])  # a wire through the pinch point
+    chk.set_wire(nodes, 0.0047625)
+    res = chk.check({"right": q, "left": HOME})
+    assert not res.ok and any(o.startswith("wire_") for _l, o in res.hits)
+    assert chk.check({"right": q, "left": HOME}, holding_wire="right").ok
+
+
+def test_planner_goes_around_a_box(kin: DualArmKinematics) -> None:
+    q0, q1, mid = _sweep(kin)
+    chk = ArmCollisionChecker(kin, _env(list(mid), [0.10, 0.10, 0.10]))
+    plan = JointPathPlanner(chk, PlannerParams(seed=3)).plan("right", q0, q1, HOME)
+    assert plan.ok, plan.reason
+    assert plan.method in ("waypoint", "rrt_connect")
+    np.testing.assert_array_equal(plan.waypoints[0], q0)
+    np.testing.assert_array_equal(plan.waypoints[-1], q1)
+    ok, _, _ = chk.check_path("right", plan.waypoints, HOME)
+    assert ok
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_rrt_connect_around_a_wall(kin: DualArmKinematics, seed: int) -> None:
+    """A tall thin wall across the sweep, waypoints disabled: RRT-Connect must find a way."""
+    q0, q1, mid = _sweep(kin)
+    chk = ArmCollisionChecker(kin, _env([mid[0] + 0.02, mid[1], 0.25], [0.05, 0.04, 0.5]))
+    params = PlannerParams(seed=seed, max_iterations=800, use_waypoints=False)
+    plan = JointPathPlanner(chk, params).plan("right", q0, q1, HOME)
+    assert plan.ok, plan.reason
+    assert plan.method == "rrt_connect"
+    assert not chk.check_path("right", np.stack([q0, q1]), HOME)[0]  # direct really blocked
+    ok, _, _ = chk.check_path("right", plan.waypoints, HOME)
+    assert ok

@@ -1,0 +1,95 @@
+"""MotionPlanner end to end on an example scene: wire grasp, move, target grasp while holding."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from models.allocation import allocate
+from models.kinematics import DualArmKinematics, rotation_angle
+from models.motion import MotionPlanner
+from models.planner import plan_clearing
+from models.scene import load_scene
+from models.wire_grasp import GraspParams, plan_wire_grasp
+
+SCENES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
+REST = np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0])
+
+
+@pytest.fixture(scope="module")
+def kin() -> DualArmKinematics:
+    return DualArmKinematics()
+
+
+@pytest.mark.parametrize("scene_name", ["horizontal_blocking.json", "vertical_blocking.json"])
+def test_full_sequence(kin: DualArmKinematics, scene_name: str) -> None:
+    scene = load_scene(SCENES / scene_name)
+    assert scene.wire is not None
+    action = plan_clearing(scene).action
+    assert action is not None
+    gi = action.grasp_index
+    move = float(np.linalg.norm(action.final_nodes[gi] - action.grasp_point))
+    alloc = allocate(action.grasp_point, action.push_vector, move, scene.target.position_m)
+    wire, tgt = alloc.wire_arm, alloc.target_arm
+    mp = MotionPlanner(kin, scene)
+    grasp = plan_wire_grasp(scene.wire.nodes_m, gi, action.push_vector,
+                            params=GraspParams(move_distance_m=move))
+    q = {"left": REST.copy(), "right": REST.copy()}
+
+    gm = mp.plan_wire_grasp_motion(wire, q, grasp)
+    assert gm.ok, gm.reason
+    assert gm.grasp is not None
+    approach = gm.stages[-1][1]
+    # the approach line runs along the tool's own x axis, ending at the (possibly shallower)
+    # grasp pose, within 2 mm
+    T_a = kin.fk(wire, approach.q_rad[0])
+    T_b = kin.fk(wire, approach.q_end)
+    d = T_b[:3, 3] - T_a[:3, 3]
+    assert np.linalg.norm(np.cross(d / np.linalg.norm(d), gm.grasp.approach_world)) < 0.02
+    assert np.linalg.norm(T_b[:3, 3] - gm.grasp.T_world_grasp[:3, 3]) <= 0.002
+    for _name, stage in gm.stages:
+        np.testing.assert_allclose(stage.q_rad[0], q[wire], atol=1e-9)
+        q[wire] = stage.q_end
+
+    mv = mp.plan_move_wire(wire, q, gm.grasp)
+    assert mv.ok, mv.reason
+    T_end = kin.fk(wire, mv.q_end)
+    np.testing.assert_allclose(T_end[:3, 3], gm.grasp.T_world_postgrasp[:3, 3], atol=0.002)
+    q[wire] = mv.q_end
+
+    T_hold = kin.fk(wire, q[wire])
+    tg = mp.plan_target_grasp(tgt, q, action.final_nodes)
+    assert tg.ok, tg.reason
+    names = [n for n, _ in tg.stages]
+    assert names == ["reach", "approach", "extract"]
+    for _n, stage in tg.stages:  # the wire arm holds while the target arm reaches
+        for qi in stage.q_rad[:: max(len(stage.q_rad) // 20, 1)]:
+            full = {tgt: qi, wire: q[wire]}
+            T_w = kin.fk(wire, full[wire])
+            assert np.linalg.norm(T_w[:3, 3] - T_hold[:3, 3]) <= 1e-3
+            assert rotation_angle(T_w[:3, :3], T_hold[:3, :3]) <= math.radians(1.0)
+            assert kin.min_distance(full) >= 0.0
+    ext = tg.stages[-1][1]
+    g_world = scene.target.R_world_target @ scene.target.grasp_axis_local
+    moved = kin.fk(tgt, ext.q_end)[:3, 3] - kin.fk(tgt, ext.q_rad[0])[:3, 3]
+    assert moved @ g_world == pytest.approx(0.15, abs=0.002)  # extracted along the grasp axis
+
+
+def test_joint_move_goes_around_a_planted_box(kin: DualArmKinematics) -> None:
+    scene = load_scene(SCENES / "horizontal_blocking.json")
+    mp = MotionPlanner(kin, scene)
+    mp.set_wire(None)
+    q0 = np.array([-0.5, -0.4, 0.3, 0.0, 0.4, 0.0])
+    q1 = np.array([0.3, -0.4, 0.3, 0.0, 0.4, 0.0])
+    direct = mp.joint_move("right", {"left": REST, "right": q0}, q1)
+    assert direct.ok and direct.method == "direct"
+    mid = kin.fk("right", np.array([-0.1, -0.4, 0.3, 0.0, 0.4, 0.0]))[:3, 3]
+    mp.checker.env.make_box("planted", mid, [0.08, 0.08, 0.08])
+    around = mp.joint_move("right", {"left": REST, "right": q0}, q1)
+    assert around.ok, around.reason
+    assert around.method in ("waypoint", "rrt_connect")
+    ok, _, _ = mp.checker.check_path("right", around.q_rad, REST)
+    assert ok
