@@ -36,16 +36,31 @@ def arm_state(ctx: SkillContext, side: Side) -> ArmState:
     return state
 
 
+BLEND_SPEED_RAD_S = 0.5  # joining a plan that starts away from where the arm is
+START_TOLERANCE_RAD = 2e-3
+
+
 def run_plan(ctx: SkillContext, side: Side, plan: PlannedMotion, what: str) -> Op:
-    """Send a planned motion; an infeasible plan fails the step with the planner's reason."""
+    """Send a planned motion; an infeasible plan fails the step with the planner's reason.
+
+    A plan starting where the arm is not (it was planned from the end of the previous plan, and
+    the arm stopped within its goal tolerance) is delayed by a short blend, so the controller
+    interpolates from the measured position instead of jumping to the first point."""
     if not plan.ok:
         raise StepFailed(f"{what}: no feasible {side} motion: {plan.reason}")
-    traj = JointTrajectory(t_s=np.asarray(plan.t_s, dtype=float),
-                           q_rad=np.asarray(plan.q_rad, dtype=float))
-    if traj.t_s.size == 0:
+    t = np.asarray(plan.t_s, dtype=float)
+    q = np.asarray(plan.q_rad, dtype=float)
+    if t.size == 0:
         return DoneOp()
+    now = arm_state(ctx, side).q_rad
+    gap = float(np.max(np.abs(q[0] - np.asarray(now, dtype=float))))
+    if t[0] <= 0.0 and gap > START_TOLERANCE_RAD:
+        t = t + max(0.1, gap / BLEND_SPEED_RAD_S)
+    if t.size == 1 and gap <= START_TOLERANCE_RAD:
+        return DoneOp()  # already there
     arm = ctx.rig.arm(side)
-    return GoalOp(f"{side} {what}", arm.send_trajectory(traj), arm.cancel)
+    return GoalOp(f"{side} {what}", arm.send_trajectory(JointTrajectory(t_s=t, q_rad=q)),
+                  arm.cancel)
 
 
 def gripper(ctx: SkillContext, side: Side, command: str, force_N: float) -> Op:

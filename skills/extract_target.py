@@ -8,10 +8,21 @@ from typing import Any
 
 import numpy as np
 
+from devices.interfaces import Side
 from models.errors import InputError
-from skills.arm_ops import check_grip, compute, joints, run_plan
+from skills.arm_ops import check_grip, compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
-from skills.blackboard import BB, EXTRACTED, HELD_TARGET, HeldTarget
+from skills.blackboard import (
+    BB,
+    ESTIMATE,
+    EXTRACTED,
+    HELD_TARGET,
+    HELD_WIRE,
+    PLAN,
+    RELEASED,
+    HeldTarget,
+    wire_holder,
+)
 from skills.context import SkillContext
 from skills.ops import DoneOp
 
@@ -38,7 +49,8 @@ def grasp_axis_world(world: Mapping[str, Any]) -> np.ndarray:
 class ExtractTarget(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Extract target") -> None:
         super().__init__(name, ctx)
-        self.bb = BB(self, reads=(HELD_TARGET,), writes=(EXTRACTED,))
+        self.bb = BB(self, reads=(HELD_TARGET, HELD_WIRE, RELEASED, ESTIMATE, PLAN),
+                     writes=(EXTRACTED,))
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         held = self.bb.require(HELD_TARGET)
@@ -51,12 +63,13 @@ class ExtractTarget(Skill):
                                                 force, "target after extraction"))),
         ]
 
-    def _plan(self, side: str) -> object:
+    def _plan(self, side: Side) -> object:
         motion = self.ctx.services.motion
         q = joints(self.ctx)
         T = np.array(motion.tool_pose(side, q), dtype=float)
         T[:3, 3] += self.ctx.params.extract_m * grasp_axis_world(self.ctx.rig.world_model)
-        return motion.to_pose(side, T, q, straight=True, scene=None)
+        return motion.line(side, q, T, motion_scene(self.ctx, self.bb),
+                           holding_wire=wire_holder(self.bb), grasping_target=side)
 
     def finish(self) -> None:
         held = self.bb.require(HELD_TARGET)

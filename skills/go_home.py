@@ -1,5 +1,6 @@
-"""go_home: both arms (or the given ones) back to the home pose at once: the pose they started
-the mission in, unless the mission parameters name one."""
+"""go_home: the given arms (both by default), one after the other, back to the home pose: the
+pose they started the mission in, unless the mission parameters name one. One at a time, so each
+plan sees the other arm where it really is."""
 
 from __future__ import annotations
 
@@ -8,9 +9,9 @@ from collections.abc import Sequence
 from devices.interfaces import SIDES, Side
 from skills.arm_ops import compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn
-from skills.blackboard import BB, ESTIMATE, PLAN
+from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, wire_holder
 from skills.context import SkillContext
-from skills.ops import AllOp, Op
+from skills.services import PlannedMotion
 
 
 class GoHome(Skill):
@@ -18,20 +19,21 @@ class GoHome(Skill):
                  name: str | None = None) -> None:
         super().__init__(name or f"Go home ({'+'.join(sides)})", ctx)
         self.sides = sides
-        self.bb = BB(self, reads=(ESTIMATE, PLAN))
+        self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED))
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         if not self.ctx.home_q:
             raise StepFailed("no home pose: the arms' start pose was never read")
-        return [("plan home", lambda: compute(self.ctx, "plan home", self._plan)),
-                ("home", self._send)]
+        steps: list[tuple[str, StepFn]] = []
+        for side in self.sides:
+            steps += [(f"plan {side}", lambda s=side: compute(self.ctx, f"plan {s} home",
+                                                              self._plan, s)),
+                      (f"home {side}", lambda s=side: run_plan(self.ctx, s,
+                                                               self.results[f"plan {s}"],
+                                                               "home"))]
+        return steps
 
-    def _plan(self) -> dict[Side, object]:
-        q = joints(self.ctx)
-        scene = motion_scene(self.ctx, self.bb)
-        motion = self.ctx.services.motion
-        return {s: motion.to_joints(s, self.ctx.home_q[s], q, scene) for s in self.sides}
-
-    def _send(self) -> Op:
-        plans = self.results["plan home"]
-        return AllOp([run_plan(self.ctx, s, plans[s], "home") for s in self.sides])
+    def _plan(self, side: Side) -> PlannedMotion:
+        return self.ctx.services.motion.joint_move(
+            side, joints(self.ctx), self.ctx.home_q[side], motion_scene(self.ctx, self.bb),
+            holding_wire=wire_holder(self.bb))

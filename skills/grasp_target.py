@@ -52,10 +52,12 @@ class GraspTarget(Skill):
         self.attempt += 1
         side, force = self.side, self.ctx.params.target_force_N
         scene = motion_scene(self.ctx, self.bb)
+        est = self.bb.get(ESTIMATE)
+        wire = None if est is None else est.nodes
         return [
             ("plan grasp", lambda: compute(self.ctx, "plan target grasp",
                                            self.ctx.services.motion.target_grasp, side,
-                                           joints(self.ctx), skip, scene)),
+                                           joints(self.ctx), skip, scene, wire)),
             ("open", lambda: gripper(self.ctx, side, "open", force)),
             ("approach", lambda: run_plan(self.ctx, side, self._chosen().approach,
                                           "approach target")),
@@ -84,8 +86,8 @@ class GraspTarget(Skill):
             T_pre = _last_pose(self.ctx, side, self._choice)
             if T_pre is not None:
                 steps += [("plan back off", lambda: compute(
-                              self.ctx, "plan back off", self.ctx.services.motion.to_pose, side,
-                              T_pre, joints(self.ctx), straight=True, scene=None)),
+                              self.ctx, "plan back off", self.ctx.services.motion.line, side,
+                              joints(self.ctx), T_pre, None, grasping_target=side)),
                           ("back off", lambda: run_plan(self.ctx, side,
                                                         self.results["plan back off"],
                                                         "back off"))]

@@ -1,5 +1,6 @@
-"""grasp_wire: open the gripper, approach the pre-grasp pose, reach the wire in a straight line,
-close with a force limit, then check the grasp from the gripper's opening and effort.
+"""grasp_wire: open the gripper, go to the pre-grasp pose, approach the wire in a straight line
+along the gripper's axis, close with a force limit, then check the grasp from the gripper's
+opening and effort.
 
 `role="primary"` uses the allocated wire arm, `role="swapped"` the other one (the tree's
 swap-arms fallback). A failed attempt opens the gripper and backs off to the pre-grasp pose
@@ -42,20 +43,17 @@ class GraspWire(Skill):
         alloc = self.bb.require(ALLOCATION)
         self.side = alloc.wire_arm if self.role == "primary" else alloc.target_arm
         poses = self.bb.require(GRASP_POSES)
-        motion, side, scene = self.ctx.services.motion, self.side, motion_scene(self.ctx,
-                                                                                self.bb)
+        motion, side = self.ctx.services.motion, self.side
+        scene = motion_scene(self.ctx, self.bb)
         force = self.ctx.params.gripper_force_N
         return [
-            ("plan approach", lambda: compute(self.ctx, "plan approach", motion.to_pose, side,
-                                              poses.T_world_pregrasp, joints(self.ctx),
-                                              straight=False, scene=scene)),
+            ("plan", lambda: compute(self.ctx, "plan wire grasp", motion.wire_grasp_motion,
+                                     side, joints(self.ctx), poses.grasp, scene)),
             ("open", lambda: gripper(self.ctx, side, "open", force)),
-            ("approach", lambda: run_plan(self.ctx, side, self.results["plan approach"],
+            ("to pre-grasp", lambda: run_plan(self.ctx, side, self.results["plan"][0],
+                                              "to pre-grasp")),
+            ("approach", lambda: run_plan(self.ctx, side, self.results["plan"][1],
                                           "approach")),
-            ("plan reach", lambda: compute(self.ctx, "plan reach", motion.to_pose, side,
-                                           poses.T_world_grasp, joints(self.ctx),
-                                           straight=True, scene=None)),
-            ("reach", lambda: run_plan(self.ctx, side, self.results["plan reach"], "reach")),
             ("close", lambda: gripper(self.ctx, side, "close", force)),
             ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.wire_check,
                                                 force, "wire grasp"))),
@@ -66,11 +64,11 @@ class GraspWire(Skill):
         side, motion = self.side, self.ctx.services.motion
         steps: list[tuple[str, StepFn]] = [
             ("open", lambda: gripper(self.ctx, side, "open", self.ctx.params.gripper_force_N))]
-        if poses is not None:
+        if poses is not None and "to pre-grasp" in self.results:
             steps += [
-                ("plan back off", lambda: compute(self.ctx, "plan back off", motion.to_pose,
-                                                  side, poses.T_world_pregrasp,
-                                                  joints(self.ctx), straight=True, scene=None)),
+                ("plan back off", lambda: compute(
+                    self.ctx, "plan back off", motion.line, side, joints(self.ctx),
+                    poses.T_world_pregrasp, None, holding_wire=side)),
                 ("back off", lambda: run_plan(self.ctx, side, self.results["plan back off"],
                                               "back off")),
             ]

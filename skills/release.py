@@ -9,9 +9,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from devices.interfaces import SIDES, Side
-from skills.arm_ops import compute, gripper, joints, run_plan
+from skills.arm_ops import compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
-from skills.blackboard import BB, HELD_WIRE, RELEASED, ReleasedWire, wire_holder
+from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, ReleasedWire, wire_holder
 from skills.context import SkillContext
 from skills.ops import AllOp, DoneOp
 
@@ -25,7 +25,7 @@ class Release(Skill):
         super().__init__(name or f"Release ({label})", ctx)
         self.sides = sides
         self.back_off = back_off
-        self.bb = BB(self, reads=(HELD_WIRE, RELEASED), writes=(RELEASED,))
+        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN), writes=(RELEASED,))
         self._released: tuple[Side, ...] = ()
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
@@ -53,7 +53,7 @@ class Release(Skill):
         q = joints(self.ctx)
         T = np.array(motion.tool_pose(side, q), dtype=float)
         T[:3, 3] -= self.ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
-        return motion.to_pose(side, T, q, straight=True, scene=None)
+        return motion.line(side, q, T, motion_scene(self.ctx, self.bb), holding_wire=side)
 
     def finish(self) -> None:
         held = self.bb.get(HELD_WIRE)

@@ -33,22 +33,32 @@ class TargetGraspChoice:
     name: str
     approach: PlannedMotion  # current pose -> pre-grasp
     reach: PlannedMotion  # pre-grasp -> grasp (straight line)
-    T_world_grasp: Array  # (4, 4)
+    extract: PlannedMotion | None  # grasp -> out along the grasp axis, as planned beforehand
 
 
 class MotionService(Protocol):
-    """Everything the motion skills ask of models/kinematics + models/motion."""
+    """What the motion skills ask of models/kinematics + models/motion. `q` holds both arms'
+    joints; `holding_wire` / `grasping_target` name the arm whose contact with the wire / target
+    is intended (collision checks exempt it)."""
 
     def tool_pose(self, side: Side, q: Mapping[Side, Array]) -> Array: ...
 
-    def to_pose(self, side: Side, T_world_tool: Array, q: Mapping[Side, Array], *,
-                straight: bool, scene: Any) -> PlannedMotion: ...
+    def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Any, *,
+             holding_wire: Side | None = None,
+             grasping_target: Side | None = None) -> PlannedMotion: ...
 
-    def to_joints(self, side: Side, q_goal: Array, q: Mapping[Side, Array],
+    def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
+                   holding_wire: Side | None = None) -> PlannedMotion: ...
+
+    def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
+                          scene: Any) -> tuple[PlannedMotion, PlannedMotion]:
+        """(to the pre-grasp, straight approach to the grasp); a failed plan has ok=False."""
+
+    def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                   scene: Any) -> PlannedMotion: ...
 
-    def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int,
-                     scene: Any) -> TargetGraspChoice | None:
+    def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Any,
+                     moved_wire_nodes: Array | None) -> TargetGraspChoice | None:
         """The first feasible repository grasp after `skip` feasible ones, or None."""
 
 

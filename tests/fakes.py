@@ -303,23 +303,34 @@ class FakeMotion:
         T[:3, 3] = [0.3, 0.2 if side == "left" else -0.2, 0.3]
         return T
 
-    def to_pose(self, side: Side, T_world_tool: np.ndarray, q: Mapping[Side, np.ndarray], *,
-                straight: bool, scene: Any) -> FakeMotion.Plan:
-        return self._plan(q[side], f"{side}:{'line' if straight else 'move'}")
+    def line(self, side: Side, q: Mapping[Side, np.ndarray], T_world_goal: np.ndarray,
+             scene: Any, *, holding_wire: Side | None = None,
+             grasping_target: Side | None = None) -> FakeMotion.Plan:
+        return self._plan(q[side], f"{side}:line")
 
-    def to_joints(self, side: Side, q_goal: np.ndarray, q: Mapping[Side, np.ndarray],
-                  scene: Any) -> FakeMotion.Plan:
+    def joint_move(self, side: Side, q: Mapping[Side, np.ndarray], q_goal: np.ndarray,
+                   scene: Any, *, holding_wire: Side | None = None) -> FakeMotion.Plan:
         return self._plan(q[side], f"{side}:home")
 
-    def target_grasp(self, side: Side, q: Mapping[Side, np.ndarray], skip: int,
-                     scene: Any) -> TargetGraspChoice | None:
+    def wire_grasp_motion(self, side: Side, q: Mapping[Side, np.ndarray], grasp: Any,
+                          scene: Any) -> tuple[FakeMotion.Plan, FakeMotion.Plan]:
+        reach = self._plan(q[side], f"{side}:pre-grasp")
+        return reach, self._plan(reach.q_rad[-1], f"{side}:approach")
+
+    def move_wire(self, side: Side, q: Mapping[Side, np.ndarray], grasp: Any,
+                  scene: Any) -> FakeMotion.Plan:
+        return self._plan(q[side], f"{side}:move wire")
+
+    def target_grasp(self, side: Side, q: Mapping[Side, np.ndarray], skip: int, scene: Any,
+                     moved_wire_nodes: np.ndarray | None) -> TargetGraspChoice | None:
         feasible = [n for n in self.repository if f"target:{n}" not in self.infeasible]
         self.calls.append(f"{side}:target_grasp skip={skip}")
         if skip >= len(feasible):
             return None
         name = feasible[skip]
-        return TargetGraspChoice(name, self._plan(q[side], f"{side}:target approach"),
-                                 self._plan(q[side], f"{side}:target reach"), np.eye(4))
+        approach = self._plan(q[side], f"{side}:target approach")
+        reach = self._plan(approach.q_rad[-1], f"{side}:target reach")
+        return TargetGraspChoice(name, approach, reach, None)
 
 
 class Script:

@@ -1,0 +1,89 @@
+"""The real MotionService: models.kinematics + models.motion behind the skills' motion seam.
+
+One DualArmKinematics for the mission (loading placo is the slow part); a MotionPlanner per
+scene, cached on the wire estimate it was built with. Calls arrive one at a time from the
+skills' executor (a single worker), so the planners are never used from two threads at once.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from devices.interfaces import Side
+from models.errors import PlanningError
+from skills.services import Array, PlannedMotion, TargetGraspChoice
+
+
+class RealMotion:
+    def __init__(self, kinematics: Any = None) -> None:
+        from models.kinematics import DualArmKinematics  # noqa: PLC0415
+
+        self.kin = kinematics if kinematics is not None else DualArmKinematics()
+        self._planners: dict[bytes, Any] = {}
+        self._last: Any = None
+
+    def planner(self, scene: Any) -> Any:
+        from models.motion import MotionPlanner  # noqa: PLC0415
+
+        if scene is None:
+            if self._last is None:
+                raise LookupError("no scene yet for motion planning")
+            return self._last
+        wire = getattr(scene, "wire", None)
+        key = b"" if wire is None else np.asarray(wire.nodes_m, dtype=float).tobytes()
+        planner = self._planners.get(key)
+        if planner is None:
+            if len(self._planners) > 8:
+                self._planners.clear()
+            planner = MotionPlanner(self.kin, scene)
+            self._planners[key] = planner
+        self._last = planner
+        return planner
+
+    def tool_pose(self, side: Side, q: Mapping[Side, Array]) -> Array:
+        return np.asarray(self.kin.fk(side, np.asarray(q[side], dtype=float)), dtype=float)
+
+    def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Any, *,
+             holding_wire: Side | None = None,
+             grasping_target: Side | None = None) -> PlannedMotion:
+        return self.planner(scene).cartesian_line(side, dict(q), T_world_goal,
+                                                  holding_wire=holding_wire,
+                                                  grasping_target=grasping_target)
+
+    def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
+                   holding_wire: Side | None = None) -> PlannedMotion:
+        return self.planner(scene).joint_move(side, dict(q), q_goal, holding_wire=holding_wire)
+
+    def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
+                          scene: Any) -> tuple[PlannedMotion, PlannedMotion]:
+        motion = self.planner(scene).plan_wire_grasp_motion(side, dict(q), grasp)
+        stages = dict(motion.stages)
+        reach = stages["reach"]
+        approach = stages.get("approach")
+        if approach is None:  # the reach failed: report it on the first stage
+            return reach, reach
+        return reach, approach
+
+    def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: Any,
+                  scene: Any) -> PlannedMotion:
+        return self.planner(scene).plan_move_wire(side, dict(q), grasp)
+
+    def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Any,
+                     moved_wire_nodes: Array | None) -> TargetGraspChoice | None:
+        planner = self.planner(scene)
+        kwargs: dict[str, Any] = {}
+        if skip:
+            if "skip" not in inspect.signature(planner.plan_target_grasp).parameters:
+                raise PlanningError("this motion planner cannot skip to the next repository "
+                                    "grasp (plan_target_grasp has no `skip`)")
+            kwargs["skip"] = skip
+        motion = planner.plan_target_grasp(side, dict(q), moved_wire_nodes, **kwargs)
+        if not motion.ok:
+            raise PlanningError(f"target grasp: {motion.reason}")
+        stages = dict(motion.stages)
+        return TargetGraspChoice(motion.grasp_name, stages["reach"], stages["approach"],
+                                 stages.get("extract"))
