@@ -30,7 +30,13 @@ from perception.ordering import sort_thesis
 from perception.outliers import auto_max_dist, inlier_mask, inlier_mask_thesis
 from perception.pointcloud import masked_cloud
 from perception.registration import check_frame, register
-from perception.robust import PanelPlane, RobustConfig, estimate_robust, panel_from_world_model
+from perception.robust import (
+    PanelPlane,
+    RobustConfig,
+    end_anchors_from_world_model,
+    estimate_robust,
+    panel_from_world_model,
+)
 from perception.segmentation import HSVSegmenter, MaskProvider
 
 F64 = npt.NDArray[np.float64]
@@ -126,12 +132,15 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
         return WireEstimate(fit.nodes, fit.length_m, conf, clock.total(), method, fit.samples,
                             debug)
     plane: PanelPlane | None
+    anchors = None
+    cam = np.asarray(frame.T_world_rgb)[:3, 3]
     if isinstance(panel, dict):
-        plane = panel_from_world_model(panel, np.asarray(frame.T_world_rgb)[:3, 3])
+        plane = panel_from_world_model(panel, cam)
+        anchors = end_anchors_from_world_model(panel, cam)
     else:
         plane = panel
     rr = estimate_robust(mask, reg, frame.K_rgb, frame.K_depth, frame.T_world_rgb, plane,
-                         config.robust)
+                         config.robust, anchors=anchors)
     clock.lap("robust")
     if rr.centreline_world.shape[0] < 2:
         raise TooFewPointsError("centreline", int(rr.centreline_world.shape[0]), 2)
@@ -142,6 +151,7 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
     debug.update(cloud=rr.points_world, path_uv=rr.path_uv, backed=rr.backed,
                  radius_m=rr.radius_m, rejected={"panel": rr.rejected_panel,
                                                  "median": rr.rejected_median,
-                                                 "border": rr.rejected_border})
+                                                 "border": rr.rejected_border},
+                 anchors_added=rr.anchors_added)
     return WireEstimate(fit.nodes, fit.length_m, conf, clock.total(), method,
                         rr.centreline_world, debug)

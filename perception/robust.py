@@ -71,6 +71,48 @@ def panel_from_world_model(world_model: dict[str, Any],
     return PanelPlane(center + normal * size[axis] / 2.0, normal)
 
 
+def end_anchors_from_world_model(world_model: dict[str, Any],
+                                 camera_world: npt.ArrayLike) -> F64:
+    """The wire's end fixtures in the world model: obstacles named `gland*` (this rig's cable
+    glands, docs/perception.md). Each anchor is the centre of the gland face that looks at the
+    camera, where the wire leaves it. (k, 3), possibly empty."""
+    cam = np.asarray(camera_world, dtype=np.float64)
+    scale = 0.0254 if world_model.get("units", "m") == "in" else 1.0
+    out = []
+    for ob in world_model.get("obstacles", []) or []:
+        if not (isinstance(ob, dict) and str(ob.get("name", "")).startswith("gland")):
+            continue
+        if ob.get("type", "box") != "box" or "center" not in ob or "size" not in ob:
+            continue
+        c = np.asarray(ob["center"], dtype=np.float64) * scale
+        size = np.asarray(ob["size"], dtype=np.float64) * scale
+        axis = int(np.argmax(size))  # the gland's long axis (out of the panel)
+        sign = 1.0 if cam[axis] > c[axis] else -1.0
+        tip = c.copy()
+        tip[axis] += sign * size[axis] / 2.0
+        out.append(tip)
+    return np.asarray(out, dtype=np.float64).reshape(-1, 3)
+
+
+def attach_anchors(centreline: F64, anchors: F64, radius_m: float) -> tuple[F64, int]:
+    """Prepend / append a fixture when it lies within radius_m of a centreline end: the last
+    centimetres of a wire leaving a gland toward the camera are hidden behind its own nearer
+    part, so neither RGB nor depth sees them. Returns the new polyline and how many were added."""
+    out = centreline
+    added = 0
+    if anchors.shape[0] == 0 or centreline.shape[0] < 2:
+        return out, 0
+    for end in (0, -1):
+        p = out[end]
+        d = np.linalg.norm(anchors - p, axis=1)
+        k = int(np.argmin(d))
+        other = float(np.linalg.norm(anchors[k] - out[-1 - end]))
+        if d[k] <= radius_m and d[k] < other and d[k] > 1e-4:
+            out = np.vstack([anchors[k], out]) if end == 0 else np.vstack([out, anchors[k]])
+            added += 1
+    return out, added
+
+
 @dataclass(frozen=True)
 class RobustConfig:
     panel_reject: bool = True
@@ -82,6 +124,8 @@ class RobustConfig:
     radius_compensation: bool = True
     recover_gaps: bool = True
     trim_end_caps: bool = True
+    anchor_ends: bool = True  # end at the world model's fixtures when they are near
+    anchor_radius_m: float = 0.10
     step_px: float = 6.0  # centreline bin spacing in RGB pixels
     core_fraction: float = 0.75  # keep samples within this fraction of the half-width
     min_samples: int = 3  # per bin, to count as backed by depth
@@ -100,6 +144,7 @@ class RobustResult:
     rejected_panel: int
     rejected_median: int
     rejected_border: int
+    anchors_added: int = 0
 
 
 def _resample_uv(uv: F64, step_px: float, smooth: int) -> F64:
@@ -142,7 +187,8 @@ def _bin_median(values: F64, bins: npt.NDArray[np.int64], m: int) -> tuple[F64, 
 def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrinsics,
                     K_depth: Intrinsics, T_world_rgb: npt.ArrayLike,
                     panel: PanelPlane | None, config: RobustConfig = RobustConfig(),
-                    path: SkeletonPath | None = None) -> RobustResult:
+                    path: SkeletonPath | None = None,
+                    anchors: npt.ArrayLike | None = None) -> RobustResult:
     cfg = config
     T = np.asarray(T_world_rgb, dtype=np.float64)
     sk = path if path is not None else skeleton_path(mask)
@@ -228,5 +274,11 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
     zfull[use] = median_filter(zfull[use], size=3, mode="nearest")
     cen_rgb = backproject(c_uv[use, 0], c_uv[use, 1], zfull[use], K_rgb)
     kept_rgb = pts_rgb[keep] * (zc[keep] / z[keep])[:, None]
-    return RobustResult(transform(T, cen_rgb), backed[use], radius, transform(T, kept_rgb),
-                        c_uv[use], rejected_panel, rejected_median, rejected_border)
+    cen_world = transform(T, cen_rgb)
+    backed_use = backed[use]
+    n_anchor = 0
+    if cfg.anchor_ends and anchors is not None:
+        cen_world, n_anchor = attach_anchors(cen_world, np.asarray(anchors, dtype=np.float64)
+                                             .reshape(-1, 3), cfg.anchor_radius_m)
+    return RobustResult(cen_world, backed_use, radius, transform(T, kept_rgb),
+                        c_uv[use], rejected_panel, rejected_median, rejected_border, n_anchor)
