@@ -83,6 +83,7 @@ class WireModel:
     scatter: FloatArray = field(repr=False)  # -D^T with fixed-node rows zeroed (N, S)
     free: BoolArray = field(repr=False)  # (N,)
     damping_matrix: FloatArray = field(repr=False)  # C (N, N): damping force -C v per coordinate
+    assembly: FloatArray = field(repr=False)  # Q (N*N, S): H_ab = sum_s Q[aN+b, s] H_s
 
     @property
     def n_nodes(self) -> int:
@@ -108,13 +109,15 @@ class WireModel:
         mass = p.mass_per_length_kg_m * length / n
         damping = p.relative_damping_s * (d.T * sk) @ d + p.damping_per_s * mass * np.eye(n)
         damping = damping * free[:, None] * free[None, :]
+        d_free = d * free[None, :]
+        assembly = np.einsum("sa,sb->abs", d_free, d_free).reshape(n * n, si.size)
         x.setflags(write=False)
         return cls(
             nodes0=x, length_m=length, rest_length_m=rest,
             node_mass_kg=mass, params=p,
             spring_i=si, spring_j=sj, spring_k=sk, spring_rest=sr,
             incidence=d, scatter=np.ascontiguousarray(scatter), free=free,
-            damping_matrix=damping,
+            damping_matrix=damping, assembly=np.ascontiguousarray(assembly),
         )
 
     def external_forces(self, grasp_index: IntArray, forces_N: FloatArray) -> FloatArray:
@@ -133,19 +136,28 @@ class WireModel:
         out: FloatArray = np.matmul(self.scatter, t[..., None] * d)
         return out
 
-    def stiffness(self, x: FloatArray) -> FloatArray:
-        """H = -dF/dx (K, 3N, 3N) of the spring forces, fixed-node rows and columns zeroed."""
+    def stiffness(self, x: FloatArray, clip_transverse: bool | BoolArray = False) -> FloatArray:
+        """H = -dF/dx (K, 3N, 3N) of the spring forces, fixed-node rows and columns zeroed.
+
+        Per spring ``H_s = k ((1 - l0/r)(I - u u^T) + u u^T)``. ``clip_transverse`` clips the
+        transverse factor (1 - l0/r) at 0 (compressed springs), which makes H positive
+        semi-definite (a Gauss-Newton-like model Hessian for the equilibrium solver); a (K,)
+        bool array chooses per candidate."""
+        kk, n = x.shape[0], self.n_nodes
         d = np.matmul(self.incidence, x)
-        r = np.linalg.norm(d, axis=2)
+        r = np.sqrt(np.einsum("ksc,ksc->ks", d, d))
         u = d / r[..., None]
-        ratio = self.spring_rest / r
-        hs = (self.spring_k * (1.0 - ratio))[..., None, None] * np.eye(3) + (
-            self.spring_k * ratio
-        )[..., None, None] * (u[..., :, None] * u[..., None, :])
-        free_d = self.incidence * self.free[None, :]
-        h = np.einsum("sa,sb,kspq->kapbq", free_d, free_d, hs, optimize=True)
-        n = self.n_nodes
-        out: FloatArray = h.reshape(x.shape[0], 3 * n, 3 * n)
+        trans = self.spring_k * (1.0 - self.spring_rest / r)
+        clip = np.broadcast_to(np.asarray(clip_transverse, dtype=bool), (kk,))
+        if clip.any():
+            trans = np.where(clip[:, None], np.maximum(trans, 0.0), trans)
+        uu = u[..., :, None] * u[..., None, :]
+        hs = (self.spring_k - trans)[..., None, None] * uu
+        hs[..., [0, 1, 2], [0, 1, 2]] += trans[..., None]
+        h = np.matmul(self.assembly, hs.reshape(kk, -1, 9))  # (K, N*N, 9)
+        out: FloatArray = (
+            h.reshape(kk, n, n, 3, 3).transpose(0, 1, 3, 2, 4).reshape(kk, 3 * n, 3 * n)
+        )
         return out
 
     def potential_energy(self, x: FloatArray, external_N: FloatArray) -> FloatArray:
