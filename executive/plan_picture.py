@@ -46,45 +46,57 @@ def draw_plan(result: PlanResult, scene: Scene, out: pathlib.Path, title: str = 
             label_at = plane.to_2d(ob.center_m) * mm
             ax.add_patch(Circle(tuple(label_at), ob.radius_m * mm, fc="#bbbbbb", ec="#777777",
                                 alpha=0.6))
-        ax.annotate(ob.name, tuple(label_at), ha="center", va="center", fontsize=8,
-                    color="#444444")
+        if np.hypot(*label_at) > 90:  # names near the target would hide it
+            ax.annotate(ob.name, tuple(label_at), ha="center", va="center", fontsize=8,
+                        color="#444444", clip_on=True)
+    ax.add_patch(PolygonPatch(np.zeros((3, 2)), closed=True, fc="#bbbbbb", ec="#777777",
+                              alpha=0.6, label="obstacles (silhouettes)"))
 
     action = result.action
     if action is not None:
         ax.add_patch(PolygonPatch(action.free_space_uv * mm, closed=True, fc="#a6d96a",
-                                  ec="#1a9850", alpha=0.35, lw=1.5, ls="--",
+                                  ec="#1a9850", alpha=0.35, lw=1.5, ls="--", zorder=2,
                                   label="free-space polygon (chosen)"))
     ax.add_patch(PolygonPatch(result.end_effector_uv * mm, closed=True, fc="#4575b4",
-                              ec="#313695", alpha=0.25, lw=1.5, label="end-effector footprint"))
+                              ec="#313695", alpha=0.35, lw=1.5, label="end-effector footprint",
+                              zorder=3))
     ax.add_patch(PolygonPatch(result.target_uv * mm, closed=True, fc="#fdae61", ec="#e66100",
-                              alpha=0.8, lw=1.5, label="target"))
+                              alpha=0.8, lw=1.5, label="target", zorder=4))
 
     seen: set[str] = set()
+    extent: list[np.ndarray] = [result.end_effector_uv * mm, result.target_uv * mm]
     for c in reversed(result.candidates):  # best drawn last, on top
         uv = plane.to_2d(c.final_nodes) * mm
         label = None if c.verdict in seen else f"candidate: {c.verdict}"
         seen.add(c.verdict)
         ax.plot(uv[:, 0], uv[:, 1], "-", color=COLOURS[c.verdict], lw=1.0, alpha=0.7,
-                label=label)
+                label=label, zorder=5)
+        extent.append(uv)
         ax.annotate(str(c.order), tuple(uv[c.grasp_index]), fontsize=7,
                     color=COLOURS[c.verdict], xytext=(3, 3), textcoords="offset points")
 
     wire = scene.wire
     if wire is not None:
         uv0 = plane.to_2d(wire.nodes_m) * mm
-        ax.plot(uv0[:, 0], uv0[:, 1], "o--", color="black", ms=3, lw=1.5, label="wire as seen")
+        ax.plot(uv0[:, 0], uv0[:, 1], "o--", color="black", ms=3, lw=1.5, label="wire as seen",
+                zorder=6)
+        extent.append(uv0)
     if action is not None:
         uv = plane.to_2d(action.final_nodes) * mm
-        ax.plot(uv[:, 0], uv[:, 1], "o-", color=COLOURS["clears"], ms=4, lw=3,
+        ax.plot(uv[:, 0], uv[:, 1], "o-", color=COLOURS["clears"], ms=4, lw=3, zorder=7,
                 label=f"chosen: node {action.grasp_index}, margin {action.margin_m * mm:.0f} mm")
         start = plane.to_2d(action.grasp_point) * mm
         arrow = np.array([action.push_vector @ plane.u, action.push_vector @ plane.v])
         ax.annotate("", xy=tuple(start + arrow * 60), xytext=tuple(start),
-                    arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 2})
-        ax.plot(*start, "s", color="black", ms=7, label=f"grasp point, push {action.force_N} N")
+                    arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 2}, zorder=8)
+        ax.plot(*start, "s", color="black", ms=7, zorder=8,
+                label=f"grasp point, push {action.force_N} N")
 
+    pts = np.concatenate(extent)
+    lo, hi = pts.min(axis=0) - 40, pts.max(axis=0) + 40  # the wires and the path, not far walls
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal", adjustable="datalim")
-    ax.autoscale_view()
     ax.grid(True, alpha=0.3)
     ax.set_xlabel("u [mm]  (right, seen from the robots)")
     ax.set_ylabel("v [mm]  (up)")
