@@ -105,6 +105,27 @@ class ArmCollisionChecker:
         self._wire_key: bytes = b""
         self.wire_nodes: npt.NDArray[np.float64] | None = None
         self.wire_radius_m = 0.0
+        self._carried: tuple[Side, fcl.CollisionObject, npt.NDArray[np.float64]] | None = None
+        self._carried_mgr: fcl.DynamicAABBTreeCollisionManager | None = None
+
+    def carry(self, side: Side | None, size_m: npt.ArrayLike | None = None,
+              T_tool_object: npt.ArrayLike | None = None, shrink_m: float = 0.002) -> None:
+        """Attach a box (the extracted target) to `side`'s tool; None detaches. The box is
+        shrunk by `shrink_m` so that the faces it starts in contact with (the panel) do not
+        count; it is checked against the environment (except "target"), the wire and the
+        other arm."""
+        if side is None or size_m is None or T_tool_object is None:
+            self._carried, self._carried_mgr = None, None
+            return
+        size = np.maximum(np.asarray(size_m, dtype=np.float64) - shrink_m, 1e-4)
+        geo = fcl.Box(*size.tolist())
+        obj = fcl.CollisionObject(geo, fcl.Transform())
+        self._owner[id(geo)] = f"{side}_carried_target"
+        mgr = fcl.DynamicAABBTreeCollisionManager()
+        mgr.registerObjects([obj])
+        mgr.setup()
+        self._carried = (side, obj, np.asarray(T_tool_object, dtype=np.float64))
+        self._carried_mgr = mgr
 
     def set_wire(self, nodes: npt.NDArray[np.float64] | None, radius_m: float) -> None:
         self.wire_nodes = None if nodes is None else np.asarray(nodes, dtype=np.float64).copy()
@@ -135,6 +156,11 @@ class ArmCollisionChecker:
                 T = self.kin.frame_pose(sh.link) @ sh.T_link_shape
                 o.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
             self._mgr[s].update()
+        if self._carried is not None and self._carried_mgr is not None:
+            side, obj, T_to = self._carried
+            T = self.kin.frame_pose(f"{side}_ee_pinch") @ T_to
+            obj.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
+            self._carried_mgr.update()
 
     def _collide(self, a: fcl.DynamicAABBTreeCollisionManager,
                  b: fcl.DynamicAABBTreeCollisionManager,
@@ -176,6 +202,14 @@ class ArmCollisionChecker:
                         continue
                     hits.add((link, obj))
         hits |= self._collide(self._mgr["left"], self._mgr["right"], None)
+        if self._carried is not None and self._carried_mgr is not None:
+            cs = self._carried[0]
+            cm = self._carried_mgr
+            hits |= {h for h in self._collide(cm, self.env.manager(), self.env)
+                     if h[1] != "target"}
+            if self._wire is not None:
+                hits |= self._collide(cm, self._wire.manager(), self._wire)
+            hits |= self._collide(cm, self._mgr["right" if cs == "left" else "left"], None)
         d = self.kin.min_distance()
         return CollisionResult(not hits and d >= 0.0, tuple(sorted(hits)), d)
 

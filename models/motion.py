@@ -167,23 +167,30 @@ class MotionPlanner:
             return GraspMotion((("reach", reach), ("approach", line)), True, "",
                                f"pinch offset {off * 1e3:.0f} mm", tuple(tried), ms, g)
         ms = (time.perf_counter() - t0) * 1e3
-        why = "; ".join(f"{n}: {r}" for n, r in tried)
-        return GraspMotion((), False, f"wire grasp infeasible: {why}", "", tuple(tried), ms)
+        why = "wire grasp infeasible: " + "; ".join(f"{n}: {r}" for n, r in tried)
+        return GraspMotion((("reach", _fail(s, q0[s], why)),), False, why, "", tuple(tried), ms)
 
     def plan_move_wire(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                        grasp: WireGrasp) -> TrajectoryPlan:
+        """The wire-moving line: from the tool's current pose (the grasp, possibly the shallower
+        one `plan_wire_grasp_motion` chose) by the grasp's grasp -> post-grasp displacement."""
         s = check_side(side)
+        q = self._q(q_start)
+        T_goal = self.kin.fk(s, q[s])
+        T_goal[:3, 3] += grasp.T_world_postgrasp[:3, 3] - grasp.T_world_grasp[:3, 3]
         saved = self.checker.wire_nodes
         self.set_wire(None)  # the wire moves with the gripper
         try:
-            return self.cartesian_line(s, q_start, grasp.T_world_postgrasp)
+            return self.cartesian_line(s, q, T_goal)
         finally:
             self.set_wire(saved)
 
     def plan_target_grasp(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                           moved_wire_nodes: npt.ArrayLike | None = None,
-                          max_candidates: int | None = None) -> GraspMotion:
-        """Grasp and extract the target with `side` while the other arm holds the wire."""
+                          max_candidates: int | None = None, skip: int = 0) -> GraspMotion:
+        """Grasp and extract the target with `side` while the other arm holds the wire.
+
+        `skip` passes over the first `skip` feasible grasps (a retry after one failed)."""
         t0 = time.perf_counter()
         s = check_side(side)
         o = other_side(s)
@@ -207,14 +214,26 @@ class MotionPlanner:
                 tried.append((c.name, f"approach: {app.reason}"))
                 continue
             q2 = {s: app.q_end, o: q[o]}
-            ext = self.cartesian_line(s, q2, c.T_world_postgrasp, o, s)
+            tgt = self.scene.target
+            T_world_target = np.eye(4)
+            T_world_target[:3, :3] = tgt.R_world_target
+            T_world_target[:3, 3] = tgt.position_m
+            self.checker.carry(s, tgt.size_m, np.linalg.inv(c.T_world_grasp) @ T_world_target)
+            try:
+                ext = self.cartesian_line(s, q2, c.T_world_postgrasp, o, s)
+            finally:
+                self.checker.carry(None)
             if not ext.ok:
                 tried.append((c.name, f"extraction: {ext.reason}"))
+                continue
+            if skip > 0:
+                skip -= 1
+                tried.append((c.name, "feasible, skipped"))
                 continue
             ms = (time.perf_counter() - t0) * 1e3
             return GraspMotion((("reach", reach), ("approach", app), ("extract", ext)), True,
                                "", c.name, tuple(tried), ms)
         ms = (time.perf_counter() - t0) * 1e3
-        why = "; ".join(f"{n}: {r}" for n, r in tried[:3])
-        return GraspMotion((), False, f"no feasible target grasp of {len(tried)}: {why}", "",
-                           tuple(tried), ms)
+        why = (f"no feasible target grasp among {len(tried)}: "
+               + "; ".join(f"{n}: {r}" for n, r in tried[:3]))
+        return GraspMotion((("reach", _fail(s, q[s], why)),), False, why, "", tuple(tried), ms)

@@ -116,3 +116,21 @@ def test_rrt_connect_around_a_wall(kin: DualArmKinematics, seed: int) -> None:
     assert not chk.check_path("right", np.stack([q0, q1]), HOME)[0]  # direct really blocked
     ok, _, _ = chk.check_path("right", plan.waypoints, HOME)
     assert ok
+
+
+def test_carried_box_is_checked(kin: DualArmKinematics) -> None:
+    """A box carried 0.1 m beyond the tool point (clear of the fingers) touches a wire there."""
+    chk = ArmCollisionChecker(kin, _env(None))
+    q = np.array([0.0, 0.2, 0.0, 0.0, 0.4, 0.0])
+    T = kin.fk("right", q)
+    p = T[:3, 3] + 0.12 * T[:3, 0]
+    nodes = np.stack([p + [0, -0.3, 0], p, p + [0, 0.3, 0]])
+    chk.set_wire(nodes, 0.005)
+    assert chk.check({"right": q, "left": HOME}).ok
+    T_tool_box = np.eye(4)
+    T_tool_box[0, 3] = 0.12
+    chk.carry("right", [0.04, 0.04, 0.04], T_tool_box)
+    res = chk.check({"right": q, "left": HOME})
+    assert not res.ok and any(a == "right_carried_target" for a, _b in res.hits)
+    chk.carry(None)
+    assert chk.check({"right": q, "left": HOME}).ok

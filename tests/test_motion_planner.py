@@ -93,3 +93,18 @@ def test_joint_move_goes_around_a_planted_box(kin: DualArmKinematics) -> None:
     assert around.method in ("waypoint", "rrt_connect")
     ok, _, _ = mp.checker.check_path("right", around.q_rad, REST)
     assert ok
+
+
+def test_target_grasp_blocked_by_the_unmoved_wire(kin: DualArmKinematics) -> None:
+    """With the wire still in front of the target every repository grasp is rejected."""
+    scene = load_scene(SCENES / "horizontal_blocking.json")
+    assert scene.wire is not None
+    mp = MotionPlanner(kin, scene)
+    q = {"left": REST.copy(), "right": REST.copy()}
+    tg = mp.plan_target_grasp("left", q, scene.wire.nodes_m, max_candidates=3)
+    assert not tg.ok
+    assert len(tg.tried) == 3 and "no feasible target grasp" in tg.reason
+    assert any("wire" in why for _n, why in tg.tried)
+    mp.set_wire(None)  # the same grasps without the wire: the first one is feasible
+    free = mp.plan_target_grasp("left", q, None, max_candidates=3)
+    assert free.ok, free.reason
