@@ -25,7 +25,7 @@ GOAL_TIME_TOLERANCE_S = 2.0
 VELOCITY_LIMIT_RAD_S = math.pi
 LIMIT_SLACK_RAD = 1e-6
 MAX_POINTS = 100_000
-HOME_Q = np.array([0.0, -1.1, 1.2, 0.0, 0.5, 0.0])  # arm folded up, gripper toward the panel
+HOME_Q = np.array([0.0, -1.5, 1.4, 0.0, 0.5, 0.0])  # folded low, below the camera, no self-contact
 
 
 class ArmDriver:

@@ -1,10 +1,11 @@
-"""One simulated gripper: two coupled sliding fingers driven with a force limit.
+"""One simulated gripper: two coupled sliding fingers driven with a set force.
 
-Like the Interbotix gripper (a current-limited servo): "close" drives both fingers inward with
-at most `max_force_N` each, "open" drives them to the open limit. The grasp is pure friction
-between the pads and whatever is between them, so it slips when the pull exceeds what the squeeze
-can hold. The goal ends when the fingers stop moving: SUCCEEDED with the opening and effort in
-its result (`grasped` tells whether something stopped the fingers before they met).
+Like the Interbotix gripper in effort (PWM) mode: "close" pushes each finger inward with
+`max_force_N`, so that is the squeeze on whatever stops them; "open" pushes them outward to the
+open limit with the same force. Finger damping limits the speed (about 0.08 m/s at 5 N).
+The grasp is pure friction between the pads and whatever is between them, so it slips when the
+pull exceeds what the squeeze can hold. The goal ends when the fingers stop moving: SUCCEEDED
+with the opening and effort in its result (`grasped`: something stopped the fingers).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ CLOSED_Q = 0.021
 OPEN_Q = 0.057
 PAD_INSET_M = 0.020  # joint value - pad inner face distance from the centre line
 MAX_FORCE_N = 20.0
+HOLD_OPEN_N = 3.0  # effort that holds the fingers open at start-up
 STILL_SPEED_M_S = 0.002
 MIN_TIME_S = 0.15
 TIMEOUT_S = 3.0
@@ -53,17 +55,15 @@ class GripperDriver:
 
     def set_open(self, data: mujoco.MjData) -> None:
         data.qpos[self.qadr] = OPEN_Q
-        data.ctrl[self.act] = OPEN_Q
         self.command = "open"
+        self.max_force_N = HOLD_OPEN_N
 
-    def _apply_force(self) -> None:
-        f = self.max_force_N * self.force_scale
-        self.model.actuator_forcerange[self.act] = [-f, f]
+    def _force(self) -> float:
+        return self.max_force_N * self.force_scale
 
     def set_slip(self, force_scale: float, friction_scale: float) -> None:
         self.force_scale = force_scale
         self.model.geom_friction[self.pad_geoms] = self.base_friction * [friction_scale, 1, 1]
-        self._apply_force()
 
     def start(self, command: str, max_force_N: float, now_s: float) -> str | None:
         if command not in ("open", "close"):
@@ -75,7 +75,6 @@ class GripperDriver:
             self.status, self.message = GoalStatus.CANCELED, "preempted"
         self.command = command
         self.max_force_N = float(max_force_N)
-        self._apply_force()
         self._t_start = now_s
         self._still_since = None
         self.status, self.message, self.progress, self.result = GoalStatus.ACTIVE, "", 0.0, {}
@@ -84,14 +83,13 @@ class GripperDriver:
     def cancel(self, data: mujoco.MjData, message: str = "canceled") -> None:
         if self.status == GoalStatus.ACTIVE:
             self.status, self.message = GoalStatus.CANCELED, message
-            data.ctrl[self.act] = data.qpos[self.qadr]
-            self.command = "hold"
+            self.command = "hold"  # keeps pushing as it was (the servo holds its effort)
 
     def control(self, data: mujoco.MjData, now_s: float) -> None:
         if self.command == "close":
-            data.ctrl[self.act] = CLOSED_Q
+            data.ctrl[self.act] = -self._force()
         elif self.command == "open":
-            data.ctrl[self.act] = OPEN_Q
+            data.ctrl[self.act] = self._force()
         if self.status != GoalStatus.ACTIVE:
             return
         elapsed = now_s - self._t_start

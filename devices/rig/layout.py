@@ -35,7 +35,6 @@ TOPBOT_TRACK_Y = (-0.20, 0.20)  # their extent along y
 # Cable gland (end fixture): a cylinder on the track standing off the panel along -x.
 GLAND_LENGTH = 0.06
 GLAND_RADIUS = 0.012
-GLAND_TIP_X = TRACK_FACE_X - GLAND_LENGTH
 END_MARGIN = 0.03  # gland centres stay this far from a track's ends
 
 # Target: an orange 2 in cube in a socket whose walls hold its back 0.75 in.

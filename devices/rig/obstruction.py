@@ -17,7 +17,7 @@ from devices.rig import layout as L
 from devices.rig.scenario import Scenario
 
 PATH_LENGTH_M = 0.25
-REST_CLEARANCE_M = 0.004
+REST_CLEARANCE_M = 0.008
 _SAMPLES = 400
 
 

@@ -28,6 +28,8 @@ THICKNESS_RANGE_M = (0.1 * INCH_M, 0.75 * INCH_M)
 SLACK_RANGE = (0.06, 0.22)  # extra length over the gland-to-gland distance, as a fraction
 MAX_ATTEMPTS = 25
 EXPLICIT_KEYS = ("end_a_m", "end_b_m", "slack", "bulge_dir", "target_position_m")
+OPTIONAL_KEYS = ("version", "target_quat_wxyz", "exit_a_dir", "exit_b_dir", "attempts")
+GLAND_TILT = 0.8  # gland axis = normalize(-x + GLAND_TILT * toward the other end)
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,8 @@ class Scenario:
     bulge_dir: tuple[float, float, float]  # unit, direction the reference shape bows
     target_position_m: tuple[float, float, float]  # seated cube centre
     target_quat_wxyz: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    exit_a_dir: tuple[float, float, float] = (-1.0, 0.0, 0.0)  # unit, wire leaving gland a
+    exit_b_dir: tuple[float, float, float] = (-1.0, 0.0, 0.0)
     attempts: int = 1  # draws it took to find an obstructing scenario
 
     @property
@@ -117,7 +121,7 @@ def parse_spec(spec: str) -> Scenario:
 def scenario_from_dict(obj: Any) -> Scenario:
     if not isinstance(obj, dict):
         raise InputError("scenario", obj, "a JSON object")
-    allowed = SPEC_KEYS + EXPLICIT_KEYS + ("version", "target_quat_wxyz", "attempts")
+    allowed = SPEC_KEYS + EXPLICIT_KEYS + OPTIONAL_KEYS
     for key in obj:
         if key not in allowed:
             raise InputError(f"scenario.{key}", obj[key], "keys: " + ", ".join(allowed))
@@ -137,12 +141,24 @@ def scenario_from_dict(obj: Any) -> Scenario:
     bulge = _vec(obj["bulge_dir"], "scenario.bulge_dir")
     if np.linalg.norm(bulge) < 1e-6:
         raise InputError("scenario.bulge_dir", obj["bulge_dir"], "a non-zero vector")
+    exits = [_unit(obj.get(k, [-1.0, 0.0, 0.0]), f"scenario.{k}")
+             for k in ("exit_a_dir", "exit_b_dir")]
     return Scenario(seed, thickness, layout,
                     _vec(obj["end_a_m"], "scenario.end_a_m"),  # type: ignore[arg-type]
                     _vec(obj["end_b_m"], "scenario.end_b_m"),  # type: ignore[arg-type]
                     float(slack), bulge,  # type: ignore[arg-type]
-                    _vec(obj["target_position_m"], "scenario.target_position_m"),  # type: ignore[arg-type]
+                    _vec(obj["target_position_m"],  # type: ignore[arg-type]
+                         "scenario.target_position_m"),
+                    exit_a_dir=exits[0], exit_b_dir=exits[1],  # type: ignore[arg-type]
                     attempts=int(obj.get("attempts", 1)))
+
+
+def _unit(value: Any, field: str) -> tuple[float, ...]:
+    v = np.array(_vec(value, field))
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        raise InputError(field, value, "a non-zero vector")
+    return tuple(float(x) for x in v / n)
 
 
 def scenario_to_dict(s: Scenario) -> dict[str, Any]:
@@ -150,28 +166,37 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
             "layout": s.layout, "end_a_m": list(s.end_a_m), "end_b_m": list(s.end_b_m),
             "slack": s.slack, "bulge_dir": list(s.bulge_dir),
             "target_position_m": list(s.target_position_m),
-            "target_quat_wxyz": list(s.target_quat_wxyz), "attempts": s.attempts}
+            "target_quat_wxyz": list(s.target_quat_wxyz), "exit_a_dir": list(s.exit_a_dir),
+            "exit_b_dir": list(s.exit_b_dir), "attempts": s.attempts}
 
 
-def _end_on_track(rng: np.random.Generator, track: L.Track) -> tuple[float, float, float]:
+def _base_on_track(rng: np.random.Generator, track: L.Track) -> np.ndarray:
     s = rng.uniform(-track.half_length + L.END_MARGIN, track.half_length - L.END_MARGIN)
     p = track.center + s * track.axis
-    return (L.GLAND_TIP_X, float(p[1]), float(p[2]))
+    return np.array([L.TRACK_FACE_X, p[1], p[2]])
 
 
-def _draw_wire(rng: np.random.Generator, layout: Layout) -> tuple[tuple[float, float, float],
-                                                                  tuple[float, float, float],
-                                                                  float, tuple[float, ...]]:
+def _t3(v: np.ndarray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _draw_wire(rng: np.random.Generator, layout: Layout) -> tuple[Any, ...]:
+    """Gland bases on the tracks; each gland leans toward the other end (GLAND_TILT)."""
     tr = L.tracks()
     first, second = ("left", "right") if layout == "horizontal" else ("top", "bottom")
-    a, b = _end_on_track(rng, tr[first]), _end_on_track(rng, tr[second])
+    base_a, base_b = _base_on_track(rng, tr[first]), _base_on_track(rng, tr[second])
+    chord = (base_b - base_a) / np.linalg.norm(base_b - base_a)
+    out = np.array([-1.0, 0.0, 0.0])
+    ea = (out + GLAND_TILT * chord) / np.linalg.norm(out + GLAND_TILT * chord)
+    eb = (out - GLAND_TILT * chord) / np.linalg.norm(out - GLAND_TILT * chord)
+    a, b = _t3(base_a + L.GLAND_LENGTH * ea), _t3(base_b + L.GLAND_LENGTH * eb)
     slack = float(rng.uniform(*SLACK_RANGE))
     # bow: mostly sideways (down for horizontal wires), partly out of the panel
     side = np.array([0.0, 0.0, -1.0]) if layout == "horizontal" else \
         np.array([0.0, float(rng.choice([-1.0, 1.0])), 0.0])
     phi = rng.uniform(math.radians(25), math.radians(70))
     bulge = math.cos(phi) * np.array([-1.0, 0.0, 0.0]) + math.sin(phi) * side
-    return a, b, slack, tuple(float(v) for v in bulge)
+    return a, b, slack, tuple(float(v) for v in bulge), _t3(ea), _t3(eb)
 
 
 def generate(seed: int, thickness_m: float, layout: Layout) -> Scenario:
@@ -181,15 +206,16 @@ def generate(seed: int, thickness_m: float, layout: Layout) -> Scenario:
 
     rng = np.random.default_rng(seed)
     for attempt in range(1, MAX_ATTEMPTS + 1):
-        a, b, slack, bulge = _draw_wire(rng, layout)
-        draft = Scenario(seed, thickness_m, layout, a, b, slack, bulge,  # type: ignore[arg-type]
-                         (float(L.cube_home_center()[0]), 0.0, 0.4), attempts=attempt)
+        a, b, slack, bulge, ea, eb = _draw_wire(rng, layout)
+        draft = Scenario(seed, thickness_m, layout, a, b, slack, bulge,
+                         (float(L.cube_home_center()[0]), 0.0, 0.4), exit_a_dir=ea,
+                         exit_b_dir=eb, attempts=attempt)
         rod = settled_rod(draft, include_target=False)
         target = choose_target(rng, rod, thickness_m / 2)
         if target is None:
             continue
-        candidate = Scenario(seed, thickness_m, layout, a, b, slack, bulge,  # type: ignore[arg-type]
-                             target, attempts=attempt)
+        candidate = Scenario(seed, thickness_m, layout, a, b, slack, bulge, target,
+                             exit_a_dir=ea, exit_b_dir=eb, attempts=attempt)
         rod = settled_rod(candidate, include_target=True)
         if obstruction_report(rod, candidate).ok:
             return candidate

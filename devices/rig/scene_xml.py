@@ -25,11 +25,11 @@ ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wris
 EFFORT_NM = (10.0, 20.0, 15.0, 2.0, 5.0, 1.0)
 KP = (400.0, 800.0, 600.0, 60.0, 120.0, 30.0)  # [N m / rad]
 ARMATURE = (0.06, 0.06, 0.05, 0.01, 0.01, 0.004)  # reflected servo rotor inertia [kg m^2]
-FINGER_KP = 2000.0  # [N/m]; the squeeze is capped by the actuator's force range
+FINGER_DAMPING = 60.0  # [N s/m]: closes at ~0.08 m/s under a 5 N drive
 FINGER_MAX_FORCE_N = 20.0
 TIMESTEP_S = 0.002
 STIFF_SOLREF = "0.004 1"
-STIFF_SOLIMP = "0.95 0.99 0.001"  # contacts
+STIFF_SOLIMP = "0.99 0.9999 0.0005"  # contacts
 EDGE_SOLIMP = "0.99 0.9999 0.001"  # wire inextensibility: ~0.1 % stretch under gravity
 SIDES = ("left", "right")
 PINK = "1 0.42 0.71 1"
@@ -66,10 +66,12 @@ def _static_xml(scenario: Scenario) -> str:
         size = np.where(extent > 0, extent, L.TRACK_WIDTH)
         size[0] = L.TRACK_THICK
         parts.append(_box(f"track_{name}", tr.center, size, "alu"))
-    for label, end in (("a", scenario.end_a_m), ("b", scenario.end_b_m)):
-        c = np.array(end) + np.array([L.GLAND_LENGTH / 2, 0.0, 0.0])
+    for label, end, exit_dir in (("a", scenario.end_a_m, scenario.exit_a_dir),
+                                 ("b", scenario.end_b_m, scenario.exit_b_dir)):
+        e = np.array(exit_dir)
+        c = np.array(end) - e * (L.GLAND_LENGTH / 2 + 0.004)  # wire end 4 mm proud of the tip
         parts.append(f'<geom name="gland_{label}" type="cylinder" pos="{_v(c)}"'
-                     f' size="{L.GLAND_RADIUS} {L.GLAND_LENGTH / 2}" zaxis="1 0 0"'
+                     f' size="{L.GLAND_RADIUS} {L.GLAND_LENGTH / 2}" zaxis="{_v(-e)}"'
                      f' material="gland"/>')
     return "\n      ".join(parts)
 
@@ -127,9 +129,20 @@ def _camera_xml() -> str:
         fovy = np.degrees(2 * np.arctan(K.height / 2 / K.fy))
         out.append(f'<camera name="{name}" pos="{_v(T[:3, 3])}" xyaxes="{_v(x_axis)} '
                    f'{_v(y_axis)}" fovy="{fovy:.9g}" resolution="{K.width} {K.height}"/>')
-    out.append('<camera name="overview" pos="-0.55 0.95 1.25" xyaxes="-0.85 -0.53 0 0.30 -0.48 '
-               '0.82" fovy="50"/>')
+    for name, eye, at, fovy in (("overview", (-0.45, 0.95, 1.05), (0.32, 0.0, 0.33), 55.0),
+                                ("side", (0.20, 1.35, 0.62), (0.30, 0.0, 0.38), 50.0)):
+        x_axis, y_axis = _look_at(np.array(eye), np.array(at))
+        out.append(f'<camera name="{name}" pos="{_v(eye)}" xyaxes="{_v(x_axis)} {_v(y_axis)}"'
+                   f' fovy="{fovy}"/>')
     return "\n      ".join(out)
+
+
+def _look_at(eye: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo camera x and y axes looking from eye to at with world z up in the image."""
+    fwd = (at - eye) / np.linalg.norm(at - eye)
+    x_axis = np.cross(fwd, [0.0, 0.0, 1.0])
+    x_axis /= np.linalg.norm(x_axis)
+    return x_axis, np.cross(x_axis, fwd)
 
 
 def scene_xml(scenario: Scenario, points: np.ndarray, include_target: bool = True) -> str:
@@ -191,14 +204,12 @@ def _configure_robot(spec: mujoco.MjSpec) -> None:
         for finger in ("left_finger", "right_finger"):
             joint = spec.joint(f"{side}_{finger}")
             joint.armature = 0.05
-            joint.damping = [5.0, 0.0, 0.0]
+            joint.damping = [FINGER_DAMPING, 0.0, 0.0]
             act = spec.add_actuator(name=f"{side}_{finger}_drive", target=f"{side}_{finger}",
                                     trntype=mujoco.mjtTrn.mjTRN_JOINT)
-            act.set_to_position(kp=FINGER_KP, kv=40.0)
-            act.forcelimited = 1
-            act.forcerange = [-FINGER_MAX_FORCE_N, FINGER_MAX_FORCE_N]
+            act.set_to_motor()  # effort (current-limited PWM) mode, as the real gripper
             act.ctrllimited = 1
-            act.ctrlrange = list(joint.range)
+            act.ctrlrange = [-FINGER_MAX_FORCE_N, FINGER_MAX_FORCE_N]
         spec.add_equality(name=f"{side}_finger_coupling", type=mujoco.mjtEq.mjEQ_JOINT,
                           name1=f"{side}_left_finger", name2=f"{side}_right_finger",
                           solref=[0.01, 1.0])
@@ -213,7 +224,7 @@ def _configure_robot(spec: mujoco.MjSpec) -> None:
             if finger:
                 geom.friction = [1.5, 0.02, 0.001]
                 geom.solref = [0.004, 1.0]
-                geom.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
+                geom.solimp = [0.99, 0.9999, 0.0005, 0.5, 2.0]
     for side in SIDES:
         # the base is welded to the world, so MuJoCo's parent-child filter does not apply
         spec.add_exclude(bodyname1=f"{side}_base_link", bodyname2=f"{side}_shoulder_link")
@@ -240,7 +251,8 @@ def _with_robot(scene: str) -> str:
 def build_spec(scenario: Scenario, include_target: bool = True) -> tuple[mujoco.MjSpec,
                                                                           np.ndarray]:
     points = reference_points(np.array(scenario.end_a_m), np.array(scenario.end_b_m),
-                              scenario.wire_length_m, np.array(scenario.bulge_dir))
+                              scenario.wire_length_m, np.array(scenario.bulge_dir),
+                              np.array(scenario.exit_a_dir), np.array(scenario.exit_b_dir))
     spec = mujoco.MjSpec.from_string(_with_robot(scene_xml(scenario, points, include_target)))
     _configure_robot(spec)
     return spec, points

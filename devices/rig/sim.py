@@ -270,10 +270,12 @@ def world_model_dict(scenario: Scenario) -> dict[str, Any]:
         size = np.where(extent > 0, extent, L.TRACK_WIDTH)
         size[0] = L.TRACK_THICK
         obstacles.append(box(f"track_{name}", tr.center, size))
-    for label, end in (("a", scenario.end_a_m), ("b", scenario.end_b_m)):
-        c = np.array(end) + np.array([L.GLAND_LENGTH / 2, 0.0, 0.0])
-        obstacles.append(box(f"gland_{label}", c, np.array([L.GLAND_LENGTH, 2 * L.GLAND_RADIUS,
-                                                             2 * L.GLAND_RADIUS])))
+    for label, end, exit_dir in (("a", scenario.end_a_m, scenario.exit_a_dir),
+                                 ("b", scenario.end_b_m, scenario.exit_b_dir)):
+        e = np.array(exit_dir)  # the gland cylinder's axis; its axis-aligned bounding box
+        c = np.array(end) - e * (L.GLAND_LENGTH / 2 + 0.004)
+        size = np.abs(e) * L.GLAND_LENGTH + 2 * L.GLAND_RADIUS * np.sqrt(1 - e * e)
+        obstacles.append(box(f"gland_{label}", c, size))
     return {
         "version": 1, "units": "m",
         "panel": {"center": [float(v) for v in L.PANEL_CENTER],

@@ -3,8 +3,9 @@
 Bending stiffness EI grows with d^4 and mass per length with d^2: one Young's modulus and one
 density for every thickness, chosen so the 0.375 in wire weighs the planner's 0.037 kg/m.
 The compiled shape is the rod's reference (stress-free) shape: a smooth quartic Bezier leaving
-both glands perpendicular to the panel (along -x) and bulging in a drawn direction, scaled so the
-arc length is chord * (1 + slack). Gravity then settles it.
+both glands along their axes and bulging in a drawn direction, scaled so the
+arc length is chord * (1 + slack); the glands lean toward each other so the wire leaves them
+without a kink. Gravity then settles it.
 """
 
 from __future__ import annotations
@@ -56,23 +57,29 @@ def _resample(points: np.ndarray, n: int) -> np.ndarray:
     return np.stack([np.interp(target, s, points[:, i]) for i in range(3)], axis=1)
 
 
-def _curve(end_a: np.ndarray, end_b: np.ndarray, bulge: np.ndarray, standoff: float) -> np.ndarray:
-    out = np.array([-1.0, 0.0, 0.0])
+def _curve(end_a: np.ndarray, end_b: np.ndarray, bulge: np.ndarray, standoff: float,
+           exit_a: np.ndarray, exit_b: np.ndarray) -> np.ndarray:
     mid = 0.5 * (end_a + end_b)
-    ctrl = np.stack([end_a, end_a + standoff * out, mid + bulge, end_b + standoff * out, end_b])
+    ctrl = np.stack([end_a, end_a + standoff * exit_a, mid + bulge, end_b + standoff * exit_b,
+                     end_b])
     return _bezier(ctrl, np.linspace(0.0, 1.0, 400))
 
 
 def reference_points(end_a: np.ndarray, end_b: np.ndarray, length_m: float,
-                     bulge_dir: np.ndarray, n: int = N_POINTS) -> np.ndarray:
-    """(n, 3) points of arc length `length_m` from end_a to end_b, leaving both along -x."""
+                     bulge_dir: np.ndarray, exit_a: np.ndarray | None = None,
+                     exit_b: np.ndarray | None = None, n: int = N_POINTS) -> np.ndarray:
+    """(n, 3) points of arc length `length_m` from end_a to end_b, leaving the glands along
+    exit_a / exit_b (default -x)."""
+    out = np.array([-1.0, 0.0, 0.0])
+    ea = out if exit_a is None else np.asarray(exit_a, dtype=float)
+    eb = out if exit_b is None else np.asarray(exit_b, dtype=float)
     chord = float(np.linalg.norm(end_b - end_a))
     standoff = 0.25 * chord
     u = bulge_dir / np.linalg.norm(bulge_dir)
     lo, hi = 0.0, 2.0 * length_m
 
     def arc(amp: float) -> float:
-        pts = _curve(end_a, end_b, amp * u, standoff)
+        pts = _curve(end_a, end_b, amp * u, standoff, ea, eb)
         return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
 
     if arc(lo) > length_m:  # the standoff alone is longer: shrink it
@@ -83,7 +90,7 @@ def reference_points(end_a: np.ndarray, end_b: np.ndarray, length_m: float,
             lo = mid
         else:
             hi = mid
-    return _resample(_curve(end_a, end_b, 0.5 * (lo + hi) * u, standoff), n)
+    return _resample(_curve(end_a, end_b, 0.5 * (lo + hi) * u, standoff, ea, eb), n)
 
 
 def edge_strain(points: np.ndarray, rest_lengths: np.ndarray) -> np.ndarray:
