@@ -34,7 +34,7 @@ JOINT_LIMITS_RAD: tuple[tuple[float, float], ...] = (
     (-3.14158, 3.14158), (-1.8675, 2.23402), (-3.14158, 3.14158),
 )
 JOINT_VELOCITY_LIMIT_RAD_S = math.pi
-VELOCITY_TOLERANCE = 1.10  # finite differences of a sampled trajectory may overshoot a little
+VELOCITY_TOLERANCE = 1.05  # finite differences of a sampled trajectory may overshoot a little
 MAX_TRAJECTORY_POINTS = 100_000
 MAX_TRAJECTORY_DURATION_S = 600.0
 MAX_GRIPPER_FORCE_N = 50.0

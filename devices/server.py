@@ -396,6 +396,16 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
     return 0
 
 
+def setup_logging(level: str) -> None:
+    """Log wireclear's own messages at `level` to stderr; other libraries stay at WARNING."""
+    logger = logging.getLogger("wireclear")
+    if not logger.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+        logger.addHandler(handler)
+    logger.setLevel(level.upper())
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m devices.server",
                                      description="The simulated rig's device process.")
@@ -406,8 +416,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--backend", choices=("sim", "fake"), default="sim")
     parser.add_argument("--log-level", default="INFO")
     args = parser.parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s "
-                        "%(levelname)s %(message)s")
+    setup_logging(args.log_level)
     try:
         return serve(args.scenario, args.endpoint, args.rig_id, args.realtime, args.backend,
                      ready=lambda line: print(line, flush=True))

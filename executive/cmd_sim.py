@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import logging
-
 import click
 
-from devices.server import DEFAULT_SCENARIO, serve
+from devices.server import DEFAULT_SCENARIO, serve, setup_logging
 from devices.session import check_endpoint
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -28,15 +26,13 @@ def sim(scenario_spec: str, realtime: bool, endpoint: str, rig_id: str,
         snapshot_path: str | None, backend: str, log_level: str) -> None:
     """Run the simulated rig (left arm, right arm, camera) over Zenoh until SIGINT/SIGTERM."""
     if snapshot_path:
-        from devices.rig.snapshot import write_snapshot
-
         from devices.rig.scenario import parse_spec
+        from devices.rig.snapshot import write_snapshot
 
         write_snapshot(parse_spec(scenario_spec), snapshot_path)
         click.echo(f"wrote {snapshot_path}")
         return
     check_endpoint(endpoint)
-    logging.basicConfig(level=log_level.upper(),
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    setup_logging(log_level)
     serve(scenario_spec, endpoint, rig_id, realtime, backend,
           ready=lambda line: click.echo(f"{line} (Ctrl-C to stop)"))

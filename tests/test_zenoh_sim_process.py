@@ -1,0 +1,175 @@
+"""The real device process (SimRig, MuJoCo) as a subprocess, over real Zenoh on loopback:
+round trip of a trajectory and a capture, world model, ground truth, bad input, liveliness."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import pytest
+
+from devices import protocol as P
+from devices.interfaces import GoalHandle, GoalStatus, JointTrajectory
+from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS, camera_poses_world
+from devices.rig.scenario import parse_spec
+from devices.rig.sim import world_model_dict
+from devices.session import free_endpoint
+from executive.launch import Devices, LaunchError, SimProcess, connect, start_sim
+
+SPEC = "seed=11,thickness=0.25in,layout=vertical"
+TIMEOUT_S = 20.0
+
+
+def wait_until(pred: Callable[[], bool], timeout_s: float = TIMEOUT_S) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.005)
+    return pred()
+
+
+def wait_done(handle: GoalHandle, timeout_s: float = TIMEOUT_S) -> GoalStatus:
+    wait_until(lambda: handle.snapshot().status.done, timeout_s)
+    return handle.snapshot().status
+
+
+@pytest.fixture(scope="module")
+def rig() -> Iterator[tuple[SimProcess, Devices]]:
+    with start_sim(SPEC, timeout_s=60.0) as sim, connect(sim.endpoint) as dev:
+        if not wait_until(lambda: all(a.read_state() is not None for a in dev.arms.values())):
+            raise RuntimeError("no arm state published")
+        yield sim, dev
+
+
+def test_trajectory_round_trip_reaches_the_goal(rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    arm = dev.arms["left"]
+    state = arm.read_state()
+    assert state is not None and arm.alive()
+    t = np.linspace(0.1, 1.5, 15)
+    q_goal = state.q_rad + np.array([0.25, 0.15, -0.15, 0.0, 0.1, 0.2])
+    q = state.q_rad + np.outer(t / t[-1], q_goal - state.q_rad)
+    handle = arm.send_trajectory(JointTrajectory(t, q))
+    assert wait_done(handle) is GoalStatus.SUCCEEDED, handle.snapshot()
+    final = np.asarray(handle.snapshot().result["q_rad"])
+    np.testing.assert_allclose(final, q_goal, atol=0.01)  # the rig's goal tolerance
+    assert handle.snapshot().result["stamp_s"] >= state.stamp_s + t[-1]  # sim time elapsed
+    assert wait_until(lambda: np.allclose(arm.read_state().q_rad, q_goal, atol=0.01))
+
+
+def test_capture_round_trip_shapes_intrinsics_extrinsics(rig: tuple[SimProcess, Devices],
+                                                         ) -> None:
+    _sim, dev = rig
+    handle = dev.camera.request_capture()
+    assert wait_done(handle) is GoalStatus.SUCCEEDED, handle.snapshot()
+    frame = dev.camera.take_frame(handle)
+    assert frame is not None
+    assert frame.rgb.shape == (1080, 1920, 3) and frame.rgb.dtype == np.uint8
+    assert frame.depth_mm.shape == (720, 1280) and frame.depth_mm.dtype == np.uint16
+    assert frame.K_rgb == RGB_INTRINSICS and frame.K_depth == DEPTH_INTRINSICS
+    T_rgb, T_depth = camera_poses_world()
+    np.testing.assert_allclose(frame.T_world_rgb, T_rgb, atol=1e-6)
+    np.testing.assert_allclose(frame.T_rgb_depth, np.linalg.inv(T_rgb) @ T_depth, atol=1e-6)
+    assert 0.010 < np.linalg.norm(frame.T_rgb_depth[:3, 3]) < 0.020  # about 15 mm apart
+    valid = frame.depth_mm > 0
+    assert valid.mean() > 0.5  # the panel fills the view: most pixels have depth
+    assert 300 < np.median(frame.depth_mm[valid]) < 3000  # [mm]: the panel is ~0.9 m away
+
+
+def test_world_model_is_the_scene_without_wire(rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    assert "wire" not in dev.world_model
+    assert dev.world_model == world_model_dict(parse_spec(SPEC))
+
+
+def test_ground_truth_only_through_sim_control(rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    assert dev.sim is not None
+    truth = dev.sim.ground_truth()
+    rod = np.asarray(truth["rod_points_m"])
+    assert rod.ndim == 2 and rod.shape[1] == 3 and rod.shape[0] >= 10
+    assert np.asarray(truth["marker_points_m"]).shape == (10, 3)
+    assert set(truth["verdict"]["checks"]) >= {"target_extracted", "strain_ok"}
+
+
+def test_bad_input_to_the_process_gets_named_errors(rig: tuple[SimProcess, Devices]) -> None:
+    sim, dev = rig
+    session = dev.session
+
+    def first_error(key: str, payload: bytes) -> P.ProtocolError:
+        replies = list(session.get(key, payload=payload, timeout=TIMEOUT_S))
+        assert len(replies) == 1 and replies[0].err is not None, key
+        return P.decode_error(replies[0].err.payload.to_bytes())
+
+    assert first_error("wireclear/sim/arm/left/goal/trajectory", b"\x93\x01").code == "malformed"
+    nan = P.TrajectoryGoal(goal_id="n", t_s=[1.0], q_rad=[[float("nan")] * 6])
+    err = first_error("wireclear/sim/arm/right/goal/trajectory", P.encode(nan))
+    assert err.code == "invalid" and "NaN" in err.detail
+    unknown = first_error("wireclear/sim/arm/third/goal/gripper",
+                          P.encode(P.GripperGoal(goal_id="g", command="close", max_force_N=5)))
+    assert unknown.code == "unknown_device" and "'third'" in unknown.detail
+    assert first_error("wireclear/sim/sim/reset",
+                       P.encode(P.ResetRequest(scenario="seed=x"))).code == "invalid"
+    assert sim.running()
+    assert dev.info.diagnostics().errors["malformed"] >= 1
+    handle = dev.arms["right"].send_gripper("open", 5.0)  # still serving
+    assert wait_done(handle) is GoalStatus.SUCCEEDED
+
+
+def test_liveliness_disappears_when_the_process_is_killed() -> None:
+    with start_sim(SPEC, timeout_s=60.0) as sim, connect(sim.endpoint, sim_control=False) as dev:
+        devices = [dev.arms["left"], dev.arms["right"], dev.camera]
+        assert wait_until(lambda: all(d.alive() for d in devices))
+        assert wait_until(lambda: dev.arms["left"].read_state() is not None)
+        state = dev.arms["left"].read_state()
+        assert state is not None
+        t = np.array([30.0])  # a slow goal that is still running when the process dies
+        handle = dev.arms["left"].send_trajectory(JointTrajectory(t, state.q_rad[None] + 0.3))
+        assert wait_until(lambda: handle.snapshot().status is GoalStatus.ACTIVE)
+        sim.kill()
+        assert sim.proc.returncode == -signal.SIGKILL
+        assert wait_until(lambda: not any(d.alive() for d in devices), 5.0)
+        assert wait_done(handle, 5.0) is GoalStatus.LOST
+        assert "vanished" in handle.snapshot().message
+
+
+def test_sigterm_is_a_clean_shutdown_and_bad_options_exit_2() -> None:
+    endpoint = free_endpoint()
+    env = dict(os.environ, MUJOCO_GL="egl")
+    cmd = [sys.executable, "-m", "executive.cli", "sim", "--endpoint", endpoint,
+           "--scenario", SPEC]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env)
+    try:
+        sim = SimProcess(proc, endpoint, P.DEFAULT_RIG_ID)
+        sim.wait_ready(60.0)
+        with connect(endpoint, sim_control=False) as dev:
+            assert wait_until(dev.camera.alive)
+            proc.send_signal(signal.SIGTERM)
+            assert proc.wait(20.0) == 0
+            assert wait_until(lambda: not dev.camera.alive(), 5.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10.0)
+    bad = subprocess.run([*cmd[:5], "tcp/127.0.0.1:99999"], capture_output=True, text=True,
+                         env=env, timeout=30)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "error: endpoint: got 'tcp/127.0.0.1:99999'; accepted: tcp/<ip>:<port>, "
+        "e.g. tcp/127.0.0.1:7447"]
+    spec = subprocess.run([*cmd[:6], "--scenario", "seed=1,layout=diagonal"],
+                          capture_output=True, text=True, env=env, timeout=60)
+    assert spec.returncode == 2 and "layout" in spec.stderr
+    assert len(spec.stderr.strip().splitlines()) == 1 and "Traceback" not in spec.stderr
+
+
+def test_start_sim_reports_a_process_that_cannot_start() -> None:
+    with pytest.raises(LaunchError, match="exited with code 2"):
+        start_sim("seed=1,thickness=3furlongs", timeout_s=60.0)
