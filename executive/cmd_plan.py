@@ -62,6 +62,7 @@ def candidate_to_dict(c: Candidate) -> dict[str, Any]:
         "reason": c.reason,
         "iterations": c.iterations,
         "at_rest": c.at_rest,
+        "solver": c.solver,
         "final_nodes": [_vec(p) for p in c.final_nodes],
     }
 
@@ -127,8 +128,9 @@ def format_text(result: PlanResult, scene: Scene, scene_path: pathlib.Path) -> s
               show_default=True, help="Applied force [N].")
 @click.option("--method", type=click.Choice(["batched", "thesis"]), default="batched",
               show_default=True, help="batched: rank by margin; thesis: first that clears.")
-@click.option("--solver", type=click.Choice(["dynamic", "equilibrium"]), default="dynamic",
-              show_default=True, help="Newmark-beta integration or quasi-static equilibrium.")
+@click.option("--solver", type=click.Choice(["equilibrium", "dynamic"]), default="equilibrium",
+              show_default=True,
+              help="Quasi-static equilibrium (dynamic fallback) or Newmark-beta for all.")
 def plan(scene: pathlib.Path, as_json: bool, picture: pathlib.Path | None,
          grasp_nodes: int, directions: int, force_N: float, method: str, solver: str) -> None:
     """Choose the push that clears the path to the target in SCENE (a scene JSON file)."""

@@ -9,8 +9,9 @@ Pipeline, all K candidates at once:
 3. Frenet frame at the grasp node on the Bezier curve through the nodes (t = i / (N-1)),
    falling back to the direction toward the panel where the curvature vanishes (errata 11).
    `directions` push/pull vectors evenly spaced in the N-B plane (8 -> 45 degrees, errata 12).
-4. Simulate all K = grasp_nodes x directions forces as one (K, N, 3) batch (dynamic
-   Newmark-beta or the quasi-static equilibrium, `solver`).
+4. Simulate all K = grasp_nodes x directions forces as one (K, N, 3) batch: the quasi-static
+   equilibrium (default, errata 6; a candidate that does not converge is re-run with the
+   dynamics) or the dynamic Newmark-beta integration for all (`solver="dynamic"`).
 5. FCL: drop candidates whose wire touches the panel, floor, target or an obstacle.
 6. Free-space polygon per candidate and the area test (errata 13), plus (beyond the thesis) the
    projected wire polyline must keep its radius out of the swept area.
@@ -64,7 +65,9 @@ class PlannerParams:
     directions: int = 8
     force_N: float = 2.0
     method: Literal["batched", "thesis"] = "batched"
-    solver: Literal["dynamic", "equilibrium"] = "dynamic"
+    # equilibrium: quasi-static (errata 6), with the dynamic run for any candidate that does not
+    # converge; dynamic: Newmark-beta for all (the thesis's simulation)
+    solver: Literal["dynamic", "equilibrium"] = "equilibrium"
     contact_tolerance_m: float = DEFAULT_CONTACT_TOLERANCE_M
     wire: wire_dynamics.WireParams = field(default_factory=wire_dynamics.WireParams)
 
@@ -100,6 +103,7 @@ class Candidate:
     iterations: int
     at_rest: bool
     reason: str
+    solver: str = "dynamic"  # which solver produced final_nodes
 
 
 @dataclass(frozen=True)
@@ -169,10 +173,26 @@ class ClearingPlanner:
                                             self.params.contact_tolerance_m)
 
     def simulate(self, nodes: FloatArray, grasp_index: NDArray[np.intp],
-                 forces_N: FloatArray) -> wire_dynamics.SimResult:
-        solve = (wire_dynamics.simulate_batch if self.params.solver == "dynamic"
-                 else wire_dynamics.equilibrium_batch)
-        return solve(nodes, grasp_index, forces_N, self.params.wire)
+                 forces_N: FloatArray) -> tuple[wire_dynamics.SimResult, NDArray[np.str_]]:
+        """Final wires of all K candidates, and which solver produced each."""
+        wp = self.params.wire
+        k = len(grasp_index)
+        if self.params.solver == "dynamic":
+            sim = wire_dynamics.simulate_batch(nodes, grasp_index, forces_N, wp)
+            return sim, np.full(k, "dynamic")
+        sim = wire_dynamics.equilibrium_batch(nodes, grasp_index, forces_N, wp)
+        used = np.full(k, "equilibrium")
+        bad = np.flatnonzero(~np.asarray(sim.at_rest, dtype=bool))
+        if bad.size == 0:
+            return sim, used
+        dyn = wire_dynamics.simulate_batch(nodes, grasp_index[bad], forces_N[bad], wp)
+        positions, iterations = sim.positions.copy(), sim.iterations.copy()
+        at_rest, velocities = sim.at_rest.copy(), sim.velocities.copy()
+        residual = sim.residual_force_N.copy()
+        positions[bad], iterations[bad], at_rest[bad] = dyn.positions, dyn.iterations, dyn.at_rest
+        velocities[bad], residual[bad] = dyn.velocities, dyn.residual_force_N
+        used[bad] = "dynamic"
+        return wire_dynamics.SimResult(positions, iterations, at_rest, velocities, residual), used
 
     def plan(self, nodes_m: FloatArray | None = None) -> PlanResult:
         """Plan for the scene's wire, or for other nodes of the same wire (e.g. a new estimate)."""
@@ -194,7 +214,7 @@ class ClearingPlanner:
         t1 = time.perf_counter()
         timing["frames"] = (t1 - t0) * 1e3
 
-        sim = self.simulate(nodes, grasp_k, p.force_N * vec_k)
+        sim, used = self.simulate(nodes, grasp_k, p.force_N * vec_k)
         t2 = time.perf_counter()
         timing["simulate"] = (t2 - t1) * 1e3
 
@@ -209,7 +229,7 @@ class ClearingPlanner:
         check = check_paths(free, final_uv, wire.radius_m, self.target_poly, self.ee_poly)
         quads = np.stack([ends_a, grasp_uv, ends_b,
                           mirror_across_lines(grasp_uv, ends_a, ends_b)], axis=1)
-        candidates = _candidates(nodes, grasp_k, vec_k, p, sim, report.hits, check, quads)
+        candidates = _candidates(nodes, grasp_k, vec_k, p, sim, used, report.hits, check, quads)
         ranked = rank(candidates, p.method)
         action = ranked[0] if ranked and ranked[0].verdict == "clears" else None
         t4 = time.perf_counter()
@@ -237,8 +257,9 @@ def verdict_of(hits: tuple[str, ...], contained: bool, wire_clear_m: float,
 
 
 def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
-                p: PlannerParams, sim: wire_dynamics.SimResult, hits: tuple[tuple[str, ...], ...],
-                check: PathCheck, quads: FloatArray) -> list[Candidate]:
+                p: PlannerParams, sim: wire_dynamics.SimResult, used: NDArray[np.str_],
+                hits: tuple[tuple[str, ...], ...], check: PathCheck,
+                quads: FloatArray) -> list[Candidate]:
     margin = check.margin_m
     out = []
     for k in range(len(grasp_k)):
@@ -246,13 +267,15 @@ def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
                                      float(check.wire_clearance_m[k]), p.method)
         if verdict == "clears":
             reason = f"clears with margin {margin[k] * 1e3:.1f} mm"
+        if not sim.at_rest[k]:
+            reason += f" (not at rest after {int(sim.iterations[k])} {used[k]} iterations)"
         out.append(Candidate(
             order=k, grasp_index=int(grasp_k[k]), grasp_point=nodes[grasp_k[k]].copy(),
             push_vector=vec_k[k].copy(), force_N=p.force_N, final_nodes=sim.positions[k].copy(),
             verdict=verdict, collides_with=hits[k], margin_m=float(margin[k]),
             contained=bool(check.contained[k]), wire_clearance_m=float(check.wire_clearance_m[k]),
             free_space_uv=quads[k], iterations=int(sim.iterations[k]),
-            at_rest=bool(sim.at_rest[k]), reason=reason))
+            at_rest=bool(sim.at_rest[k]), reason=reason, solver=str(used[k])))
     return out
 
 

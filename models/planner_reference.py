@@ -148,7 +148,8 @@ def plan_reference(scene: Scene, params: PlannerParams | None = None,
             push_vector=vec_k[k].copy(), force_N=p.force_N, final_nodes=final.copy(),
             verdict=verdict, collides_with=names, margin_m=float(margin), contained=contained,
             wire_clearance_m=float(clearance), free_space_uv=quad,
-            iterations=int(sim.iterations[k]), at_rest=bool(sim.at_rest[k]), reason=reason))
+            iterations=int(sim.iterations[k]), at_rest=bool(sim.at_rest[k]), reason=reason,
+            solver="thesis"))
     ranked = rank(candidates, p.method)
     action = ranked[0] if ranked and ranked[0].verdict == "clears" else None
     timing = {"total": (time.perf_counter() - t0) * 1e3}

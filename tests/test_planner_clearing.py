@@ -88,11 +88,12 @@ def touched(scene: Scene, nodes: np.ndarray) -> set[str]:
     return out
 
 
+@pytest.mark.parametrize("solver", ["equilibrium", "dynamic"])
 @pytest.mark.parametrize("name", BLOCKING)
-def test_blocking_example_is_blocked_and_the_chosen_push_clears_it(name: str) -> None:
+def test_blocking_example_is_blocked_and_the_chosen_push_clears_it(name: str, solver: str) -> None:
     scene = scene_of(name)
     assert not nodes_outside_swept(scene, np.asarray(scene.wire.nodes_m))  # blocked as seen
-    result = planned(name)
+    result = planned(name, PlannerParams(solver=solver))  # type: ignore[arg-type]
     assert not result.already_clear
     assert result.action is not None and result.clears
     a = result.action
@@ -102,6 +103,16 @@ def test_blocking_example_is_blocked_and_the_chosen_push_clears_it(name: str) ->
     assert a.force_N == 2.0
     assert np.linalg.norm(a.push_vector) == pytest.approx(1.0, abs=1e-12)
     assert result.candidates[0] is a
+    assert all(c.solver == solver for c in result.candidates)  # both converge on these scenes
+
+
+@pytest.mark.parametrize("name", BLOCKING)
+def test_both_solvers_choose_the_same_push(name: str) -> None:
+    eq = planned(name)
+    dyn = planned(name, PlannerParams(solver="dynamic"))
+    assert [c.verdict for c in eq.candidates] == [c.verdict for c in dyn.candidates]
+    assert eq.action.order == dyn.action.order
+    np.testing.assert_allclose(eq.action.final_nodes, dyn.action.final_nodes, atol=2e-3)
 
 
 @pytest.mark.parametrize("name", BLOCKING)
@@ -227,3 +238,28 @@ def test_planner_reuse_and_bad_parameters() -> None:
         PlannerParams(solver="magic")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="wire"):
         plan_clearing(dataclasses.replace(scene, wire=None))
+
+
+def test_unconverged_equilibrium_candidates_are_rerun_with_the_dynamics(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from models import wire_dynamics
+
+    real = wire_dynamics.equilibrium_batch
+
+    def half_converged(*args: object, **kwargs: object) -> wire_dynamics.SimResult:
+        sim = real(*args, **kwargs)
+        at_rest = sim.at_rest.copy()
+        at_rest[::2] = False  # pretend candidates 0, 2, 4, 6 did not converge
+        return dataclasses.replace(sim, at_rest=at_rest)
+
+    monkeypatch.setattr(wire_dynamics, "equilibrium_batch", half_converged)
+    scene = scene_of("horizontal_blocking")
+    result = plan_clearing(scene)
+    dyn = planned("horizontal_blocking", PlannerParams(solver="dynamic"))
+    by_order = {c.order: c for c in result.candidates}
+    dyn_by_order = {c.order: c for c in dyn.candidates}
+    for k in range(8):
+        assert by_order[k].solver == ("dynamic" if k % 2 == 0 else "equilibrium")
+        if k % 2 == 0:  # re-run: the dynamic answer (a smaller batch: Newton round-off only)
+            np.testing.assert_allclose(by_order[k].final_nodes, dyn_by_order[k].final_nodes,
+                                       atol=1e-9)

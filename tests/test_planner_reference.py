@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 
 import numpy as np
@@ -20,6 +21,7 @@ EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes
                                     PlannerParams(method="thesis")])
 def test_loops_and_batch_agree(name: str, params: PlannerParams) -> None:
     scene = load_scene(EXAMPLES / f"{name}.json")
+    params = dataclasses.replace(params, solver="dynamic")
     batched = plan_clearing(scene, params)
     # same simulator for both: this compares the projection, collision and polygon stages
     literal = plan_reference(scene, params, simulate=simulate_batch)
@@ -35,3 +37,16 @@ def test_loops_and_batch_agree(name: str, params: PlannerParams) -> None:
     assert (batched.action is None) == (literal.action is None)
     if batched.action is not None:
         assert batched.action.order == literal.action.order
+
+
+def test_reference_with_the_literal_algorithm_2_gives_the_same_answer() -> None:
+    """Default reference: simulate_thesis (Algorithm 2 loops) against the batched dynamics."""
+    scene = load_scene(EXAMPLES / "horizontal_blocking.json")
+    params = PlannerParams(solver="dynamic")
+    batched = plan_clearing(scene, params)
+    literal = plan_reference(scene, params)
+    assert literal.action is not None and batched.action is not None
+    assert literal.action.order == batched.action.order
+    for a, b in zip(batched.candidates, literal.candidates, strict=True):
+        assert (a.order, a.verdict, a.collides_with) == (b.order, b.verdict, b.collides_with)
+        np.testing.assert_allclose(a.final_nodes, b.final_nodes, atol=1e-4)  # 0.1 mm
