@@ -33,8 +33,8 @@ from perception.registration import check_frame, register
 from perception.robust import (
     PanelPlane,
     RobustConfig,
-    end_anchors_from_world_model,
     estimate_robust,
+    fixture_boxes_from_world_model,
     panel_from_world_model,
 )
 from perception.segmentation import HSVSegmenter, MaskProvider
@@ -136,7 +136,7 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
     cam = np.asarray(frame.T_world_rgb)[:3, 3]
     if isinstance(panel, dict):
         plane = panel_from_world_model(panel, cam)
-        anchors = end_anchors_from_world_model(panel, cam)
+        anchors = fixture_boxes_from_world_model(panel)
     else:
         plane = panel
     rr = estimate_robust(mask, reg, frame.K_rgb, frame.K_depth, frame.T_world_rgb, plane,

@@ -71,12 +71,9 @@ def panel_from_world_model(world_model: dict[str, Any],
     return PanelPlane(center + normal * size[axis] / 2.0, normal)
 
 
-def end_anchors_from_world_model(world_model: dict[str, Any],
-                                 camera_world: npt.ArrayLike) -> F64:
+def fixture_boxes_from_world_model(world_model: dict[str, Any]) -> F64:
     """The wire's end fixtures in the world model: obstacles named `gland*` (this rig's cable
-    glands, docs/perception.md). Each anchor is the centre of the gland face that looks at the
-    camera, where the wire leaves it. (k, 3), possibly empty."""
-    cam = np.asarray(camera_world, dtype=np.float64)
+    glands, world-aligned boxes that bound them). (k, 2, 3): lower and upper corners."""
     scale = 0.0254 if world_model.get("units", "m") == "in" else 1.0
     out = []
     for ob in world_model.get("obstacles", []) or []:
@@ -85,31 +82,49 @@ def end_anchors_from_world_model(world_model: dict[str, Any],
         if ob.get("type", "box") != "box" or "center" not in ob or "size" not in ob:
             continue
         c = np.asarray(ob["center"], dtype=np.float64) * scale
-        size = np.asarray(ob["size"], dtype=np.float64) * scale
-        axis = int(np.argmax(size))  # the gland's long axis (out of the panel)
-        sign = 1.0 if cam[axis] > c[axis] else -1.0
-        tip = c.copy()
-        tip[axis] += sign * size[axis] / 2.0
-        out.append(tip)
-    return np.asarray(out, dtype=np.float64).reshape(-1, 3)
+        half = np.asarray(ob["size"], dtype=np.float64) * scale / 2.0
+        out.append(np.stack([c - half, c + half]))
+    return np.asarray(out, dtype=np.float64).reshape(-1, 2, 3)
 
 
-def attach_anchors(centreline: F64, anchors: F64, radius_m: float) -> tuple[F64, int]:
-    """Prepend / append a fixture when it lies within radius_m of a centreline end: the last
-    centimetres of a wire leaving a gland toward the camera are hidden behind its own nearer
-    part, so neither RGB nor depth sees them. Returns the new polyline and how many were added."""
+def _entry_point(p: F64, box: F64) -> F64 | None:
+    """Where the segment from p to the box centre enters the box (None if p is inside)."""
+    lo, hi = box[0], box[1]
+    if np.all(p >= lo) and np.all(p <= hi):
+        return None
+    d = (lo + hi) / 2.0 - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (lo - p) / d
+        t2 = (hi - p) / d
+    tmin = np.where(np.abs(d) > 1e-12, np.minimum(t1, t2), -np.inf)
+    t_enter = float(np.max(tmin))
+    if not 0.0 <= t_enter <= 1.0:
+        return None
+    return np.asarray(p + t_enter * d, dtype=np.float64)
+
+
+def attach_anchors(centreline: F64, boxes: F64, radius_m: float) -> tuple[F64, int]:
+    """End the wire at its fixture when one is within radius_m of a centreline end. The last
+    centimetres of a wire leaving a gland toward the camera hide behind its own nearer part, so
+    neither RGB nor depth sees them; the wire is taken to run on, straight, from its last seen
+    point toward the fixture's centre until it enters the fixture's box."""
     out = centreline
     added = 0
-    if anchors.shape[0] == 0 or centreline.shape[0] < 2:
+    if boxes.shape[0] == 0 or centreline.shape[0] < 2:
         return out, 0
+    centres = boxes.mean(axis=1)
     for end in (0, -1):
         p = out[end]
-        d = np.linalg.norm(anchors - p, axis=1)
+        d = np.linalg.norm(centres - p, axis=1)
         k = int(np.argmin(d))
-        other = float(np.linalg.norm(anchors[k] - out[-1 - end]))
-        if d[k] <= radius_m and d[k] < other and d[k] > 1e-4:
-            out = np.vstack([anchors[k], out]) if end == 0 else np.vstack([out, anchors[k]])
-            added += 1
+        other = float(np.linalg.norm(centres[k] - out[-1 - end]))
+        if d[k] > radius_m or d[k] >= other:
+            continue
+        q = _entry_point(p, boxes[k])
+        if q is None or float(np.linalg.norm(q - p)) < 1e-4:
+            continue
+        out = np.vstack([q, out]) if end == 0 else np.vstack([out, q])
+        added += 1
     return out, added
 
 
@@ -162,7 +177,9 @@ def _running_median(values: F64, valid: npt.NDArray[np.bool_], half: int) -> F64
     """Median over the valid entries of a +-half window (NaN where none)."""
     x = np.where(valid, values, np.nan)
     n = x.size
-    idx = np.clip(np.arange(n)[:, None] + np.arange(-half, half + 1)[None, :], 0, n - 1)
+    # windows near the ends shift inward instead of repeating the end bin
+    start = np.clip(np.arange(n) - half, 0, max(n - 1 - 2 * half, 0))
+    idx = np.clip(start[:, None] + np.arange(2 * half + 1)[None, :], 0, n - 1)
     win = x[idx]
     out = np.full(n, np.nan)
     has = np.isfinite(win).any(axis=1)
@@ -189,6 +206,7 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
                     panel: PanelPlane | None, config: RobustConfig = RobustConfig(),
                     path: SkeletonPath | None = None,
                     anchors: npt.ArrayLike | None = None) -> RobustResult:
+    """`anchors`: fixture boxes (k, 2, 3) from fixture_boxes_from_world_model."""
     cfg = config
     T = np.asarray(T_world_rgb, dtype=np.float64)
     sk = path if path is not None else skeleton_path(mask)
@@ -278,7 +296,7 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
     backed_use = backed[use]
     n_anchor = 0
     if cfg.anchor_ends and anchors is not None:
-        cen_world, n_anchor = attach_anchors(cen_world, np.asarray(anchors, dtype=np.float64)
-                                             .reshape(-1, 3), cfg.anchor_radius_m)
+        boxes = np.asarray(anchors, dtype=np.float64).reshape(-1, 2, 3)
+        cen_world, n_anchor = attach_anchors(cen_world, boxes, cfg.anchor_radius_m)
     return RobustResult(cen_world, backed_use, radius, transform(T, kept_rgb),
                         c_uv[use], rejected_panel, rejected_median, rejected_border, n_anchor)
