@@ -242,7 +242,7 @@ class DualArmKinematics:
             self._set(o, seed[o])
             self._set(s, q0)
             self.robot.update_kinematics()
-            if self.min_distance() < 0.0 and n < len(starts):
+            if n < len(starts) and self.robot.self_collisions(True):
                 continue  # a colliding start makes the hard constraint infeasible
             e_pos, e_rot, why = self._run(s, T)
             d_min = self.min_distance()

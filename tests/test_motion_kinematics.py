@@ -125,3 +125,28 @@ def test_bad_input(kin: DualArmKinematics) -> None:
         kin.ik("left", np.zeros((3, 3)), {"left": HOME, "right": HOME})
     with pytest.raises(InputError, match="q_seed"):
         kin.ik("left", np.eye(4), {"left": HOME})  # type: ignore[dict-item]
+
+
+def test_hold_other_false_lets_the_other_arm_make_room(kin: DualArmKinematics) -> None:
+    """Close beside the left gripper: with the left arm held the collision constraint stops the
+    right one short; released, placo moves the left arm aside and both are collision-free."""
+    q_left = np.array([-0.1, 0.2, 0.1, 0.0, 0.6, 0.0])
+    T = kin.fk("left", q_left)
+    T[:3, 3] += [0.0, -0.10, -0.05]
+    seed = {"left": q_left, "right": HOME}
+    held = kin.ik("right", T, seed, hold_other=True)
+    assert not held.success and "residual" in held.reason
+    free = kin.ik("right", T, seed, hold_other=False)
+    assert free.success, free.reason
+    assert np.abs(free.q["left"] - q_left).max() > 0.01  # the left arm moved
+    assert kin.min_distance(free.q) >= 0.0
+    T2 = kin.fk("right", free.q["right"])
+    assert np.linalg.norm(T2[:3, 3] - T[:3, 3]) <= 1e-3
+
+
+def test_free_other_arm_stays_put_when_not_in_the_way(kin: DualArmKinematics) -> None:
+    q_left = np.array([0.3, -0.2, 0.3, 0.0, 0.5, 0.0])
+    T = kin.fk("right", np.array([-0.3, 0.1, 0.2, 0.0, 0.5, 0.0]))
+    r = kin.ik("right", T, {"left": q_left, "right": HOME}, hold_other=False)
+    assert r.success, r.reason
+    np.testing.assert_allclose(r.q["left"], q_left, atol=1e-6)
