@@ -30,7 +30,7 @@ from models.cartesian import cartesian_line
 from models.collision import CollisionGroup
 from models.kinematics import DualArmKinematics, IKParams, rotation_angle
 from models.motion import MotionPlanner
-from models.path_planner import JointPathPlanner
+from models.path_planner import JointPathPlanner, PlannerParams
 from models.planner import plan_clearing
 from models.scene import load_scene
 from models.trajectory import joint_trajectory
@@ -125,8 +125,10 @@ def _planner(kin: DualArmKinematics, n: int, rng: np.random.Generator) -> dict[s
     env.make_box("box", mid, [0.10, 0.10, 0.10])
     chk = ArmCollisionChecker(kin, env)
     planner = JointPathPlanner(chk)
+    rrt = JointPathPlanner(chk, PlannerParams(use_waypoints=False))
     counts: Counter[str] = Counter()
-    times = []
+    rrt_counts: Counter[str] = Counter()
+    times, rrt_times, rrt_iters = [], [], []
     blocked = 0
     while blocked < n:
         q0 = np.array([rng.uniform(-1.0, -0.6), rng.uniform(0.0, 0.4), rng.uniform(-0.2, 0.2),
@@ -143,9 +145,17 @@ def _planner(kin: DualArmKinematics, n: int, rng: np.random.Generator) -> dict[s
         path = planner.plan("right", q0, q1, REST)
         times.append((time.perf_counter() - t0) * 1e3)
         counts[path.method] += 1
+        t0 = time.perf_counter()
+        path = rrt.plan("right", q0, q1, REST)
+        rrt_times.append((time.perf_counter() - t0) * 1e3)
+        rrt_counts[path.method] += 1
+        rrt_iters.append(path.iterations)
     total = sum(counts.values())
     return {"blocked_pairs": total, "success_rate": round(1 - counts["failed"] / total, 3),
-            "by_method": dict(counts), **_stats(times)}
+            "by_method": dict(counts), **_stats(times),
+            "rrt_connect_only": {"success_rate": round(1 - rrt_counts["failed"] / total, 3),
+                                 "median_iterations": float(np.median(rrt_iters)),
+                                 **_stats(rrt_times)}}
 
 
 def run(quick: bool) -> dict[str, Any]:
