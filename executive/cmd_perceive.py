@@ -111,6 +111,7 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
              in_process: bool) -> None:
     """Capture from the rig and estimate the wire (nodes, length, confidence, timings)."""
     config = EstimateConfig(node_mode=node_mode)  # type: ignore[arg-type]
+    spec: str | None
     if in_process:
         from devices.rig.scenario import parse_spec
         from devices.rig.sim import SimRig
