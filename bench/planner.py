@@ -1,8 +1,9 @@
 """Clearing planner benchmark: 8 and 48 candidates, batched vs the literal thesis reference.
 
-Times `plan_clearing` end to end (planner built each call: polygons, FCL managers), the same
-with a reused `ClearingPlanner` (FCL wire manager updated in place), both solvers, and the
-literal reference (`models.planner_reference`, Algorithm 2 and per-candidate loops) in the same
+Times `plan_clearing` end to end (planner built each call: polygons, FCL managers) with the
+default solver (quasi-static equilibrium) and with the batched dynamics (`dynamic_*`, the same
+physics as the reference), a reused `ClearingPlanner` (FCL wire manager updated in place), and
+the literal reference (`models.planner_reference`, Algorithm 2 and per-candidate loops) in the same
 run, so the speed-up is a ratio of medians measured side by side. Targets (issue 2): 8
 candidates <= 20 ms median, 48 <= 60 ms, batched >= 20x faster than the reference.
 Nothing here asserts on time.
@@ -24,7 +25,7 @@ from models.scene import Scene, load_scene
 
 NAME = "planner"
 SCENES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"
-TARGETS_MS = {"batched_8": 20.0, "batched_48": 60.0}
+TARGETS_MS = {"8": 20.0, "48": 60.0}
 TARGET_SPEEDUP = 20.0
 
 
@@ -57,45 +58,42 @@ def run(quick: bool) -> dict[str, Any]:
     reps = 5 if quick else 30
     ref_reps = 1 if quick else 3
     scene: Scene = load_scene(SCENES / "horizontal_blocking.json")
-    p8 = PlannerParams()
+    p8 = PlannerParams()  # the default planner: batched, equilibrium solver
     p48 = PlannerParams(grasp_nodes=3, directions=16)
+    d8 = PlannerParams(solver="dynamic")  # batched, Newmark-beta: the reference's physics
+    d48 = PlannerParams(grasp_nodes=3, directions=16, solver="dynamic")
     cases: dict[str, dict[str, float]] = {}
-    verdicts: dict[str, Any] = {}
-    for label, params in [("batched_8", p8), ("batched_48", p48),
-                          ("equilibrium_8", PlannerParams(solver="equilibrium")),
-                          ("equilibrium_48", PlannerParams(grasp_nodes=3, directions=16,
-                                                           solver="equilibrium"))]:
-        try:
-            cases[label], res = _time(functools.partial(plan_clearing, scene, params), reps)
-        except NotImplementedError as exc:  # a solver not built yet
-            verdicts[label] = f"not available: {exc}"
-            continue
-        verdicts[label] = _summary(res)
+    answers: dict[str, Any] = {}
+    for label, params in [("planner_8", p8), ("planner_48", p48), ("dynamic_8", d8),
+                          ("dynamic_48", d48)]:
+        cases[label], res = _time(functools.partial(plan_clearing, scene, params), reps)
+        answers[label] = _summary(res)
     planner = ClearingPlanner(scene, p8)
-    cases["batched_8_reused"], _ = _time(planner.plan, reps)
-    stages_8 = _stages(lambda: plan_clearing(scene, p8), max(3, reps // 3))
-    stages_48 = _stages(lambda: plan_clearing(scene, p48), max(3, reps // 3))
-    try:
-        cases["reference_8"], ref = _time(lambda: plan_reference(scene, p8), ref_reps)
-        verdicts["reference_8"] = _summary(ref)
-        ratio = cases["reference_8"]["median_ms"] / cases["batched_8"]["median_ms"]
-    except NotImplementedError as exc:  # simulate_thesis not built yet
-        verdicts["reference_8"] = f"not available: {exc}"
-        ratio = float("nan")
-    out: dict[str, Any] = {
+    cases["planner_8_reused"], _ = _time(planner.plan, reps)
+    stages = {label: _stages(functools.partial(plan_clearing, scene, params), max(3, reps // 3))
+              for label, params in [("planner_8", p8), ("planner_48", p48)]}
+    cases["reference_8"], ref = _time(lambda: plan_reference(scene, p8), ref_reps)
+    answers["reference_8"] = _summary(ref)
+    ref_ms = cases["reference_8"]["median_ms"]
+    speedup = {f"reference_over_{k}": round(ref_ms / cases[k]["median_ms"], 2)
+               for k in ("planner_8", "dynamic_8")}
+    return {
         "scene": "horizontal_blocking",
         "cases": cases,
-        "stages_ms": {"batched_8": stages_8, "batched_48": stages_48},
-        "speedup_reference_over_batched_8": round(ratio, 2),
-        "same_answer_as_reference": verdicts["reference_8"] == verdicts["batched_8"],
+        "stages_ms": stages,
+        "speedup": speedup,
+        "same_answer_as_reference": all(answers[k] == answers["reference_8"]
+                                        for k in ("planner_8", "dynamic_8")),
         "targets": {
-            **{f"{k}_median_le_{v:g}ms": cases[k]["median_ms"] <= v for k, v in TARGETS_MS.items()
-               if k in cases},
-            f"speedup_ge_{TARGET_SPEEDUP:g}x": ratio >= TARGET_SPEEDUP,
+            "planner_8_median_le_20ms": cases["planner_8"]["median_ms"] <= TARGETS_MS["8"],
+            "planner_48_median_le_60ms": cases["planner_48"]["median_ms"] <= TARGETS_MS["48"],
+            f"planner_speedup_ge_{TARGET_SPEEDUP:g}x":
+                speedup["reference_over_planner_8"] >= TARGET_SPEEDUP,
+            f"dynamic_speedup_ge_{TARGET_SPEEDUP:g}x":
+                speedup["reference_over_dynamic_8"] >= TARGET_SPEEDUP,
         },
-        "answers": verdicts,
+        "answers": answers,
     }
-    return out
 
 
 def _summary(result: PlanResult) -> dict[str, Any]:

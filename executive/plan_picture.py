@@ -111,8 +111,12 @@ def draw_plan(result: PlanResult, scene: Scene, out: pathlib.Path, title: str = 
 
     _draw_side(side, result, scene, mm)
     total = result.timing_ms.get("total", float("nan"))
-    fig.suptitle(f"{len(result.candidates)} candidates, {result.params.method} method, "
-                 f"{result.params.solver} solver, planned in {total:.1f} ms", fontsize=10)
+    if result.already_clear:
+        head = "path already clear: no push simulated"
+    else:
+        head = (f"{len(result.candidates)} candidates, {result.params.method} method, "
+                f"{result.params.solver} solver")
+    fig.suptitle(f"{head}, planned in {total:.1f} ms", fontsize=10)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
