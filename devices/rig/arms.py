@@ -87,13 +87,7 @@ class ArmDriver:
             i, j = (int(v[0]) for v in np.nonzero(bad))
             return (f"q_rad[{i}][{j}] ({ARM_JOINTS[j]}): {q[i, j]:.4f} rad outside "
                     f"[{self.lower[j]:.4f}, {self.upper[j]:.4f}]")
-        if len(t) > 1:
-            vel = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
-            if np.max(vel) > VELOCITY_LIMIT_RAD_S * 1.05:
-                i, j = np.unravel_index(int(np.argmax(vel)), vel.shape)
-                return (f"segment {i}: {ARM_JOINTS[j]} at {vel[i, j]:.2f} rad/s exceeds "
-                        f"{VELOCITY_LIMIT_RAD_S:.4f} rad/s")
-        return None
+        return _velocity_check(t, q)
 
     def start(self, traj: JointTrajectory, data: mujoco.MjData, now_s: float) -> str | None:
         if self.estop:
@@ -106,6 +100,9 @@ class ArmDriver:
         if t[0] > 0:
             t = np.concatenate([[0.0], t])
             q = np.vstack([self.q(data), q])
+            reason = _velocity_check(t[:2], q[:2])
+            if reason is not None:
+                return f"from the current position: {reason}"
         if self.status == GoalStatus.ACTIVE:
             self.status, self.message = GoalStatus.CANCELED, "preempted"
         self._t, self._q = t, q
@@ -163,3 +160,14 @@ class ArmDriver:
                 j = int(np.argmax(err_goal))
                 self.abort(data, f"goal tolerance: {ARM_JOINTS[j]} {err_goal[j]:.4f} rad from "
                                  f"the goal after {GOAL_TIME_TOLERANCE_S} s")
+
+
+def _velocity_check(t: np.ndarray, q: np.ndarray) -> str | None:
+    if len(t) < 2:
+        return None
+    vel = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+    if np.max(vel) > VELOCITY_LIMIT_RAD_S * 1.05:
+        i, j = np.unravel_index(int(np.argmax(vel)), vel.shape)
+        return (f"segment {i}: {ARM_JOINTS[j]} at {vel[i, j]:.2f} rad/s exceeds "
+                f"{VELOCITY_LIMIT_RAD_S:.4f} rad/s")
+    return None
