@@ -30,7 +30,7 @@ from models.collision import CollisionGroup
 from models.kinematics import DualArmKinematics
 
 # upper bound of the distance of any point of the arm distal to joint i from its axis [m]
-REACH_BOUND_M = np.array([0.85, 0.80, 0.50, 0.25, 0.25, 0.15])
+REACH_BOUND_M = np.array([0.85, 0.85, 0.55, 0.25, 0.25, 0.15])
 GRIPPER_LINKS = ("gripper_link", "left_finger_link", "right_finger_link")
 NOT_VS_ENV = ("base_link",)
 
