@@ -190,7 +190,9 @@ class MotionPlanner:
                           max_candidates: int | None = None, skip: int = 0) -> GraspMotion:
         """Grasp and extract the target with `side` while the other arm holds the wire.
 
-        `skip` passes over the first `skip` feasible grasps (a retry after one failed)."""
+        `skip` passes over the first `skip` feasible grasps (a retry after one failed).
+        `moved_wire_nodes`, when given, becomes this planner's wire from now on (`set_wire`):
+        after the move that is where the wire is, for the later release and retreat too."""
         t0 = time.perf_counter()
         s = check_side(side)
         o = other_side(s)

@@ -35,6 +35,8 @@ def test_within_limits_and_ends_exact(a: list[float], b: list[float]) -> None:
         assert np.diff(tr.t_s).max() <= 1.5 / SAMPLE_RATE_HZ + 1e-12
     else:  # only a zero move has one sample
         np.testing.assert_allclose(q0, q1, atol=1e-12)
+    lo, hi = np.minimum(q0, q1), np.maximum(q0, q1)  # rest to rest: no overshoot
+    assert np.all(tr.q_rad >= lo - 1e-9) and np.all(tr.q_rad <= hi + 1e-9)
     v, acc = finite_difference_peaks(tr.t_s, tr.q_rad)
     # a finite difference of a sampled curve never exceeds the curve's peak (mean value
     # theorem); 1e-6 absorbs round-off
