@@ -180,3 +180,27 @@ def test_vectorised_area_test_matches_shapely_per_polygon(rows: list[tuple[float
                                                                 abs=1e-12)
         assert np.linalg.norm(mirrored - b[k]) == pytest.approx(np.linalg.norm(g[k] - b[k]),
                                                                 abs=1e-12)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.2, 0.2), st.floats(-0.2, 0.2)), min_size=2, max_size=12),
+       st.floats(0.001, 0.02))
+def test_wire_clearance_sign_matches_a_plain_distance_check(
+        points: list[tuple[float, float]], radius: float) -> None:
+    """Positive clearance => every node keeps more than the radius from both rectangles
+    (exact point-rectangle distance in numpy); a node closer than the radius => negative."""
+    wire = np.array(points)
+    swept = swept_area(square(), ee())
+    c = float(wire_clearance(wire[None], radius, swept)[0])
+    near = False
+    for hu, hv in [(0.03, 0.03), (0.06, 0.025)]:
+        dx = np.maximum(np.abs(wire[:, 0]) - hu, 0)
+        dy = np.maximum(np.abs(wire[:, 1]) - hv, 0)
+        near |= bool(np.any(np.hypot(dx, dy) < radius - 1e-12))
+    if near:
+        assert c < 0
+    if c > 0:
+        assert not near
+    # the clearance never exceeds the nearest node's gap (segments can only be closer)
+    gaps = [shapely.distance(shapely.points(p), swept) for p in wire]
+    assert c <= min(gaps) - radius + 1e-12
