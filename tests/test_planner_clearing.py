@@ -263,3 +263,42 @@ def test_unconverged_equilibrium_candidates_are_rerun_with_the_dynamics(
         if k % 2 == 0:  # re-run: the dynamic answer (a smaller batch: Newton round-off only)
             np.testing.assert_allclose(by_order[k].final_nodes, dyn_by_order[k].final_nodes,
                                        atol=1e-9)
+
+
+def test_a_scene_in_inches_plans_the_same_push() -> None:
+    import json
+
+    from models.scene import parse_scene
+
+    obj = json.loads((EXAMPLES / "horizontal_blocking.json").read_text())
+
+    def scale(value: object) -> object:
+        if isinstance(value, list):
+            return [scale(v) for v in value]
+        return value / 0.0254 if isinstance(value, float | int) else value
+
+    for key in ("panel", "target", "wire", "floor", "end_effector"):
+        for field_name, value in obj[key].items():
+            if field_name not in ("quat_wxyz", "grasp_axis"):
+                obj[key][field_name] = scale(value)
+    for ob in obj["obstacles"]:
+        for field_name in ("center", "size", "radius"):
+            if field_name in ob:
+                ob[field_name] = scale(ob[field_name])
+    obj["units"] = "in"
+    inches = plan_clearing(parse_scene(obj))
+    metres = planned("horizontal_blocking")
+    assert inches.action.order == metres.action.order
+    np.testing.assert_allclose(inches.action.final_nodes, metres.action.final_nodes, atol=1e-6)
+
+
+def test_a_coarse_wire_of_eight_nodes() -> None:
+    scene = scene_of("horizontal_blocking")
+    nodes = np.asarray(scene.wire.nodes_m)[::3]  # nodes 0, 3, ..., 18, then the end node 19
+    nodes = np.vstack([nodes, np.asarray(scene.wire.nodes_m)[-1:]])
+    coarse = dataclasses.replace(scene, wire=dataclasses.replace(scene.wire, nodes_m=nodes))
+    result = plan_clearing(coarse)
+    assert len(result.candidates) == 8
+    assert all(c.final_nodes.shape == nodes.shape for c in result.candidates)
+    assert result.action is not None
+    assert nodes_outside_swept(coarse, result.action.final_nodes)
