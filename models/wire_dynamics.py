@@ -25,6 +25,8 @@ a stopped candidate leaves the active batch and no longer changes. ``simulate_th
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -50,13 +52,6 @@ __all__ = [
 ]
 
 
-def _max_norm2(u: FloatArray) -> FloatArray:
-    """Largest squared norm over the free (interior) nodes, (K,)."""
-    inner = u[:, 1:-1]
-    out: FloatArray = np.max(np.einsum("knc,knc->kn", inner, inner), axis=1)
-    return out
-
-
 def _system_matrix(model: WireModel) -> FloatArray:
     """A (N, N): dR/dy of the linear part, m 4/dt^2 I + 2/dt C (y = x1 - x0 - dt v0)."""
     dt = model.params.dt_s
@@ -67,12 +62,67 @@ def _system_matrix(model: WireModel) -> FloatArray:
     return out
 
 
-def _inverse_jacobian(model: WireModel, x: FloatArray, a_sys: FloatArray) -> FloatArray:
-    """(K, 3N, 3N) inverse of dR/dx1 = A (x) I3 + H(x); rows of fixed nodes zeroed."""
-    jac = model.stiffness(x) + np.kron(a_sys, np.eye(3))[None]
-    out: FloatArray = np.linalg.inv(jac)
-    out[:, ~np.repeat(model.free, 3), :] = 0.0  # fixed nodes never move
+def _inverse_jacobians(model: WireModel, x: FloatArray, a3: FloatArray) -> FloatArray:
+    """(K, 3N, 3N) inverses of dR/dx1 = A (x) I3 + H(x), transposed for row-vector use
+    (``delta = res @ out``); the columns of the fixed nodes are zeroed so they never move."""
+    jac = model.stiffness(x) + a3[None]
+    out: FloatArray = np.ascontiguousarray(np.linalg.inv(jac).transpose(0, 2, 1))
+    out[:, :, ~np.repeat(model.free, 3)] = 0.0
     return out
+
+
+#: Floor of the contraction-rate estimate used in the convergence test (conservative).
+THETA_MIN = 0.05
+
+
+def _max_sq(u: FloatArray, n: int) -> FloatArray:
+    """Largest squared 3-vector norm over the interior nodes of flat states (K, 3N) -> (K,)."""
+    inner = u.reshape(u.shape[0], n, 3)[:, 1:-1]
+    out: FloatArray = np.max(np.einsum("knc,knc->kn", inner, inner), axis=1)
+    return out
+
+
+def _iterate(
+    y: FloatArray,
+    err: FloatArray,
+    theta: FloatArray,
+    eta: FloatArray,
+    base: FloatArray,
+    const: FloatArray,
+    a3: FloatArray,
+    jinv: FloatArray | None,
+    jinv_shared: FloatArray,
+    forces: Callable[[FloatArray], FloatArray],
+    model: WireModel,
+    tol: float,
+    max_iterations: int,
+) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Further chord-Newton iterations, per candidate, until each one's estimated error is
+    below tol; measures the contraction rates and switches to per-candidate Jacobians
+    (refreshed at the current iterate) when an iteration contracts by less than 2x."""
+    n = model.n_nodes
+    todo = eta * err >= tol
+    theta = theta.copy()
+    for _ in range(max_iterations - 1):
+        res = y @ a3 + const - forces(base + y)
+        if jinv is None:
+            delta = res @ jinv_shared
+        else:
+            delta = np.matmul(res[:, None, :], jinv)[:, 0, :]
+        delta[~todo] = 0.0
+        y = y - delta
+        new_err = np.max(np.abs(delta), axis=1)
+        rate = new_err / np.maximum(err, 1e-300)
+        theta = np.where(todo, np.clip(rate, THETA_MIN, 0.9), theta)
+        eta_now = theta / (1.0 - theta)
+        todo &= (eta_now * new_err >= tol) & (new_err >= 1e-3 * tol)
+        if not todo.any():
+            break
+        if np.any(rate[todo] > 0.5):  # stalling: fresh per-candidate Jacobians
+            jinv = _inverse_jacobians(model, (base + y).reshape(-1, n, 3), a3)
+            theta[todo] = 0.5
+        err = np.where(todo, new_err, err)
+    return y, np.clip(theta, THETA_MIN, 0.5), jinv
 
 
 def simulate_batch(
@@ -92,15 +142,22 @@ def simulate_batch(
     model = WireModel.from_nodes(check_nodes(nodes0), p)
     g, f = check_actions(grasp_index, forces_N, model.n_nodes)
     k_all, n = f.shape[0], model.n_nodes
-    m, dt = model.node_mass_kg, p.dt_s
-    a_sys = _system_matrix(model)
-    c_mat = model.damping_matrix
-    v_tol2, f_tol2, tol = p.rest_speed_m_s**2, p.rest_force_N**2, p.solver_tol_m
+    n3 = 3 * n
+    m, dt, tol = model.node_mass_kg, p.dt_s, p.solver_tol_m
+    eye3 = np.eye(3)
+    # A (x) I3 is symmetric, so y @ a3 applies it to row-vector states.
+    a3: FloatArray = np.asarray(np.kron(_system_matrix(model), eye3), dtype=np.float64)
+    c3: FloatArray = np.asarray(np.kron(model.damping_matrix, eye3), dtype=np.float64)
+    v_tol2, f_tol2 = p.rest_speed_m_s**2, p.rest_force_N**2
 
-    f_ext_all = model.external_forces(g, f)
-    x = np.repeat(model.nodes0[None], k_all, axis=0)
+    def forces(xf: FloatArray) -> FloatArray:
+        out: FloatArray = model.spring_forces(xf.reshape(-1, n, 3)).reshape(-1, n3)
+        return out
+
+    f_ext_all = model.external_forces(g, f).reshape(k_all, n3)
+    x = np.repeat(model.nodes0.reshape(1, n3), k_all, axis=0)
     v = np.zeros_like(x)
-    a = (model.spring_forces(x) + f_ext_all) / m
+    a = (forces(x) + f_ext_all) / m
     a_prev = a.copy()
     out_x, out_v = x.copy(), v.copy()
     out_it = np.full(k_all, p.max_iterations, dtype=np.int64)
@@ -109,8 +166,14 @@ def simulate_batch(
 
     idx = np.arange(k_all)  # candidates still moving
     f_ext = f_ext_all
-    jinv = np.repeat(_inverse_jacobian(model, x[:1], a_sys), k_all, axis=0)
-    done = _max_norm2(m * a) < f_tol2
+    # Chord Newton matrix: one shared (3N, 3N) inverse at the start; per-candidate inverses
+    # (K, 3N, 3N) from the first time an iteration stalls (short wires, large motions).
+    jinv_shared: FloatArray = _inverse_jacobians(model, x[:1].reshape(1, n, 3), a3)[0]
+    jinv: FloatArray | None = None
+    theta = np.full(k_all, 0.5)  # contraction-rate estimate per candidate, carried over
+    eta = theta / (1.0 - theta)
+    cv = np.zeros_like(x)  # C v
+    done = _max_sq(m * a, n) < f_tol2
     step = 0
     while True:
         if done.any():
@@ -120,45 +183,48 @@ def simulate_batch(
             out_rest[idx[done]] = True
             keep = ~done
             idx, x, v, a, a_prev = idx[keep], x[keep], v[keep], a[keep], a_prev[keep]
-            f_ext, jinv = f_ext[keep], jinv[keep]
+            f_ext, cv, theta, eta = f_ext[keep], cv[keep], theta[keep], eta[keep]
+            if jinv is not None:
+                jinv = jinv[keep]
         if idx.size == 0 or step >= p.max_iterations:
             break
         step += 1
-        kk = idx.size
         base = x + dt * v  # x1 = base + dt^2/4 (a0 + a1)
-        # R(x1) = A y + C v0 - m a0 - F_ext - F(x1), y = x1 - base: that is m a1 + C v1 - F.
-        const = np.matmul(c_mat, v) - m * a - f_ext
-        # Predictor: a1 extrapolated linearly from the last two accelerations.
-        y = (0.25 * dt * dt) * (3.0 * a - a_prev)
-        prev_err = np.inf
-        for _ in range(p.max_solver_iterations):
-            res = np.matmul(a_sys, y) + const - model.spring_forces(base + y)
-            delta = np.matmul(jinv, res.reshape(kk, 3 * n, 1)).reshape(kk, n, 3)
-            y -= delta
-            err = float(np.max(np.abs(delta)))
-            if err < tol:
-                break
-            if err > 0.25 * prev_err:  # chord Newton stalls: refresh the Jacobian
-                jinv = _inverse_jacobian(model, base + y, a_sys)
-            prev_err = err
+        # R(y) = A y + C v0 - m a0 - F_ext - F(base + y), y = x1 - base (= m a1 + C v1 - F).
+        const = cv - m * a - f_ext
+        y = (0.25 * dt * dt) * (3.0 * a - a_prev)  # predictor: a1 extrapolated linearly
+        # First chord-Newton iteration for everyone; most steps end here.
+        res = y @ a3 + const - forces(base + y)
+        delta = res @ jinv_shared if jinv is None else np.matmul(res[:, None, :], jinv)[:, 0, :]
+        y -= delta
+        err = np.max(np.abs(delta), axis=1)
+        # Converged when the estimated remaining error theta/(1-theta)*|delta| < tol (Hairer
+        # & Wanner's test for simplified Newton), theta carried per candidate.
+        if np.max(eta * err) >= tol:
+            y, theta, jinv = _iterate(y, err, theta, eta, base, const, a3, jinv, jinv_shared,
+                                      forces, model, tol, p.max_solver_iterations)
+            eta = theta / (1.0 - theta)
         a_prev = a
         a = (4.0 / dt**2) * y - a
-        v = v + 0.5 * dt * (a_prev + a)
+        v = v + (2.0 / dt) * y
         x = base + y
+        cv = v @ c3
         if history:
             frame = out_x.copy()
             frame[idx] = x
             hist.append(frame)
-        # Net non-damping force m a1 + C v1 = F_spring + F_ext at the new state.
-        done = (_max_norm2(v) < v_tol2) & (_max_norm2(m * a + np.matmul(c_mat, v)) < f_tol2)
+        done = _max_sq(v, n) < v_tol2
+        if done.any():  # net non-damping force m a1 + C v1 = F_spring + F_ext
+            done &= _max_sq(m * a + cv, n) < f_tol2
     if idx.size:
         out_x[idx] = x
         out_v[idx] = v
+    positions = out_x.reshape(k_all, n, 3)
     return SimResult(
-        positions=out_x,
+        positions=positions,
         iterations=out_it,
         at_rest=out_rest,
-        velocities=out_v,
-        residual_force_N=residual_forces(model, out_x, f_ext_all),
-        history=np.stack(hist) if history else None,
+        velocities=out_v.reshape(k_all, n, 3),
+        residual_force_N=residual_forces(model, positions, f_ext_all.reshape(k_all, n, 3)),
+        history=np.stack(hist).reshape(-1, k_all, n, 3) if history else None,
     )

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InputError
+from models.wire_linalg import assemble_blocks
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -45,7 +46,7 @@ class WireParams:
     #: ... the net spring + gravity + applied force on every free node is below this.
     rest_force_N: float = 1e-3
     #: Implicit-step convergence: Newton correction below this [m] on every coordinate.
-    solver_tol_m: float = 1e-10
+    solver_tol_m: float = 1e-9
     max_solver_iterations: int = 50
     #: Natural length of bending springs in units of l: 2 (errata 3) or 1 (thesis eq 30).
     bending_rest_factor: float = 2.0
@@ -83,7 +84,6 @@ class WireModel:
     scatter: FloatArray = field(repr=False)  # -D^T with fixed-node rows zeroed (N, S)
     free: BoolArray = field(repr=False)  # (N,)
     damping_matrix: FloatArray = field(repr=False)  # C (N, N): damping force -C v per coordinate
-    assembly: FloatArray = field(repr=False)  # Q (N*N, S): H_ab = sum_s Q[aN+b, s] H_s
 
     @property
     def n_nodes(self) -> int:
@@ -109,15 +109,13 @@ class WireModel:
         mass = p.mass_per_length_kg_m * length / n
         damping = p.relative_damping_s * (d.T * sk) @ d + p.damping_per_s * mass * np.eye(n)
         damping = damping * free[:, None] * free[None, :]
-        d_free = d * free[None, :]
-        assembly = np.einsum("sa,sb->abs", d_free, d_free).reshape(n * n, si.size)
         x.setflags(write=False)
         return cls(
             nodes0=x, length_m=length, rest_length_m=rest,
             node_mass_kg=mass, params=p,
             spring_i=si, spring_j=sj, spring_k=sk, spring_rest=sr,
             incidence=d, scatter=np.ascontiguousarray(scatter), free=free,
-            damping_matrix=damping, assembly=np.ascontiguousarray(assembly),
+            damping_matrix=damping,
         )
 
     def external_forces(self, grasp_index: IntArray, forces_N: FloatArray) -> FloatArray:
@@ -154,11 +152,7 @@ class WireModel:
         uu = u[..., :, None] * u[..., None, :]
         hs = (self.spring_k - trans)[..., None, None] * uu
         hs[..., [0, 1, 2], [0, 1, 2]] += trans[..., None]
-        h = np.matmul(self.assembly, hs.reshape(kk, -1, 9))  # (K, N*N, 9)
-        out: FloatArray = (
-            h.reshape(kk, n, n, 3, 3).transpose(0, 1, 3, 2, 4).reshape(kk, 3 * n, 3 * n)
-        )
-        return out
+        return assemble_blocks(hs[:, : n - 1], hs[:, n - 1 :], self.free)
 
     def potential_energy(self, x: FloatArray, external_N: FloatArray) -> FloatArray:
         """Spring energy minus the work of the (constant) external forces: (K,) [J]."""
