@@ -136,9 +136,9 @@ def test_preempt_policy_new_goal_replaces_the_running_one(rt_rig: Rig) -> None:
     assert wait_until(lambda: arm.read_state().q_rad[0] > 0.01)
     q_now = float(arm.read_state().q_rad[0])
     second = arm.send_trajectory(ramp(0.0, 0.3, n=3, q_start=q_now))
-    assert wait_done(first) is GoalStatus.CANCELED
+    assert wait_done(first) is GoalStatus.CANCELED, (first.snapshot(), second.snapshot())
     assert first.snapshot().message == f"preempted by {second.goal_id}"
-    assert wait_done(second) is GoalStatus.SUCCEEDED
+    assert wait_done(second) is GoalStatus.SUCCEEDED, second.snapshot()
     np.testing.assert_allclose(second.snapshot().result["q_rad"], 0.0, atol=1e-9)
 
 

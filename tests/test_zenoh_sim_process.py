@@ -130,7 +130,8 @@ def test_liveliness_disappears_when_the_process_is_killed() -> None:
         state = dev.arms["left"].read_state()
         assert state is not None
         t = np.array([30.0])  # a slow goal that is still running when the process dies
-        handle = dev.arms["left"].send_trajectory(JointTrajectory(t, state.q_rad[None] + 0.3))
+        q_goal = state.q_rad + np.array([0.3, 0.2, -0.2, 0.0, 0.0, 0.3])
+        handle = dev.arms["left"].send_trajectory(JointTrajectory(t, q_goal[None]))
         assert wait_until(lambda: handle.snapshot().status is GoalStatus.ACTIVE)
         sim.kill()
         assert sim.proc.returncode == -signal.SIGKILL
