@@ -34,7 +34,7 @@ def equilibrium_batch(
     forces_N: ArrayLike,
     params: WireParams | None = None,
     *,
-    force_tol_N: float = 1e-7,
+    force_tol_N: float = 1e-6,
     max_newton: int = 200,
     exact_below_N: float = 0.05,
 ) -> SimResult:

@@ -123,3 +123,40 @@ def test_bad_nodes_raise() -> None:
         simulate_batch(np.zeros((2, 3)), [1], [[0.0, 0, 0]], PARAMS)
     with pytest.raises(InputError, match="damping_per_s"):
         WireParams(damping_per_s=-1.0)
+
+
+def test_model_parameters_follow_thesis_3_4_1() -> None:
+    nodes = sagging_wire()
+    model = WireModel.from_nodes(nodes)
+    length = float(np.sum(np.linalg.norm(np.diff(nodes, axis=0), axis=1)))
+    assert model.length_m == pytest.approx(length, rel=1e-12)
+    assert model.rest_length_m == pytest.approx(length / 19, rel=1e-12)
+    assert model.node_mass_kg == pytest.approx(0.037 * length / 20, rel=1e-12)
+    # 19 structural springs (ks, l) and 18 bending springs (kb, 2l, errata 3).
+    assert np.count_nonzero(model.spring_k == 260.0) == 19
+    assert np.count_nonzero(model.spring_k == 122.0) == 18
+    np.testing.assert_allclose(model.spring_rest[19:], 2 * model.rest_length_m)
+    np.testing.assert_array_equal(model.spring_j - model.spring_i, [1] * 19 + [2] * 18)
+    # The applied force acts on the grasp node only; gravity on every free node.
+    ext = model.external_forces(np.array([7]), np.array([[0.0, 2.0, 0.0]]))
+    assert ext[0, 7, 1] == 2.0 and np.count_nonzero(ext[0, :, 1]) == 1
+    np.testing.assert_allclose(ext[0, 1:-1, 2], -model.node_mass_kg * 9.81)
+    np.testing.assert_array_equal(ext[0, [0, -1]], 0.0)
+
+
+def test_spring_forces_are_minus_the_energy_gradient() -> None:
+    rng = np.random.default_rng(11)
+    model = WireModel.from_nodes(sagging_wire())
+    x = model.nodes0[None] + rng.normal(0, 0.01, (2, 20, 3))
+    zero = np.zeros((2, 20, 3))
+    f = model.spring_forces(x)
+    h = 1e-7
+    for i, c in [(3, 0), (9, 2), (16, 1)]:
+        xp, xm = x.copy(), x.copy()
+        xp[:, i, c] += h
+        xm[:, i, c] -= h
+        grad = (model.potential_energy(xp, zero) - model.potential_energy(xm, zero)) / (2 * h)
+        np.testing.assert_allclose(f[:, i, c], -grad, rtol=1e-6, atol=1e-8)
+        # And the stiffness is minus the force Jacobian (column of dof (i, c)).
+        dfd = (model.spring_forces(xp) - model.spring_forces(xm)).reshape(2, -1) / (2 * h)
+        np.testing.assert_allclose(model.stiffness(x)[:, :, 3 * i + c], -dfd, atol=1e-4)

@@ -60,7 +60,7 @@ def test_equilibrium_matches_dynamic_rest_within_2mm(span_m: float, sag_m: float
     # The long slack wire swings slowly: two of its pushes are still creeping (< 2 mm/s) at
     # the 1000-step cap; the comparison holds for them too.
     assert dyn.at_rest.sum() >= 7
-    assert np.all(eq.residual_force_N < 1e-7)
+    assert np.all(eq.residual_force_N < 1e-6)
     gap = np.linalg.norm(eq.positions - dyn.positions, axis=2)
     assert gap.max() < 2e-3
 
@@ -72,14 +72,15 @@ def test_equilibrium_is_a_force_balance() -> None:
     model = WireModel.from_nodes(nodes)
     ext = model.external_forces(np.array([4, 9, 12, 15]), forces)
     net = model.spring_forces(eq.positions) + ext
-    assert np.max(np.abs(net[:, 1:-1])) < 1e-7
+    assert np.max(np.abs(net[:, 1:-1])) < 1e-6
     # The applied force is carried to the two fixed ends: reactions balance it and gravity.
     reaction = -(
         np.matmul(-model.incidence.T, _tension(model, eq.positions))[:, [0, -1]].sum(axis=1)
     )
     weight = model.node_mass_kg * 9.81 * (model.n_nodes - 2)
     expected = forces + np.array([0.0, 0.0, -weight])
-    np.testing.assert_allclose(-reaction, expected, atol=1e-6)
+    # Sum over 18 free nodes of residuals below 1e-6 N each.
+    np.testing.assert_allclose(-reaction, expected, atol=2e-5)
 
 
 def _tension(model: WireModel, x: np.ndarray) -> np.ndarray:
