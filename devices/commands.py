@@ -148,12 +148,15 @@ class GoalBook:
     def _finish(self, goal: _Goal, status: GoalStatus, message: str) -> None:
         self.active.pop((goal.side, goal.kind), None)
         state = self.rig.arm_state(goal.side)
+        extra: dict[str, Any] = {}
+        if goal.kind == "gripper" and hasattr(self.rig, "gripper_result"):
+            extra = {str(k): v for k, v in dict(self.rig.gripper_result(goal.side)).items()}
         result = P.GoalResult(
             goal_id=goal.goal_id, kind=goal.kind, status=status.value,
             stamp_s=float(self.rig.time_s), message=message,
             result={"q_rad": np.asarray(state.q_rad, float).tolist(),
                     "gripper_opening_m": float(state.gripper_opening_m),
-                    "gripper_effort_N": float(state.gripper_effort_N)})
+                    "gripper_effort_N": float(state.gripper_effort_N), **extra})
         self.finished[goal.goal_id] = result
         while len(self.finished) > FINISHED_KEPT:
             self.finished.popitem(last=False)

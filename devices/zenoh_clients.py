@@ -103,6 +103,8 @@ class _GoalClient:
             return f"no reply: device {self.device} vanished"
         return f"no reply from {self.device} within {timeout_s:g} s"
 
+    refused = GoalStatus.REJECTED  # what an error reply means for this device's goals
+
     def _query(self, key: str, payload: bytes, handle: GoalHandle, timeout_s: float,
                on_ok: Any) -> None:
         replied = threading.Event()
@@ -114,7 +116,7 @@ class _GoalClient:
                     on_ok(handle, reply.ok.payload.to_bytes())
                 else:
                     err = P.decode_error(_err_bytes(reply))
-                    status = GoalStatus.REJECTED if err.code != "internal" else GoalStatus.ABORTED
+                    status = self.refused if err.code != "internal" else GoalStatus.ABORTED
                     handle.update(status, str(err))
                     self._forget(handle.goal_id)
             except P.ProtocolError as exc:
@@ -225,6 +227,7 @@ class ZenohArmClient(_GoalClient, ArmClient):
 
 
 class ZenohCameraClient(_GoalClient, CameraClient):
+    refused = GoalStatus.ABORTED  # a capture that failed (dropped frame, fault) is aborted
     def __init__(self, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
                  capture_timeout_s: float = CAPTURE_TIMEOUT_S) -> None:
         super().__init__(session, "camera", P.Keys(rig_id))

@@ -4,12 +4,14 @@ round trip of a trajectory and a capture, world model, ground truth, bad input, 
 from __future__ import annotations
 
 import os
+import pathlib
 import signal
 import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterator
 
+import cv2
 import numpy as np
 import pytest
 
@@ -120,6 +122,54 @@ def test_bad_input_to_the_process_gets_named_errors(rig: tuple[SimProcess, Devic
     assert dev.info.diagnostics().errors["malformed"] >= 1
     handle = dev.arms["right"].send_gripper("open", 5.0)  # still serving
     assert wait_done(handle) is GoalStatus.SUCCEEDED
+
+
+def test_injected_camera_fault_aborts_one_capture(rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    assert dev.sim is not None
+    out = dev.sim.inject_fault("camera_drop", {"count": 1})
+    assert out["fault"] == "camera_drop" and out["params"] == {"count": 1}
+    dropped = dev.camera.request_capture()
+    assert wait_done(dropped) is GoalStatus.ABORTED
+    assert "frame dropped" in dropped.snapshot().message
+    assert dev.camera.take_frame(dropped) is None
+    again = dev.camera.request_capture()
+    assert wait_done(again) is GoalStatus.SUCCEEDED and dev.camera.take_frame(again) is not None
+    with pytest.raises(P.ProtocolError, match="fault: got 'meteor'"):
+        dev.sim.inject_fault("meteor", {})
+
+
+def test_gripper_result_carries_the_rig_result(rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    handle = dev.arms["right"].send_gripper("close", 5.0)
+    assert wait_done(handle) is GoalStatus.SUCCEEDED, handle.snapshot()
+    result = handle.snapshot().result
+    assert result["grasped"] is False  # nothing between the fingers at the home pose
+    assert result["opening_m"] == pytest.approx(result["gripper_opening_m"], abs=1e-3)
+    reopen = dev.arms["right"].send_gripper("open", 5.0)
+    assert wait_done(reopen) is GoalStatus.SUCCEEDED
+    assert reopen.snapshot().result["opening_m"] > result["opening_m"] + 0.02
+
+
+def test_liveliness_disappears_when_the_process_hangs_and_comes_back() -> None:
+    with start_sim(SPEC, timeout_s=60.0) as sim, connect(sim.endpoint, sim_control=False) as dev:
+        assert wait_until(dev.camera.alive)
+        os.kill(sim.pid, signal.SIGSTOP)  # hung: sockets open, no keep-alives
+        try:
+            assert wait_until(lambda: not dev.camera.alive(), 5.0)  # lease 1 s, not 10 s
+        finally:
+            os.kill(sim.pid, signal.SIGCONT)
+        assert wait_until(dev.camera.alive, 10.0)
+
+
+def test_snapshot_writes_a_png_and_exits(tmp_path: pathlib.Path) -> None:
+    out = tmp_path / "snap.png"
+    run = subprocess.run([sys.executable, "-m", "executive.cli", "sim", "--scenario", SPEC,
+                          "--snapshot", str(out)], capture_output=True, text=True, timeout=120,
+                         env=dict(os.environ, MUJOCO_GL="egl"))
+    assert run.returncode == 0, run.stderr
+    image = cv2.imread(str(out))
+    assert image is not None and image.ndim == 3 and image.std() > 10.0
 
 
 def test_liveliness_disappears_when_the_process_is_killed() -> None:
