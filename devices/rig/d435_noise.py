@@ -8,8 +8,9 @@ numpy Generator. The steps, in order:
    With probability p_valid = clip((support - SUPPORT_LO) / (SUPPORT_HI - SUPPORT_LO), 0, 1)
    the pixel keeps the wire's depth; otherwise it takes the background's depth (the window's
    farthest depth) with probability BLEED_SHARE, else it has no depth.
-2. Depth edges (near minus far in the window > EDGE_JUMP_M): "flying" pixels with probability
-   FLYING_P get a depth mixed between the near and far surfaces; HOLE_EDGE_P have no depth.
+2. Depth edges elsewhere (far minus near in the window > EDGE_JUMP_M; wire pixels are handled
+   by step 1): "flying" pixels with probability FLYING_P get a depth mixed between the near and
+   far surfaces; HOLE_EDGE_P have no depth.
 3. Axial noise: Gaussian with sigma_z = z^2 * SUBPIXEL_PX / (f_px * BASELINE_M) (rig.md).
 4. Random dropout (DROPOUT_P), range limits (MIN_RANGE_M .. MAX_RANGE_M), rounding to mm.
 """
@@ -24,8 +25,8 @@ import numpy as np
 SUBPIXEL_PX = 0.08
 BASELINE_M = 0.050
 WINDOW_PX = 7
-SUPPORT_LO = 0.45
-SUPPORT_HI = 0.95
+SUPPORT_LO = 0.6
+SUPPORT_HI = 0.9
 BLEED_SHARE = 0.6
 EDGE_JUMP_M = 0.03
 FLYING_P = 0.35
@@ -74,10 +75,8 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
         bleed = lost & (u2 < BLEED_SHARE)
         out[bleed] = z_far[bleed]
         hole |= lost & ~bleed
-    else:
-        lost = np.zeros_like(wire_mask)
     # 2. depth edges elsewhere: flying pixels and holes
-    edge = valid & ~lost & ((z_far - z_near) > EDGE_JUMP_M)
+    edge = valid & ~wire_mask & ((z_far - z_near) > EDGE_JUMP_M)
     n_edge = int(np.count_nonzero(edge))
     if n_edge:
         r = rng.random(n_edge, dtype=np.float32)

@@ -156,13 +156,18 @@ class SimRig:
         T[:3, 3] = self.data.cam(name).xpos
         return T
 
-    def render_rgb(self, camera: str = "d435_rgb", K: Intrinsics = RGB_INTRINSICS) -> np.ndarray:
-        r = self._renderer(f"rgb{K.width}", K)
-        r.update_scene(self.data, camera=camera)
+    def render_rgb(self, camera: str = "d435_rgb", K: Intrinsics = RGB_INTRINSICS,
+                   scene_option: mujoco.MjvOption | None = None) -> np.ndarray:
+        r = self._renderer(f"rgb{K.width}x{K.height}", K)
+        if scene_option is None:
+            r.update_scene(self.data, camera=camera)
+        else:
+            r.update_scene(self.data, camera=camera, scene_option=scene_option)
         return np.asarray(r.render())
 
     def render_depth(self) -> tuple[np.ndarray, np.ndarray]:
-        """True z-depth [m] and the wire mask, both from the depth sensor."""
+        """True z-depth [m] (H, W) and segmentation (H, W, 2: object id, mjtObj type), both from
+        the depth sensor. Background (no object) is id -1."""
         r = self._renderer("depth", DEPTH_INTRINSICS)
         r.update_scene(self.data, camera="d435_depth")
         r.enable_depth_rendering()
@@ -171,8 +176,7 @@ class SimRig:
         r.enable_segmentation_rendering()
         seg = np.asarray(r.render())
         r.disable_segmentation_rendering()
-        wire = seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_FLEX)
-        return z, wire
+        return z, seg
 
     def capture(self) -> RGBDFrame:
         index = self._captures
@@ -183,7 +187,8 @@ class SimRig:
             raise CameraFault("camera: frame dropped (injected fault camera_drop)")
         rng = np.random.default_rng([self.scenario.seed, index])
         rgb = self.render_rgb()
-        z, wire = self.render_depth()
+        z, seg = self.render_depth()
+        wire = seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_FLEX)
         params = DepthNoiseParams(f_px=DEPTH_INTRINSICS.fx, enabled=self.noise)
         depth = apply_depth_noise(z, wire, params, rng)
         if self.noise:
