@@ -157,8 +157,8 @@ def simulate_batch(
     f_ext_all = model.external_forces(g, f).reshape(k_all, n3)
     x = np.repeat(model.nodes0.reshape(1, n3), k_all, axis=0)
     v = np.zeros_like(x)
-    a = (forces(x) + f_ext_all) / m
-    a_prev = a.copy()
+    ma = forces(x) + f_ext_all  # m a: net force, from rest
+    ma_prev = ma.copy()
     out_x, out_v = x.copy(), v.copy()
     out_it = np.full(k_all, p.max_iterations, dtype=np.int64)
     out_rest = np.zeros(k_all, dtype=bool)
@@ -171,19 +171,23 @@ def simulate_batch(
     jinv_shared: FloatArray = _inverse_jacobians(model, x[:1].reshape(1, n, 3), a3)[0]
     jinv: FloatArray | None = None
     theta = np.full(k_all, 0.5)  # contraction-rate estimate per candidate, carried over
-    eta = theta / (1.0 - theta)
-    cv = np.zeros_like(x)  # C v
-    done = _max_sq(m * a, n) < f_tol2
+    eta = (theta / (1.0 - theta))[:, None]
+    cvf = -f_ext  # C v - F_ext
+    done = _max_sq(ma, n) < f_tol2
+    any_done = bool(done.any())
+    c_pred = 0.25 * dt * dt / m
+    c_acc = 4.0 * m / dt**2
+    c_vel = 2.0 / dt
     step = 0
     while True:
-        if done.any():
+        if any_done:
             out_x[idx[done]] = x[done]
             out_v[idx[done]] = v[done]
             out_it[idx[done]] = step
             out_rest[idx[done]] = True
             keep = ~done
-            idx, x, v, a, a_prev = idx[keep], x[keep], v[keep], a[keep], a_prev[keep]
-            f_ext, cv, theta, eta = f_ext[keep], cv[keep], theta[keep], eta[keep]
+            idx, x, v, ma, ma_prev = idx[keep], x[keep], v[keep], ma[keep], ma_prev[keep]
+            f_ext, cvf, theta, eta = f_ext[keep], cvf[keep], theta[keep], eta[keep]
             if jinv is not None:
                 jinv = jinv[keep]
         if idx.size == 0 or step >= p.max_iterations:
@@ -191,31 +195,35 @@ def simulate_batch(
         step += 1
         base = x + dt * v  # x1 = base + dt^2/4 (a0 + a1)
         # R(y) = A y + C v0 - m a0 - F_ext - F(base + y), y = x1 - base (= m a1 + C v1 - F).
-        const = cv - m * a - f_ext
-        y = (0.25 * dt * dt) * (3.0 * a - a_prev)  # predictor: a1 extrapolated linearly
+        const = cvf - ma
+        y = c_pred * (3.0 * ma - ma_prev)  # predictor: a1 extrapolated linearly
         # First chord-Newton iteration for everyone; most steps end here.
         res = y @ a3 + const - forces(base + y)
         delta = res @ jinv_shared if jinv is None else np.matmul(res[:, None, :], jinv)[:, 0, :]
         y -= delta
-        err = np.max(np.abs(delta), axis=1)
         # Converged when the estimated remaining error theta/(1-theta)*|delta| < tol (Hairer
         # & Wanner's test for simplified Newton), theta carried per candidate.
-        if np.max(eta * err) >= tol:
-            y, theta, jinv = _iterate(y, err, theta, eta, base, const, a3, jinv, jinv_shared,
-                                      forces, model, tol, p.max_solver_iterations)
-            eta = theta / (1.0 - theta)
-        a_prev = a
-        a = (4.0 / dt**2) * y - a
-        v = v + (2.0 / dt) * y
+        if np.max(np.abs(delta) * eta) >= tol:
+            err = np.max(np.abs(delta), axis=1)
+            y, theta, jinv = _iterate(y, err, theta, eta[:, 0], base, const, a3, jinv,
+                                      jinv_shared, forces, model, tol, p.max_solver_iterations)
+            eta = (theta / (1.0 - theta))[:, None]
+        ma_prev = ma
+        ma = c_acc * y - ma
+        v = v + c_vel * y
         x = base + y
-        cv = v @ c3
+        cvf = v @ c3 - f_ext
         if history:
             frame = out_x.copy()
             frame[idx] = x
             hist.append(frame)
-        done = _max_sq(v, n) < v_tol2
-        if done.any():  # net non-damping force m a1 + C v1 = F_spring + F_ext
-            done &= _max_sq(m * a + cv, n) < f_tol2
+        # At rest: every free node slower than rest_speed (a cheap component test first) and
+        # the net non-damping force m a1 + C v1 = F_spring + F_ext below rest_force.
+        vmax = np.max(np.abs(v), axis=1)
+        any_done = bool(vmax.min() < p.rest_speed_m_s)
+        if any_done:
+            done = (_max_sq(v, n) < v_tol2) & (_max_sq(ma + cvf + f_ext, n) < f_tol2)
+            any_done = bool(done.any())
     if idx.size:
         out_x[idx] = x
         out_v[idx] = v

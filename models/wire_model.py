@@ -80,6 +80,7 @@ class WireModel:
     spring_j: IntArray = field(repr=False)
     spring_k: FloatArray = field(repr=False)  # (S,) [N/m]
     spring_rest: FloatArray = field(repr=False)  # (S,) [m]
+    spring_kl: FloatArray = field(repr=False)  # k * l0 (S,) [N]
     incidence: FloatArray = field(repr=False)  # D (S, N)
     scatter: FloatArray = field(repr=False)  # -D^T with fixed-node rows zeroed (N, S)
     free: BoolArray = field(repr=False)  # (N,)
@@ -113,7 +114,7 @@ class WireModel:
         return cls(
             nodes0=x, length_m=length, rest_length_m=rest,
             node_mass_kg=mass, params=p,
-            spring_i=si, spring_j=sj, spring_k=sk, spring_rest=sr,
+            spring_i=si, spring_j=sj, spring_k=sk, spring_rest=sr, spring_kl=sk * sr,
             incidence=d, scatter=np.ascontiguousarray(scatter), free=free,
             damping_matrix=damping,
         )
@@ -130,7 +131,7 @@ class WireModel:
         """Spring forces on every node (K, N, 3); zero on the fixed end nodes."""
         d = np.matmul(self.incidence, x)
         r = np.sqrt(np.einsum("ksc,ksc->ks", d, d))
-        t = self.spring_k - (self.spring_k * self.spring_rest) / r
+        t = self.spring_k - self.spring_kl / r
         out: FloatArray = np.matmul(self.scatter, t[..., None] * d)
         return out
 
