@@ -78,7 +78,8 @@ def result_to_dict(result: PlanResult, scene_path: pathlib.Path | None = None) -
         "candidates": [candidate_to_dict(c) for c in result.candidates],
         "timing_ms": {k: _r(v, 3) for k, v in result.timing_ms.items()},
         "params": {"grasp_nodes": p.grasp_nodes, "directions": p.directions,
-                   "force_N": p.force_N, "method": p.method, "solver": p.solver},
+                   "force_N": p.force_N, "method": p.method,
+                   "criterion": p.effective_criterion, "solver": p.solver},
     }
 
 
@@ -91,7 +92,8 @@ def format_text(result: PlanResult, scene: Scene, scene_path: pathlib.Path) -> s
     n_nodes = 0 if wire is None else len(wire.nodes_m)
     radius_mm = 0.0 if wire is None else wire.radius_m * 1e3
     lines = [f"scene: {scene_path} ({n_nodes} nodes, wire radius {radius_mm:.2f} mm, "
-             f"method {result.params.method}, solver {result.params.solver})"]
+             f"method {result.params.method}, criterion {result.params.effective_criterion}, "
+             f"solver {result.params.solver})"]
     if result.already_clear:
         lines.append(f"already clear: the wire keeps {result.current_clearance_m * 1e3:.1f} mm "
                      "from the target and end-effector path; no action needed")
@@ -128,14 +130,20 @@ def format_text(result: PlanResult, scene: Scene, scene_path: pathlib.Path) -> s
               show_default=True, help="Applied force [N].")
 @click.option("--method", type=click.Choice(["batched", "thesis"]), default="batched",
               show_default=True, help="batched: rank by margin; thesis: first that clears.")
+@click.option("--criterion", type=click.Choice(["wire", "polygon", "both"]), default=None,
+              help="What clears: the projected wire keeps out of the path (wire; batched "
+                   "default), the thesis's free-space polygon test (polygon; thesis default), "
+                   "or both.")
 @click.option("--solver", type=click.Choice(["equilibrium", "dynamic"]), default="equilibrium",
               show_default=True,
               help="Quasi-static equilibrium (dynamic fallback) or Newmark-beta for all.")
 def plan(scene: pathlib.Path, as_json: bool, picture: pathlib.Path | None,
-         grasp_nodes: int, directions: int, force_N: float, method: str, solver: str) -> None:
+         grasp_nodes: int, directions: int, force_N: float, method: str,
+         criterion: str | None, solver: str) -> None:
     """Choose the push that clears the path to the target in SCENE (a scene JSON file)."""
     params = PlannerParams(grasp_nodes=grasp_nodes, directions=directions, force_N=force_N,
                            method=method,  # type: ignore[arg-type]
+                           criterion=criterion,  # type: ignore[arg-type]
                            solver=solver)  # type: ignore[arg-type]
     code = run_plan(scene, as_json, picture, params)
     # sys.exit, not ctx.exit: the CLI root runs click with standalone_mode=False, where click

@@ -13,11 +13,17 @@ Pipeline, all K candidates at once:
    equilibrium (default, errata 6; a candidate that does not converge is re-run with the
    dynamics) or the dynamic Newmark-beta integration for all (`solver="dynamic"`).
 5. FCL: drop candidates whose wire touches the panel, floor, target or an obstacle.
-6. Free-space polygon per candidate and the area test (errata 13), plus (beyond the thesis) the
-   projected wire polyline must keep its radius out of the swept area.
-7. Rank. `method="batched"` ranks the clearing candidates by margin (the smaller of the
-   free-space clearance and the wire clearance). `method="thesis"` keeps the thesis's choice:
-   the area test alone decides, and the first clearing candidate in generation order wins.
+6. Free-space polygon per candidate and the thesis's area test (errata 13), and the wire
+   clearance: the projected final wire polyline, grown by its radius, against the swept area.
+7. Verdict by `criterion`: "wire" (default, beyond the thesis): the wire clearance must be
+   positive, the exact form of what the free-space polygon approximates; "polygon": the
+   thesis's area test alone; "both": the area test and the wire clearance. The polygon test
+   rejects clear paths when the target sits near one end of the wire's span (the kite is thin
+   there): on 20 rig scenes, 8 candidates found a clearing push in 20 with "wire", 15 with
+   "both" (docs/planner.md).
+8. Rank. `method="batched"` ranks the clearing candidates by margin. `method="thesis"` takes the
+   first clearing candidate in generation order and, unless `criterion` is given, the thesis's
+   area test.
 """
 
 from __future__ import annotations
@@ -55,8 +61,10 @@ from models.scene import Scene, Wire
 
 FloatArray = NDArray[np.float64]
 Verdict = Literal["clears", "collides", "not_contained"]
+Criterion = Literal["wire", "polygon", "both"]
 METHODS = ("batched", "thesis")
 SOLVERS = ("dynamic", "equilibrium")
+CRITERIA = ("wire", "polygon", "both")
 
 
 @dataclass(frozen=True)
@@ -68,6 +76,8 @@ class PlannerParams:
     # equilibrium: quasi-static (errata 6), with the dynamic run for any candidate that does not
     # converge; dynamic: Newmark-beta for all (the thesis's simulation)
     solver: Literal["dynamic", "equilibrium"] = "equilibrium"
+    # what "clears" means; None: "wire" for method="batched", "polygon" for method="thesis"
+    criterion: Criterion | None = None
     contact_tolerance_m: float = DEFAULT_CONTACT_TOLERANCE_M
     wire: wire_dynamics.WireParams = field(default_factory=wire_dynamics.WireParams)
 
@@ -84,6 +94,14 @@ class PlannerParams:
             raise InputError("method", self.method, " or ".join(METHODS))
         if self.solver not in SOLVERS:
             raise InputError("solver", self.solver, " or ".join(SOLVERS))
+        if self.criterion is not None and self.criterion not in CRITERIA:
+            raise InputError("criterion", self.criterion, " or ".join(CRITERIA))
+
+    @property
+    def effective_criterion(self) -> Criterion:
+        if self.criterion is not None:
+            return self.criterion
+        return "polygon" if self.method == "thesis" else "wire"
 
 
 @dataclass(frozen=True)
@@ -96,7 +114,7 @@ class Candidate:
     final_nodes: FloatArray  # (N, 3) world [m], where the wire comes to rest
     verdict: Verdict
     collides_with: tuple[str, ...]
-    margin_m: float  # min(free-space clearance, wire clearance); < 0 when it fails
+    margin_m: float  # by criterion: wire clearance, polygon margin or their minimum; < 0 fails
     contained: bool  # the thesis's area test
     wire_clearance_m: float
     free_space_uv: FloatArray  # (4, 2) the free-space polygon on the target plane [m]
@@ -245,26 +263,36 @@ class ClearingPlanner:
 
 
 def verdict_of(hits: tuple[str, ...], contained: bool, wire_clear_m: float,
-               method: str) -> tuple[Verdict, str]:
+               criterion: str) -> tuple[Verdict, str]:
     if hits:
         return "collides", "collides with " + ", ".join(hits)
-    if not contained:
+    if criterion in ("polygon", "both") and not contained:
         return "not_contained", "free-space polygon does not contain the target and end effector"
-    if method == "batched" and wire_clear_m <= 0:
+    if criterion in ("wire", "both") and wire_clear_m <= 0:
         return "not_contained", (f"wire crosses the swept area ({wire_clear_m * 1e3:.1f} mm "
                                  "clearance)")
     return "clears", "clears"
+
+
+def margin_of(polygon_margin_m: FloatArray, wire_clearance_m: FloatArray,
+              criterion: str) -> FloatArray:
+    if criterion == "wire":
+        return wire_clearance_m
+    if criterion == "polygon":
+        return polygon_margin_m
+    return np.minimum(polygon_margin_m, wire_clearance_m)
 
 
 def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
                 p: PlannerParams, sim: wire_dynamics.SimResult, used: NDArray[np.str_],
                 hits: tuple[tuple[str, ...], ...], check: PathCheck,
                 quads: FloatArray) -> list[Candidate]:
-    margin = check.margin_m
+    criterion = p.effective_criterion
+    margin = margin_of(check.polygon_margin_m, check.wire_clearance_m, criterion)
     out = []
     for k in range(len(grasp_k)):
         verdict, reason = verdict_of(hits[k], bool(check.contained[k]),
-                                     float(check.wire_clearance_m[k]), p.method)
+                                     float(check.wire_clearance_m[k]), criterion)
         if verdict == "clears":
             reason = f"clears with margin {margin[k] * 1e3:.1f} mm"
         if not sim.at_rest[k]:

@@ -139,8 +139,10 @@ def plan_reference(scene: Scene, params: PlannerParams | None = None,
             poly_margin = -max(free.distance(Point(c)) for c in swept.exterior.coords[:-1])
         clearance = _clearance(proj, swept, wire.radius_m)
         names = tuple(sorted(hits))
-        verdict, reason = verdict_of(names, contained, clearance, p.method)
-        margin = min(poly_margin, clearance)
+        criterion = p.effective_criterion
+        verdict, reason = verdict_of(names, contained, clearance, criterion)
+        margin = {"wire": clearance, "polygon": poly_margin}.get(criterion,
+                                                                  min(poly_margin, clearance))
         if verdict == "clears":
             reason = f"clears with margin {margin * 1e3:.1f} mm"
         candidates.append(Candidate(

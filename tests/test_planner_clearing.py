@@ -204,20 +204,37 @@ def test_thesis_method_takes_the_first_clearing_candidate_in_order() -> None:
     clearing = [c for c in thesis.candidates if c.verdict == "clears"]
     assert thesis.action is not None
     assert thesis.action.order == min(c.order for c in clearing)
-    # the thesis's test is the area test alone, so it clears at least what batched clears
-    batched_clear = {c.order for c in batched.candidates if c.verdict == "clears"}
-    assert batched_clear <= {c.order for c in clearing}
-    assert batched.action.margin_m == max(c.margin_m for c in batched.candidates
+    # thesis: the area test decides; batched: the wire clearance decides
+    assert {c.order for c in clearing} == {c.order for c in thesis.candidates
+                                           if not c.collides_with and c.contained}
+    assert {c.order for c in batched.candidates if c.verdict == "clears"} == {
+        c.order for c in batched.candidates if not c.collides_with and c.wire_clearance_m > 0}
+    assert batched.action.margin_m == max(c.wire_clearance_m for c in batched.candidates
                                           if c.verdict == "clears")
 
 
+def test_criterion_both_needs_the_polygon_and_the_wire() -> None:
+    both = planned("vertical_blocking", PlannerParams(criterion="both"))
+    for c in both.candidates:
+        if c.verdict == "clears":
+            assert c.contained and c.wire_clearance_m > 0
+            assert c.margin_m == pytest.approx(min(c.wire_clearance_m, c.margin_m))
+        elif not c.collides_with:
+            assert not (c.contained and c.wire_clearance_m > 0)
+
+
 def test_verdict_rules() -> None:
-    assert verdict_of(("panel",), True, 0.1, "batched")[0] == "collides"
-    assert verdict_of((), False, 0.1, "batched")[0] == "not_contained"
+    assert verdict_of(("panel",), True, 0.1, "wire")[0] == "collides"
+    assert verdict_of((), False, 0.1, "both")[0] == "not_contained"
+    assert verdict_of((), False, 0.1, "wire")[0] == "clears"  # the wire is out of the path
     # the polygon holds the target but a stretch of wire still crosses the path
-    assert verdict_of((), True, -0.002, "batched")[0] == "not_contained"
-    assert verdict_of((), True, -0.002, "thesis")[0] == "clears"
-    assert verdict_of((), True, 0.002, "batched")[0] == "clears"
+    assert verdict_of((), True, -0.002, "both")[0] == "not_contained"
+    assert verdict_of((), True, -0.002, "wire")[0] == "not_contained"
+    assert verdict_of((), True, -0.002, "polygon")[0] == "clears"
+    assert verdict_of((), True, 0.002, "both")[0] == "clears"
+    assert PlannerParams().effective_criterion == "wire"
+    assert PlannerParams(method="thesis").effective_criterion == "polygon"
+    assert PlannerParams(method="thesis", criterion="both").effective_criterion == "both"
 
 
 def test_a_weak_push_clears_nothing() -> None:
@@ -234,6 +251,8 @@ def test_planner_reuse_and_bad_parameters() -> None:
     np.testing.assert_allclose(first.action.final_nodes, second.action.final_nodes, atol=0)
     with pytest.raises(InputError, match="directions"):
         PlannerParams(directions=0)
+    with pytest.raises(InputError, match="criterion"):
+        PlannerParams(criterion="vibes")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="solver"):
         PlannerParams(solver="magic")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="wire"):

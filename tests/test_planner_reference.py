@@ -18,7 +18,8 @@ EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes
 
 @pytest.mark.parametrize("name", ["horizontal_blocking", "vertical_blocking", "already_clear"])
 @pytest.mark.parametrize("params", [PlannerParams(), PlannerParams(grasp_nodes=2, directions=12),
-                                    PlannerParams(method="thesis")])
+                                    PlannerParams(method="thesis"),
+                                    PlannerParams(criterion="both")])
 def test_loops_and_batch_agree(name: str, params: PlannerParams) -> None:
     scene = load_scene(EXAMPLES / f"{name}.json")
     params = dataclasses.replace(params, solver="dynamic")
