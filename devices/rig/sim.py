@@ -20,7 +20,7 @@ from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS
 from devices.rig.d435_noise import DepthNoiseParams, apply_depth_noise, rgb_noise
 from devices.rig.faults import CameraFault, FaultState, corrupt_depth, parse_fault
 from devices.rig.gripper import GripperDriver
-from devices.rig.scenario import Scenario
+from devices.rig.scenario import Scenario, parse_spec
 from devices.rig.scene_xml import build_model
 from devices.rig.settle import rod_points, settle
 from devices.rig.verdict import VerdictTracker
@@ -40,13 +40,18 @@ def _side(side: Any) -> str:
 
 
 class SimRig:
-    def __init__(self, scenario: Scenario, noise: bool = True) -> None:
+    def __init__(self, scenario: Scenario | str, noise: bool = True) -> None:
         self.noise = noise
         self._renderers: dict[str, mujoco.Renderer] = {}
         self.reset(scenario)
 
     # -- lifecycle -------------------------------------------------------------------------
-    def reset(self, scenario: Scenario) -> None:
+    def reset(self, scenario: Scenario | str) -> None:
+        """Rebuild the world for a scenario (or a SPEC string), settle the wire, zero the clock."""
+        if isinstance(scenario, str):
+            scenario = parse_spec(scenario)
+        if not isinstance(scenario, Scenario):
+            raise InputError("scenario", scenario, "a Scenario or a SPEC string")
         self.close()
         self.scenario = scenario
         built = build_model(scenario)
