@@ -26,7 +26,7 @@ from perception.curve import NodeMode, bezier_nodes, polyline_nodes
 from perception.errors import TooFewPointsError
 from perception.frame import RGBDFrame
 from perception.kmeans import kmeans
-from perception.ordering import sort_thesis
+from perception.ordering import chain_is_ambiguous, skeleton_path, sort_along_path, sort_thesis
 from perception.outliers import auto_max_dist, inlier_mask, inlier_mask_thesis
 from perception.pointcloud import masked_cloud
 from perception.registration import check_frame, register
@@ -55,6 +55,9 @@ class EstimateConfig:
     outlier_max_dist_m: float | None = None  # None: 3 x the median centre spacing
     outlier_mode: Literal["errata", "thesis"] = "errata"
     node_mode: NodeMode = "thesis"  # thesis method's 20 nodes
+    # thesis method's sort: the nearest-neighbour chain; "auto" re-orders along the mask's
+    # skeleton when the chain is ambiguous (a step 2.5 x the median), "skeleton" always does
+    ordering: Literal["nearest", "auto", "skeleton"] = "nearest"
     bezier_samples: int = 100
     robust: RobustConfig = RobustConfig()
 
@@ -97,6 +100,8 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
     to take it from (robust method only; None disables panel rejection)."""
     if method not in METHODS:
         raise InputError("method", method, "'thesis' or 'robust'")
+    if config.ordering not in ("nearest", "auto", "skeleton"):
+        raise InputError("config.ordering", config.ordering, "'nearest', 'auto' or 'skeleton'")
     clock = _Clock()
     check_frame(frame)
     mask = config.segmenter.mask(frame.rgb)
@@ -123,12 +128,21 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
             raise TooFewPointsError("outlier removal", int(inl.shape[0]), 2)
         clock.lap("outliers")
         ordered = sort_thesis(inl)
+        reordered = False
+        if config.ordering == "skeleton" or (config.ordering == "auto"
+                                             and chain_is_ambiguous(ordered)):
+            path = skeleton_path(mask)
+            K = frame.K_rgb
+            ordered = sort_along_path(inl, path.uv, np.linalg.inv(frame.T_world_rgb), K.fx,
+                                      K.fy, K.cx, K.cy)
+            reordered = True
         clock.lap("sort")
         fit = bezier_nodes(ordered, config.n_nodes, config.node_mode, config.bezier_samples)
         clock.lap("curve")
         conf = confidence(fit.samples, cloud)
         clock.lap("confidence")
-        debug.update(cloud=cloud, centers=centers, outliers=centers[~keep], ordered=ordered)
+        debug.update(cloud=cloud, centers=centers, outliers=centers[~keep], ordered=ordered,
+                     reordered_by_skeleton=reordered)
         return WireEstimate(fit.nodes, fit.length_m, conf, clock.total(), method, fit.samples,
                             debug)
     plane: PanelPlane | None

@@ -190,3 +190,17 @@ def refine_centreline(mask: npt.NDArray[np.uint8], uv: npt.ArrayLike, reach_px: 
                    0.0)
     width = np.where(ok, (right - left + 1) * step_px, 0.0)
     return p + mid[:, None] * normal, width
+
+
+def sort_along_path(points_world: npt.ArrayLike, path_uv: npt.ArrayLike,
+                    T_rgb_world: npt.ArrayLike, fx: float, fy: float, cx: float,
+                    cy: float) -> F64:
+    """Order 3D points by where their image projection falls along an ordered 2D path (the
+    mask's skeleton): the order the wire has in the image, whatever its shape in depth."""
+    p = np.asarray(points_world, dtype=np.float64)
+    T = np.asarray(T_rgb_world, dtype=np.float64)
+    q = p @ T[:3, :3].T + T[:3, 3]
+    uv = np.stack([fx * q[:, 0] / q[:, 2] + cx, fy * q[:, 1] / q[:, 2] + cy], axis=1)
+    path = np.asarray(path_uv, dtype=np.float64)
+    d = np.linalg.norm(uv[:, None, :] - path[None, :, :], axis=-1)
+    return p[np.argsort(np.argmin(d, axis=1), kind="stable")]

@@ -103,27 +103,55 @@ def _entry_point(p: F64, box: F64) -> F64 | None:
     return np.asarray(p + t_enter * d, dtype=np.float64)
 
 
-def attach_anchors(centreline: F64, boxes: F64, radius_m: float) -> tuple[F64, int]:
+def _back_point(poly: F64, back_m: float) -> F64:
+    """The point back_m along the polyline from its first point."""
+    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    t = min(back_m, float(s[-1]))
+    return np.array([np.interp(t, s, poly[:, j]) for j in range(3)])
+
+
+def _bridge(p: F64, t_p: F64, q: F64, t_q: F64, n: int) -> F64:
+    """Cubic Hermite from p (leaving along unit t_p) to q (arriving along unit t_q), n points
+    excluding p, including q."""
+    L = float(np.linalg.norm(q - p))
+    s = np.linspace(0.0, 1.0, n + 1)[1:, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return np.asarray(h00 * p + h10 * L * t_p + h01 * q + h11 * L * t_q, dtype=np.float64)
+
+
+def attach_anchors(centreline: F64, boxes: F64, radius_m: float,
+                   tangent_back_m: float = 0.015) -> tuple[F64, int]:
     """End the wire at its fixture when one is within radius_m of a centreline end. The last
     centimetres of a wire leaving a gland toward the camera hide behind its own nearer part, so
-    neither RGB nor depth sees them; the wire is taken to run on, straight, from its last seen
-    point toward the fixture's centre until it enters the fixture's box."""
+    neither RGB nor depth sees them. The end is where the line from the last seen point to the
+    fixture's centre enters the fixture's box; the hidden stretch is bridged by a cubic that
+    leaves the last seen point along the wire's tangent and arrives along the line into the
+    fixture (a gland holds the wire along its axis)."""
     out = centreline
     added = 0
-    if boxes.shape[0] == 0 or centreline.shape[0] < 2:
+    if boxes.shape[0] == 0 or centreline.shape[0] < 3:
         return out, 0
     centres = boxes.mean(axis=1)
     for end in (0, -1):
-        p = out[end]
+        poly = out if end == 0 else out[::-1]
+        p = poly[0]
         d = np.linalg.norm(centres - p, axis=1)
         k = int(np.argmin(d))
-        other = float(np.linalg.norm(centres[k] - out[-1 - end]))
-        if d[k] > radius_m or d[k] >= other:
+        if d[k] > radius_m or d[k] >= float(np.linalg.norm(centres[k] - poly[-1])):
             continue
         q = _entry_point(p, boxes[k])
         if q is None or float(np.linalg.norm(q - p)) < 1e-4:
             continue
-        out = np.vstack([q, out]) if end == 0 else np.vstack([out, q])
+        t_p = p - _back_point(poly, tangent_back_m)
+        t_p /= max(float(np.linalg.norm(t_p)), 1e-12)
+        t_q = centres[k] - q
+        t_q /= max(float(np.linalg.norm(t_q)), 1e-12)
+        n = max(2, int(np.ceil(float(np.linalg.norm(q - p)) / 0.005)))
+        bridge = _bridge(p, t_p, q, t_q, n)
+        poly = np.vstack([bridge[::-1], poly])
+        out = poly if end == 0 else poly[::-1]
         added += 1
     return out, added
 

@@ -122,3 +122,26 @@ def test_metrics_of_a_known_offset() -> None:
     s_truth = np.linspace(0, 0.6, 100)
     expected = np.maximum(s_truth - 0.6 * 24 / 49, 0.0).sum() / 200
     assert short.mean_3d_m == pytest.approx(expected, rel=1e-9)
+
+
+def test_skeleton_order_recovers_a_hairpin_the_greedy_chain_gets_wrong() -> None:
+    from perception.ordering import sort_along_path
+
+    # a curl whose nodes are unevenly spaced (1 to 3 cm): from the end the y/z spread picks,
+    # the greedy chain jumps; the order along the image path does not
+    s = np.linspace(0, 1, 20)
+    ang = np.pi * s
+    pts = np.stack([0.5 + 0.0 * s, 0.1 * np.cos(ang) * (1 - s) * 2, 0.4 + 0.09 * np.sin(ang)],
+                   axis=1)
+    pts[:, 1] -= 0.05 * s  # the arms apart in the image (y), close in 3D near the middle
+    T = np.eye(4)
+    T[:3, :3] = [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]]  # world -> camera
+    T[:3, 3] = [0.0, 0.4, 0.4]
+    q = pts @ T[:3, :3].T + T[:3, 3]
+    path = np.stack([600 * q[:, 0] / q[:, 2] + 320, 600 * q[:, 1] / q[:, 2] + 240], axis=1)
+    dense = np.concatenate([np.linspace(path[i], path[i + 1], 10) for i in range(19)])
+    greedy = sort_thesis(pts)
+    assert not (np.allclose(greedy, pts) or np.allclose(greedy, pts[::-1]))
+    rng = np.random.default_rng(0)
+    got = sort_along_path(pts[rng.permutation(20)], dense, T, 600, 600, 320, 240)
+    np.testing.assert_allclose(got, pts)
