@@ -8,6 +8,7 @@ speed, captures are flat synthetic images at the D435i's resolutions. Never used
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from perception.frame import Intrinsics, RGBDFrame
 GRIPPER_OPEN_M = 0.114
 GRIPPER_CLOSED_M = 0.042
 GRIPPER_SPEED_M_S = 0.1
-FAULTS = ("freeze", "raise")
+FAULTS = ("freeze", "raise", "stall")
 
 
 def _intrinsics(width: int, height: int, hfov_deg: float) -> Intrinsics:
@@ -52,8 +53,12 @@ class FakeRig:
         self.arms: dict[str, _Arm] = {side: _Arm() for side in SIDES}
         self.frozen = False
         self.estopped = False
+        self.stall_s = 0.0
 
     def step(self, dt_s: float) -> None:
+        if self.stall_s > 0.0:  # fault: the next step hangs (a stuck physics call)
+            stall, self.stall_s = self.stall_s, 0.0
+            time.sleep(stall)
         self.time_s += dt_s
         if self.frozen or self.estopped:
             return
@@ -148,6 +153,9 @@ class FakeRig:
     def set_fault(self, name: str, params: dict[str, Any]) -> dict[str, Any]:
         if name == "raise":
             raise RuntimeError("injected handler failure")
+        if name == "stall":
+            self.stall_s = float(params.get("seconds", 1.0))
+            return {"name": name, "seconds": self.stall_s}
         if name != "freeze":
             raise InputError("fault.name", name, ", ".join(FAULTS))
         self.frozen = bool(params.get("on", True))

@@ -40,6 +40,7 @@ CONTROL_DT_S = 0.005  # sim time advanced per loop iteration [s]
 STATE_PERIOD_S = 0.01  # arm state publication period in sim time [s]
 MIN_PUBLISH_WALL_S = 0.004  # at most one state message per arm per 4 ms of wall time
 FEEDBACK_PERIOD_S = 0.05  # feedback period in sim time [s]
+WATCHDOG_S = 10.0  # a sim loop silent this long withdraws the devices' liveliness tokens
 MAX_LAG_S = 0.25  # --realtime: re-anchor the clock when the sim falls this far behind
 DEFAULT_SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"
 _EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest)
@@ -48,7 +49,7 @@ _EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTru
 class DeviceServer:
     def __init__(self, rig: Any, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
                  realtime: bool = False, parse_scenario: Callable[[str], Any] = str,
-                 control_dt_s: float = CONTROL_DT_S) -> None:
+                 control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S) -> None:
         self.rig = rig
         self.session = session
         self.keys = P.Keys(rig_id)
@@ -64,6 +65,10 @@ class DeviceServer:
         self._entities: list[Any] = []
         self._tokens: list[Any] = []
         self._thread = threading.Thread(target=self._run, name="sim-loop", daemon=True)
+        self.watchdog_s = watchdog_s
+        self._heartbeat = time.monotonic()
+        self._token_lock = threading.Lock()
+        self._watchdog = threading.Thread(target=self._watch, name="sim-watchdog", daemon=True)
         self._rtf = 0.0
         self._publishers = {side: session.declare_publisher(self.keys.arm(side, "state"))
                             for side in SIDES}
@@ -90,15 +95,43 @@ class DeviceServer:
             s.declare_queryable(k.sim("estop"), self._query_handler(P.EstopRequest,
                                                                      self._do_estop)),
         ]
+        self._heartbeat = time.monotonic()
         self._thread.start()
-        self._tokens = [s.liveliness().declare_token(k.alive(d)) for d in P.DEVICES]
+        self._set_alive(True)
+        self._watchdog.start()
         log.info("serving %s (realtime=%s)", k.root, self.realtime)
 
+    def _set_alive(self, alive: bool) -> None:
+        """Declare (or withdraw) the three devices' liveliness tokens."""
+        with self._token_lock:
+            if alive and not self._tokens:
+                self._tokens = [self.session.liveliness().declare_token(self.keys.alive(d))
+                                for d in P.DEVICES]
+            elif not alive:
+                for token in self._tokens:
+                    token.undeclare()
+                self._tokens = []
+
+    def alive(self) -> bool:
+        with self._token_lock:
+            return bool(self._tokens)
+
+    def _watch(self) -> None:
+        """A stalled sim loop (stuck physics, deadlock) must look dead to the clients."""
+        while not self._stop.wait(0.05):
+            silent_s = time.monotonic() - self._heartbeat
+            if silent_s > self.watchdog_s and self.alive():
+                log.error("sim loop silent for %.1f s: withdrawing the devices", silent_s)
+                self._set_alive(False)
+            elif silent_s <= self.watchdog_s and not self.alive():
+                log.warning("sim loop running again: devices back")
+                self._set_alive(True)
+
     def stop(self) -> None:
-        for token in self._tokens:
-            token.undeclare()
-        self._tokens = []
         self._stop.set()
+        self._set_alive(False)
+        if self._watchdog.is_alive():
+            self._watchdog.join(timeout=2.0)
         if self._thread.is_alive():
             self._thread.join(timeout=5.0)
         while not self._commands.empty():
@@ -288,6 +321,7 @@ class DeviceServer:
         last_pub_wall = 0.0
         rtf_wall, rtf_sim = wall0, sim0
         while not self._stop.is_set():
+            self._heartbeat = time.monotonic()
             try:
                 self._run_commands(None if self._commands.empty() else self._commands.get())
                 fast = not self.realtime and self.goals.any_active()

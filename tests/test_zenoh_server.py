@@ -286,9 +286,17 @@ def test_server_stop_drops_liveliness_and_loses_open_goals(rt_rig: Rig) -> None:
     arm = rt_rig.arms["left"]
     running = arm.send_trajectory(ramp(0.5, 5.0))
     assert wait_until(lambda: running.snapshot().status is GoalStatus.ACTIVE)
-    for token in rt_rig.server._tokens:
-        token.undeclare()
-    rt_rig.server._tokens = []
+    rt_rig.server._set_alive(False)
     assert wait_until(lambda: not arm.alive() and not rt_rig.camera.alive())
     assert wait_done(running) is GoalStatus.LOST
     assert running.snapshot().message == "device left vanished (liveliness lost)"
+
+
+def test_a_stalled_sim_loop_withdraws_the_devices_until_it_recovers(rig: Rig) -> None:
+    rig.server.watchdog_s = 0.3
+    arm = rig.arms["left"]
+    assert rig.sim.inject_fault("stall", {"seconds": 1.5}) == {"name": "stall", "seconds": 1.5}
+    assert wait_until(lambda: not arm.alive() and not rig.camera.alive(), 3.0)
+    assert wait_until(lambda: arm.alive() and rig.camera.alive(), 5.0)
+    handle = arm.send_gripper("close", 5.0)  # serving again
+    assert wait_done(handle) is GoalStatus.SUCCEEDED
