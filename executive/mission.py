@@ -20,6 +20,7 @@ from skills.context import SkillContext
 from trees import registry
 
 GUARD_LEAVES = ("DeviceAlive", "NoEstop")
+MARKERS = ("Failure", "Success")  # py_trees leaves that only steer the tree
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,8 @@ def failure_reason(failures: Sequence[dict[str, Any]], halted: str) -> str:
     guard = [f for f in failures if f["kind"] in GUARD_LEAVES]
     if guard:
         return f"halted: {guard[-1]['message']}"
-    leaves = [f for f in failures if f.get("leaf") and "Safe abort" not in f["path"]]
+    leaves = [f for f in failures if f.get("leaf") and "Safe abort" not in f["path"]
+              and f["kind"] not in MARKERS]
     if leaves:
         last = leaves[-1]
         return f"{last['path'].rsplit('/', 1)[-1]}: {last['message']}"

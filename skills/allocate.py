@@ -1,16 +1,19 @@
-"""allocate: which arm moves the wire and which takes the target (models.allocation), and the
-wire grasp poses for the chosen candidate (models.wire_grasp)."""
+"""allocate: which arm moves the wire and which takes the target (models.allocation, then checked:
+the target arm must have a feasible target grasp with the wire moved, else the roles swap), how
+far the wire is moved (toward the planner's predicted rest, never pulled taut) and the wire
+grasp poses for the chosen candidate (models.wire_grasp)."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from models.errors import InputError
-from skills.arm_ops import compute
-from skills.base import Skill, StepFn
+from models.errors import InputError, WireclearError
+from skills.arm_ops import compute, joints
+from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
     ALLOCATION,
     BB,
@@ -28,6 +31,56 @@ def grasp_displacement(candidate: Any) -> np.ndarray:
     """Where the candidate's simulation puts the grasp node, relative to where it is [m]."""
     final = np.asarray(candidate.final_nodes, dtype=float)[int(candidate.grasp_index)]
     return np.asarray(final - np.asarray(candidate.grasp_point, dtype=float), dtype=float)
+
+
+def taut_limited(nodes: np.ndarray, grasp_index: int, move: np.ndarray,
+                 taut_fraction: float) -> np.ndarray:
+    """`move` made feasible for an inextensible wire: with its ends fixed, the grasp point can
+    only go where both straight spans (end to grasp) stay within `taut_fraction` of the
+    estimated wire length on that side (a span already straighter than that may not lengthen).
+    The planner's spring model stretches (ks = 260 N/m) and the real wire does not, so its
+    predicted rest can ask for more than the wire has: the move goes to the feasible point
+    nearest it (the exact projection onto the intersection of the two balls)."""
+    pts = np.asarray(nodes, dtype=float)
+    i = int(grasp_index)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    g = pts[i]
+    balls = [(end, max(taut_fraction * float(length), float(np.linalg.norm(g - end))))
+             for end, length in ((pts[0], seg[:i].sum()), (pts[-1], seg[i:].sum()))]
+
+    x = g + np.asarray(move, dtype=float)
+    return np.asarray(nearest_in_two_balls(x, *balls[0], *balls[1]) - g, dtype=float)
+
+
+def _in(x: np.ndarray, center: np.ndarray, radius: float) -> bool:
+    return float(np.linalg.norm(x - center)) <= radius * (1 + 1e-12) + 1e-12
+
+
+def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarray,
+                         r2: float) -> np.ndarray:
+    """The point of the intersection of two (intersecting) balls nearest to x, exactly: x, or
+    its projection onto one sphere when that lies in the other ball, or the nearest point of
+    the circle where the two spheres meet."""
+    if _in(x, c1, r1) and _in(x, c2, r2):
+        return x
+    for (ca, ra), (cb, rb) in (((c1, r1), (c2, r2)), ((c2, r2), (c1, r1))):
+        r = x - ca
+        n = float(np.linalg.norm(r))
+        p = ca + r * (ra / n) if n > 1e-15 else ca
+        if not _in(x, ca, ra) and _in(p, cb, rb):
+            return np.asarray(p, dtype=float)
+    axis = c2 - c1
+    d = float(np.linalg.norm(axis))
+    u = axis / d
+    a = (d * d + r1 * r1 - r2 * r2) / (2 * d)
+    h = float(np.sqrt(max(r1 * r1 - a * a, 0.0)))
+    m = c1 + a * u
+    v = (x - m) - float((x - m) @ u) * u
+    nv = float(np.linalg.norm(v))
+    if nv < 1e-15:  # x on the axis: every point of the circle is as near; take one
+        v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+        nv = float(np.linalg.norm(v))
+    return np.asarray(m + h * v / nv, dtype=float)
 
 
 def target_position(world: Mapping[str, Any]) -> np.ndarray:
@@ -53,22 +106,50 @@ class Allocate(Skill):
         return compute(self.ctx, "allocate", self._compute, plan, choice.candidate)
 
     def _compute(self, plan: Any, cand: Any) -> tuple[Any, Any, np.ndarray]:
-        services = self.ctx.services
+        services, p = self.ctx.services, self.ctx.params
         push = np.asarray(cand.push_vector, dtype=float)
         move = grasp_displacement(cand)
+        norm = float(np.linalg.norm(move))
+        if norm > p.max_move_m:
+            move = move * (p.max_move_m / norm)
+        move = taut_limited(plan.nodes, int(cand.grasp_index), move, p.taut_fraction)
+        distance = float(np.linalg.norm(move))
+        if distance < p.min_move_m:
+            raise StepFailed(f"candidate {cand.grasp_index}: the wire can move only "
+                             f"{1e3 * distance:.0f} mm before it is taut")
         target = target_position(self.ctx.rig.world_model)
-        distance = float(np.clip(np.linalg.norm(move), self.ctx.params.min_move_m,
-                                 self.ctx.params.max_move_m))
-        alloc = services.allocate(np.asarray(cand.grasp_point, dtype=float), push,
+        alloc = services.allocate(np.asarray(cand.grasp_point, dtype=float), move / distance,
                                   distance, target)
+        alloc = self._reachable(alloc, plan, cand)
         grasp = services.wire_grasp(plan.nodes, int(cand.grasp_index), push, distance)
+        T_post = np.array(grasp.T_world_grasp, dtype=float)
+        T_post[:3, 3] += move  # to where the planner predicts the grasp node comes to rest
+        if dataclasses.is_dataclass(grasp) and not isinstance(grasp, type):
+            grasp = dataclasses.replace(grasp, T_world_postgrasp=T_post)
         return alloc, grasp, move
+
+    def _reachable(self, alloc: Any, plan: Any, cand: Any) -> AllocationEntry:
+        """The allocated target arm must have a feasible repository grasp with the wire where
+        the candidate puts it; if only the wire arm has one, the roles swap; if neither, this
+        candidate is no good."""
+        motion, q = self.ctx.services.motion, joints(self.ctx)
+        moved = np.asarray(cand.final_nodes, dtype=float)
+        why: list[str] = []
+        for target_arm, wire_arm in ((alloc.target_arm, alloc.wire_arm),
+                                     (alloc.wire_arm, alloc.target_arm)):
+            try:
+                motion.target_grasp(target_arm, q, 0, plan.scene, moved)
+            except WireclearError as exc:
+                why.append(f"{target_arm}: {str(exc)[:160]}")
+                continue
+            reason = str(alloc.reason) if target_arm == alloc.target_arm else (
+                f"swapped ({why[0]})")
+            return AllocationEntry(wire_arm=wire_arm, target_arm=target_arm, reason=reason)
+        raise StepFailed("the target is out of reach for both arms: " + "; ".join(why))
 
     def finish(self) -> None:
         alloc, grasp, move = self.results["allocate"]
-        self.bb.set(ALLOCATION, AllocationEntry(wire_arm=alloc.wire_arm,
-                                                target_arm=alloc.target_arm,
-                                                reason=str(alloc.reason)))
+        self.bb.set(ALLOCATION, alloc)
         choice = self.bb.require(CANDIDATE)
         self.bb.set(GRASP_POSES, WireGraspPoses(
             T_world_pregrasp=np.asarray(grasp.T_world_pregrasp, dtype=float),
@@ -76,4 +157,6 @@ class Allocate(Skill):
             T_world_postgrasp=np.asarray(grasp.T_world_postgrasp, dtype=float),
             push_vector=np.asarray(choice.candidate.push_vector, dtype=float),
             move_vector_m=move, grasp=grasp))
-        self.feedback_message = f"wire: {alloc.wire_arm}, target: {alloc.target_arm}"
+        self.feedback_message = (f"wire: {alloc.wire_arm} (moves it "
+                                 f"{1e3 * float(np.linalg.norm(move)):.0f} mm), "
+                                 f"target: {alloc.target_arm}; {alloc.reason}")

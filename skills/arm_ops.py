@@ -40,15 +40,17 @@ BLEND_SPEED_RAD_S = 0.5  # joining a plan that starts away from where the arm is
 START_TOLERANCE_RAD = 2e-3
 
 
-def run_plan(ctx: SkillContext, side: Side, plan: PlannedMotion, what: str) -> Op:
+def run_plan(ctx: SkillContext, side: Side, plan: PlannedMotion, what: str,
+             slowdown: float = 1.0) -> Op:
     """Send a planned motion; an infeasible plan fails the step with the planner's reason.
 
     A plan starting where the arm is not (it was planned from the end of the previous plan, and
     the arm stopped within its goal tolerance) is delayed by a short blend, so the controller
-    interpolates from the measured position instead of jumping to the first point."""
+    interpolates from the measured position instead of jumping to the first point. `slowdown`
+    stretches the timing (same path, lower speeds) for moves that drag the wire."""
     if not plan.ok:
         raise StepFailed(f"{what}: no feasible {side} motion: {plan.reason}")
-    t = np.asarray(plan.t_s, dtype=float)
+    t = np.asarray(plan.t_s, dtype=float) * max(1.0, slowdown)  # same path, slower
     q = np.asarray(plan.q_rad, dtype=float)
     if t.size == 0:
         return DoneOp()

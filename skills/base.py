@@ -18,7 +18,7 @@ from py_trees.common import Status
 from models.errors import WireclearError
 from skills.blackboard import MissingKey
 from skills.context import SkillContext
-from skills.ops import Op, OpStatus
+from skills.ops import Op, OpResult, OpStatus
 
 StepFn = Callable[[], Op]
 
@@ -81,7 +81,10 @@ class Skill(py_trees.behaviour.Behaviour):
             op = self._op
             if op is None:
                 continue
-            result = op.poll()
+            try:
+                result = op.poll()
+            except (WireclearError, MissingKey) as exc:
+                result = OpResult(OpStatus.FAILURE, str(exc))
             name = self._steps[self._i][0]
             if result.status is OpStatus.RUNNING:
                 self.feedback_message = f"{name}: {result.message}"
@@ -112,11 +115,13 @@ class Skill(py_trees.behaviour.Behaviour):
             self.failure = self._first_failure
             self.feedback_message = f"failed: {self._first_failure}"
             return Status.FAILURE
+        self.feedback_message = ""
         try:
             self.finish()
         except (WireclearError, MissingKey) as exc:
             return self._begin_recovery(str(exc))
-        self.feedback_message = "done"
+        if not self.feedback_message:
+            self.feedback_message = "done"
         return Status.SUCCESS
 
     def _begin_recovery(self, message: str) -> Status:

@@ -90,6 +90,7 @@ class HeldWire:
     side: Side  # the arm that holds the wire
     opening_m: float  # gripper opening after closing [m]
     effort_N: float  # squeeze measured after closing [N]
+    grasp: Any = None  # models.wire_grasp.WireGrasp as motion planned it (maybe shallower)
 
 
 @dataclass(frozen=True)

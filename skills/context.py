@@ -76,8 +76,12 @@ class MissionParams:
     wire_check: GraspCheck = GraspCheck()
     target_check: GraspCheck = GraspCheck(min_opening_m=0.010, max_opening_m=0.110,
                                           min_effort_fraction=0.3)
-    min_move_m: float = 0.04  # the wire arm moves the grasp point at least this far [m]
-    max_move_m: float = 0.15  # and at most this far along the push (the planner's prediction)
+    min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
+    max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
+    taut_fraction: float = 0.92  # never pull either span past this fraction of its length
+    loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
+                                        # (the wire pulls back) still counts as done
+    wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
     extract_m: float = 0.12  # how far the target is pulled out along its grasp axis
     capture_timeout_s: float = 10.0  # [s] on the mission clock

@@ -5,25 +5,43 @@ plan sees the other arm where it really is."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
 from devices.interfaces import SIDES, Side
 from skills.arm_ops import compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn
-from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, wire_holder
+from skills.blackboard import BB, ESTIMATE, HELD_TARGET, HELD_WIRE, PLAN, RELEASED, wire_holder
 from skills.context import SkillContext
+from skills.ops import DoneOp
 from skills.services import PlannedMotion
+
+Arms = Literal["both", "target", "wire"]
 
 
 class GoHome(Skill):
-    def __init__(self, ctx: SkillContext, sides: tuple[Side, ...] = SIDES,
-                 name: str | None = None) -> None:
-        super().__init__(name or f"Go home ({'+'.join(sides)})", ctx)
-        self.sides = sides
-        self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED))
+    """`arms`: both, or the arm that took the target, or the one that last grasped the wire."""
+
+    def __init__(self, ctx: SkillContext, arms: Arms = "both", name: str | None = None) -> None:
+        super().__init__(name or f"Go home ({arms} arm{'s' if arms == 'both' else ''})", ctx)
+        self.arms = arms
+        self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED, HELD_TARGET))
+        self.sides: tuple[Side, ...] = ()
+
+    def _resolve(self) -> tuple[Side, ...]:
+        if self.arms == "both":
+            return SIDES
+        if self.arms == "target":
+            held = self.bb.get(HELD_TARGET)
+            return () if held is None else (held.side,)
+        wire = self.bb.get(HELD_WIRE)
+        return () if wire is None else (wire.side,)
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         if not self.ctx.home_q:
             raise StepFailed("no home pose: the arms' start pose was never read")
+        self.sides = self._resolve()
+        if not self.sides:
+            return [("no such arm", DoneOp)]
         steps: list[tuple[str, StepFn]] = []
         for side in self.sides:
             steps += [(f"plan {side}", lambda s=side: compute(self.ctx, f"plan {s} home",

@@ -78,5 +78,6 @@ class GraspWire(Skill):
         opening, effort = self.results["check"]
         previous = self.bb.get(HELD_WIRE)
         self.bb.set(HELD_WIRE, HeldWire(grasp_id=0 if previous is None else previous.grasp_id + 1,
-                                        side=self.side, opening_m=opening, effort_N=effort))
+                                        side=self.side, opening_m=opening, effort_N=effort,
+                                        grasp=self.results["plan"][2]))
         self.feedback_message = f"{self.side} holds the wire at {1e3 * opening:.1f} mm"

@@ -59,14 +59,15 @@ class RealMotion:
         return self.planner(scene).joint_move(side, dict(q), q_goal, holding_wire=holding_wire)
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
-                          scene: Any) -> tuple[PlannedMotion, PlannedMotion]:
+                          scene: Any) -> tuple[PlannedMotion, PlannedMotion, Any]:
         motion = self.planner(scene).plan_wire_grasp_motion(side, dict(q), grasp)
         stages = dict(motion.stages)
         reach = stages["reach"]
         approach = stages.get("approach")
+        planned = getattr(motion, "grasp", None) or grasp
         if approach is None:  # the reach failed: report it on the first stage
-            return reach, reach
-        return reach, approach
+            return reach, reach, planned
+        return reach, approach, planned
 
     def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                   scene: Any) -> PlannedMotion:

@@ -112,3 +112,22 @@ class AllOp(Op):
     def cancel(self) -> None:
         for op in self.ops:
             op.cancel()
+
+
+class NearGoalOp(Op):
+    """A motion under load: when the device gives up but the arm stopped near enough its goal
+    (`near()` says so, from the measured joints), the step still succeeds, saying so."""
+
+    def __init__(self, inner: Op, near: Callable[[], bool]) -> None:
+        self.inner = inner
+        self.near = near
+
+    def poll(self) -> OpResult:
+        result = self.inner.poll()
+        if result.status is OpStatus.FAILURE and self.near():
+            return OpResult(OpStatus.SUCCESS, f"near the goal after: {result.message}",
+                            result.value)
+        return result
+
+    def cancel(self) -> None:
+        self.inner.cancel()

@@ -51,8 +51,9 @@ class MotionService(Protocol):
                    holding_wire: Side | None = None) -> PlannedMotion: ...
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
-                          scene: Any) -> tuple[PlannedMotion, PlannedMotion]:
-        """(to the pre-grasp, straight approach to the grasp); a failed plan has ok=False."""
+                          scene: Any) -> tuple[PlannedMotion, PlannedMotion, Any]:
+        """(to the pre-grasp, straight approach, the grasp actually planned: maybe shallower
+        than asked); a failed plan has ok=False on its first infeasible stage."""
 
     def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                   scene: Any) -> PlannedMotion: ...
@@ -82,6 +83,13 @@ def scalar_confidence(confidence: Any) -> float:
     return float(confidence)
 
 
+PLAN_LADDER: tuple[dict[str, Any], ...] = (
+    {},  # PlannerParams() as the thesis: 1 grasp node x 8 directions, 2 N
+    {"grasp_nodes": 3, "directions": 16},
+    {"grasp_nodes": 3, "directions": 16, "force_N": 4.0},
+)
+
+
 def default_services(method: str = "robust", motion: MotionService | None = None) -> Services:
     """Bind the real perception, planner and motion modules (imported here, lazily)."""
     from models import allocation, planner, scene, wire_grasp  # noqa: PLC0415
@@ -98,7 +106,14 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         return perception_estimate.estimate_wire(frame, method)
 
     def plan(s: Any) -> Any:
-        return planner.plan_clearing(s)
+        """The thesis's search first; widened (3 grasp nodes x 16 directions), then pushed harder,
+        only when nothing clears."""
+        result = None
+        for params in PLAN_LADDER:
+            result = planner.plan_clearing(s, planner.PlannerParams(**params))
+            if any(c.verdict == "clears" for c in result.candidates):
+                return result
+        return result
 
     def path_clear(s: Any) -> bool:
         return bool(planner.plan_clearing(s).already_clear)

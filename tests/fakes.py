@@ -67,6 +67,7 @@ class FakeArm(ArmClient):
         self.effort_N = 0.0
         self.holding = False
         self.slip_next_move = False
+        self.abort_fraction = 0.0  # how far along a failing trajectory the arm gets
         self.estop = False
         self._alive = True
         self.connected = False
@@ -137,6 +138,8 @@ class FakeArm(ArmClient):
                 continue
             self.goals.remove(goal)
             if goal.outcome is not GoalStatus.SUCCEEDED:
+                if goal.kind == "trajectory" and goal.q_end is not None:
+                    self.q = self.q + self.abort_fraction * (goal.q_end - self.q)
                 goal.handle.update(goal.outcome, f"scripted {goal.outcome.value}")
                 continue
             if goal.kind == "trajectory" and goal.q_end is not None:
@@ -221,7 +224,7 @@ def hanging_wire(offset_x: float = 0.0) -> np.ndarray:
     """A 20-node wire hanging across the target (y from +0.2 to -0.2 at x = 0.45)."""
     s = np.linspace(0.0, 1.0, 20)
     return np.column_stack([np.full(20, 0.45 + offset_x), 0.2 - 0.4 * s,
-                            0.45 - 0.1 * np.sin(np.pi * s)])
+                            0.50 - 0.2 * np.sin(np.pi * s)])
 
 
 WORLD = {"version": 1, "units": "m",
@@ -268,7 +271,8 @@ def fake_plan(n_clear: int = 3, n_collide: int = 1) -> FakePlan:
     nodes = hanging_wire()
     cands = []
     for k in range(n_clear + n_collide):
-        push = np.array([0.0, -np.cos(0.3 * k), np.sin(0.3 * k)])
+        push = np.array([0.0, -0.2 - 0.1 * k, 1.0])  # lifting the sag: both spans slacken
+        push /= np.linalg.norm(push)
         final = nodes.copy()
         final[10] += 0.08 * push
         cands.append(FakeCandidate(10, nodes[10].copy(), push, 2.0, final,
@@ -293,7 +297,7 @@ class FakeMotion:
 
     def _plan(self, q0: np.ndarray, what: str) -> FakeMotion.Plan:
         self.calls.append(what)
-        q1 = np.asarray(q0, dtype=float) + 0.05
+        q1 = np.asarray(q0, dtype=float) + 0.2
         ok = what not in self.infeasible
         return FakeMotion.Plan(np.array([0.0, 1.0]), np.vstack([q0, q1]), ok,
                                "" if ok else f"{what} unreachable")
@@ -313,9 +317,9 @@ class FakeMotion:
         return self._plan(q[side], f"{side}:home")
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, np.ndarray], grasp: Any,
-                          scene: Any) -> tuple[FakeMotion.Plan, FakeMotion.Plan]:
+                          scene: Any) -> tuple[FakeMotion.Plan, FakeMotion.Plan, Any]:
         reach = self._plan(q[side], f"{side}:pre-grasp")
-        return reach, self._plan(reach.q_rad[-1], f"{side}:approach")
+        return reach, self._plan(reach.q_rad[-1], f"{side}:approach"), grasp
 
     def move_wire(self, side: Side, q: Mapping[Side, np.ndarray], grasp: Any,
                   scene: Any) -> FakeMotion.Plan:

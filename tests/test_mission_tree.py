@@ -63,6 +63,15 @@ def test_nominal_mission_moves_wire_with_allocated_arm_and_extracts_with_the_oth
     assert bb(keys.EXTRACTED).side == alloc.target_arm
     assert bb(keys.RELEASED).grasp_id == bb(keys.HELD_WIRE).grasp_id  # wire let go at the end
     assert result.failures and all(f["kind"] == "PathClear" for f in result.failures)
+    # the target is carried away before the wire is let go (it springs back when released)
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    done = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
+            if "tick" in x and x["to"] == "SUCCESS"}
+    started = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
+               if "tick" in x and x["to"] == "RUNNING"}
+    assert done["Extract target"] <= started["Carry the target home"]
+    assert done["Carry the target home"] <= started["Release the wire"]
+    assert done["Release the wire"] <= started["Park the wire arm"]
 
 
 def test_grasp_retry_succeeds_on_second_try(tmp_path):
@@ -283,7 +292,7 @@ def test_trace_is_valid_jsonl_and_complete(tmp_path):
     names = {p.rsplit("/", 1)[-1] for p in first}
     for expected in ("Sense wire", "Estimate wire", "Simulate pushes", "Allocate arms",
                      "Grasp wire (primary arm)", "Move wire", "Grasp target", "Extract target",
-                     "Release the wire", "Go home (left+right)"):
+                     "Carry the target home", "Release the wire", "Park the wire arm"):
         assert expected in names
     files = json.loads((result.record / "result.json").read_text())["files"]
     assert "plan_000.json" in files and "frame_000_plan.png" in files
@@ -302,3 +311,45 @@ def assert_trace_matches_tree(lines: list[dict], root: py_trees.behaviour.Behavi
             last[x["path"]] = x["to"]
     for node in root.iterate():
         assert last.get(behaviour_path(node), "INVALID") == node.status.name, node.name
+
+
+def test_move_stopped_near_its_goal_by_the_wire_counts_as_moved(tmp_path):
+    world = FakeWorld()
+    from devices.interfaces import GoalStatus
+
+    # grasp: pre-grasp, approach; move: ABORTED 0.02 rad short of its goal (0.2 rad away)
+    world.arms["right"].trajectory_script.extend([GoalStatus.SUCCEEDED, GoalStatus.SUCCEEDED,
+                                                  GoalStatus.ABORTED])
+    world.arms["right"].abort_fraction = 0.9
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert not leaf_failures(result, "MoveWire")
+    assert bb(keys.CANDIDATE).attempt == 0
+
+
+def test_wire_slip_during_the_move_puts_it_back_and_tries_the_next_candidate(tmp_path):
+    services, scripts = fake_services(clear=[False, False, True])
+    world = FakeWorld(services)
+    world.arms["right"].close_script.extend(["slip_on_move"])
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    slips = leaf_failures(result, "MoveWire")
+    assert len(slips) == 1 and "slip" in slips[0]
+    assert bb(keys.CANDIDATE).attempt == 1
+    assert bb(keys.HELD_WIRE).grasp_id == 1
+
+
+def test_move_blocked_far_from_its_goal_puts_the_wire_back(tmp_path):
+    from devices.interfaces import GoalStatus
+
+    services, scripts = fake_services(clear=[False, False, True])
+    world = FakeWorld(services)
+    world.arms["right"].trajectory_script.extend([GoalStatus.SUCCEEDED, GoalStatus.SUCCEEDED,
+                                                  GoalStatus.ABORTED])
+    world.arms["right"].abort_fraction = 0.5  # 0.1 rad short: more than loaded_tolerance_rad
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    moves = leaf_failures(result, "MoveWire")
+    assert len(moves) == 1 and "move aborted" in moves[0]
+    assert bb(keys.RELEASED).grasp_id == 1 and bb(keys.HELD_WIRE).grasp_id == 1
+    assert bb(keys.CANDIDATE).attempt == 1

@@ -7,10 +7,13 @@
           attempt: perceive (re-sense on poor estimate)
                    path clear already? -> skip clearing
                    or clear it: simulate (n-th best candidate), allocate,
-                                grasp wire (retry, then swap arms), move wire,
-                                verify (re-sense, path clear) or put back (release) and fail
-        grasp target (Retry through the grasp repository), extract target
-        release the wire, go home
+                                grasp wire (retry, then swap arms),
+                                move wire and verify (re-sense, path clear)
+                                or put back (release, back off) and fail
+          take the target: grasp target (Retry through the grasp repository)
+                           or put the wire back (release, back off) and fail
+        extract target
+        carry the target home (best effort), release the wire, park the wire arm (best effort)
       safe abort: let go of the wire (open, back off), open both grippers, home both arms,
                   FAILURE (each step best effort)
 """
@@ -43,8 +46,9 @@ def clear_path(ctx: SkillContext) -> Sequence:
         Retry("Retry grasp", timed(ctx, GraspWire(ctx, "primary")), p.grasp_retries),
         timed(ctx, GraspWire(ctx, "swapped")),
     ])
-    verify = Selector("Verify or put back", memory=True, children=[
-        Sequence("Verify", memory=True, children=[
+    move = Selector("Move and verify, or put back", memory=True, children=[
+        Sequence("Move and verify", memory=True, children=[
+            timed(ctx, MoveWire(ctx)),
             perceive(ctx, "Re-sense"),
             PathClear(ctx, name="Clear after the move?"),
         ]),
@@ -54,31 +58,42 @@ def clear_path(ctx: SkillContext) -> Sequence:
         ]),
     ])
     return Sequence("Clear the path", memory=True, children=[
-        Simulate(ctx), Allocate(ctx), grasp, timed(ctx, MoveWire(ctx)), verify,
+        Simulate(ctx), Allocate(ctx), grasp, move,
     ])
 
 
 def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     p = ctx.params
+    take = Selector("Take the target or put the wire back", memory=True, children=[
+        Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
+        Sequence("Wire in the way", memory=True, children=[
+            timed(ctx, Release(ctx, name="Put the wire back")),
+            Failure("Try another candidate"),
+        ]),
+    ])
     attempt = Sequence("Attempt", memory=True, children=[
         perceive(ctx),
         Selector("Path clear or clear it", memory=True, children=[
             PathClear(ctx, name="Already clear?"),
             clear_path(ctx),
         ]),
+        take,
     ])
     mission = Sequence("Mission", memory=True, children=[
         Retry("Next candidate", attempt, p.candidate_attempts),
-        Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
         timed(ctx, ExtractTarget(ctx)),
+        FailureIsSuccess("Best effort: carry away", timed(ctx, GoHome(
+            ctx, "target", name="Carry the target home"))),
         timed(ctx, Release(ctx, name="Release the wire")),
-        timed(ctx, GoHome(ctx)),
+        FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
+            ctx, "wire", name="Park the wire arm"))),
     ])
     abort = Sequence("Safe abort", memory=True, children=[
         FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, name="Let go of the wire"))),
         FailureIsSuccess("Best effort: grippers", timed(ctx, Release(
             ctx, sides=("left", "right"), back_off=False, name="Open both grippers"))),
-        FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, name="Home both arms"))),
+        FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, "both",
+                                                                name="Home both arms"))),
         Failure("Mission aborted"),
     ])
     return guarded(ctx, "clear_wire", with_safe_abort(ctx, mission, abort))

@@ -1,0 +1,62 @@
+"""The wire-arm move is made feasible for an inextensible wire (skills.allocate.taut_limited)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skills.allocate import taut_limited
+
+
+def chain(points: list[list[float]], n: int = 11) -> np.ndarray:
+    """Nodes along the polyline through `points`, evenly in parameter."""
+    p = np.asarray(points, dtype=float)
+    t = np.linspace(0.0, len(p) - 1.0, n)
+    i = np.minimum(t.astype(int), len(p) - 2)
+    f = (t - i)[:, None]
+    return p[i] * (1 - f) + p[i + 1] * f
+
+
+def arc(sag_m: float, n: int = 21) -> np.ndarray:
+    """A circular arc from (0, 0, 0) to (0, 1, 0) sagging by sag_m in -z."""
+    r = (0.25 + sag_m**2) / (2 * sag_m)
+    half = np.arcsin(0.5 / r)
+    a = np.linspace(-half, half, n)
+    return np.column_stack([np.zeros(n), 0.5 + r * np.sin(a), (r - sag_m) - r * np.cos(a)])
+
+
+def test_a_move_within_the_slack_is_kept():
+    nodes = arc(0.3)
+    move = np.array([0.0, 0.0, 0.1])
+    assert np.allclose(taut_limited(nodes, 10, move, 0.95), move)
+
+
+def test_a_straight_wire_cannot_be_pulled_sideways():
+    nodes = chain([[0, 0, 0], [0, 1, 0]])  # taut already
+    out = taut_limited(nodes, 5, np.array([0.0, 0.0, 0.2]), 1.0)
+    assert np.linalg.norm(out) < 5e-3  # nowhere to go without stretching
+
+
+def test_lifting_the_middle_past_taut_stops_where_both_spans_are_straight():
+    nodes = arc(0.3)
+    seg = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
+    half = float(seg[:10].sum())
+    f = 0.99
+    out = taut_limited(nodes, 10, np.array([0.0, 0.0, 1.0]), f)
+    z = nodes[10, 2] + out[2]  # the middle ends on the z axis where |p - end| = f * half
+    assert abs(z - np.sqrt((f * half) ** 2 - 0.25)) < 1e-6
+    assert abs(out[0]) < 1e-9 and abs(out[1]) < 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5),
+       st.floats(0.8, 1.0), st.integers(2, 18))
+def test_the_result_never_stretches_a_span(dx, dy, dz, f, index):
+    nodes = arc(0.25)
+    g = nodes[index]
+    out = g + taut_limited(nodes, index, np.array([dx, dy, dz]), f)
+    seg = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
+    for end, length in ((nodes[0], seg[:index].sum()), (nodes[-1], seg[index:].sum())):
+        limit = max(f * length, float(np.linalg.norm(g - end)))
+        assert np.linalg.norm(out - end) <= limit + 1e-6
