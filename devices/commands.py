@@ -160,7 +160,7 @@ class GoalBook:
         self.finished[goal.goal_id] = result
         while len(self.finished) > FINISHED_KEPT:
             self.finished.popitem(last=False)
-        self.server.publish(self.server.keys.arm(goal.side, "result"), result)
+        self.server.publish(self.server.keys.arm(goal.side, "result"), result, critical=True)
 
 
 __all__ = ["Command", "GoalBook", "SIDES"]

@@ -175,8 +175,10 @@ class DeviceServer:
         with self._stats_lock:
             self.handled += 1
 
-    def publish(self, key: str, msg: Any) -> None:
-        self.session.put(key, P.encode(msg))
+    def publish(self, key: str, msg: Any, critical: bool = False) -> None:
+        """Feedback may be dropped under congestion; results (critical) block instead."""
+        congestion = zenoh.CongestionControl.BLOCK if critical else zenoh.CongestionControl.DROP
+        self.session.put(key, P.encode(msg), congestion_control=congestion)
 
     # --- callbacks (Zenoh threads: decode, validate, enqueue; never block) ------------------
     def _payload(self, query: zenoh.Query, expect: type) -> Any:

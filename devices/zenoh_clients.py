@@ -14,6 +14,7 @@ import threading
 import uuid
 from typing import Any, Literal
 
+import numpy as np
 import zenoh
 
 from devices import protocol as P
@@ -27,6 +28,7 @@ from devices.interfaces import (
     Side,
     SimControl,
 )
+from models.errors import InputError
 from perception.frame import RGBDFrame
 
 log = logging.getLogger("wireclear.devices.client")
@@ -203,9 +205,14 @@ class ZenohArmClient(_GoalClient, ArmClient):
             log.info("goal %s preempted %s on %s", msg.goal_id, msg.preempted, self.side)
 
     def send_trajectory(self, trajectory: JointTrajectory) -> GoalHandle:
+        try:  # shapes and values are the device's to judge; only non-numbers stop here
+            t_s = np.asarray(trajectory.t_s, dtype=np.float64).tolist()
+            q_rad = np.asarray(trajectory.q_rad, dtype=np.float64).tolist()
+        except (TypeError, ValueError) as exc:
+            raise InputError("trajectory", type(trajectory.q_rad).__name__,
+                             f"numeric arrays t_s (M,) and q_rad (M, 6) ({exc})") from None
         handle = GoalHandle(uuid.uuid4().hex)
-        goal = P.TrajectoryGoal(goal_id=handle.goal_id, t_s=list(map(float, trajectory.t_s)),
-                                q_rad=[list(map(float, row)) for row in trajectory.q_rad])
+        goal = P.TrajectoryGoal(goal_id=handle.goal_id, t_s=t_s, q_rad=q_rad)
         self._send(self.keys.arm(self.side, "goal/trajectory"), P.encode(goal), handle)
         return handle
 
