@@ -26,6 +26,10 @@ IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
 
+#: Automatic viscous damping rate for a 1 m wire [1/s] (scaled by (L / 1 m)^-1/2).
+DAMPING_REF_PER_S = 30.0
+
+
 @dataclass(frozen=True)
 class WireParams:
     """Model and integrator parameters (SI). See docs/wire-model.md for the choices."""
@@ -34,7 +38,9 @@ class WireParams:
     kb_N_m: float = 122.0
     mass_per_length_kg_m: float = 0.037
     #: Viscous damping rate alpha [1/s]: force -alpha * m * v on every node (errata 2).
-    damping_per_s: float = 30.0
+    #: None: 30 / sqrt(L / 1 m), near-critical for the slowest mode of a wire pushed with 2 N
+    #: (its swing about the end-to-end axis, omega ~ sqrt(3 F / (M R)) ~ L^-1/2).
+    damping_per_s: float | None = None
     #: Dashpot along every spring, c = this * k [s]: relative-velocity (Rayleigh stiffness)
     #: damping that removes the high-frequency ringing Newmark-beta itself never damps.
     relative_damping_s: float = 1e-3
@@ -59,6 +65,8 @@ class WireParams:
                 raise InputError(name, value, "a finite number > 0")
         for name in ("damping_per_s", "relative_damping_s", "g_m_s2"):
             value = getattr(self, name)
+            if name == "damping_per_s" and value is None:
+                continue
             if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
                 raise InputError(name, value, "a finite number >= 0")
         for name in ("max_iterations", "max_solver_iterations"):
@@ -75,6 +83,7 @@ class WireModel:
     length_m: float  # L, sum of node distances
     rest_length_m: float  # l = L / (N - 1)
     node_mass_kg: float  # M / N
+    damping_per_s: float  # the viscous damping rate alpha in use [1/s]
     params: WireParams
     spring_i: IntArray = field(repr=False)  # (S,)
     spring_j: IntArray = field(repr=False)
@@ -108,12 +117,16 @@ class WireModel:
         free[[0, n - 1]] = False
         scatter = -d.T * free[:, None]
         mass = p.mass_per_length_kg_m * length / n
-        damping = p.relative_damping_s * (d.T * sk) @ d + p.damping_per_s * mass * np.eye(n)
+        alpha = (
+            p.damping_per_s if p.damping_per_s is not None
+            else DAMPING_REF_PER_S / float(np.sqrt(length))
+        )
+        damping = p.relative_damping_s * (d.T * sk) @ d + alpha * mass * np.eye(n)
         damping = damping * free[:, None] * free[None, :]
         x.setflags(write=False)
         return cls(
             nodes0=x, length_m=length, rest_length_m=rest,
-            node_mass_kg=mass, params=p,
+            node_mass_kg=mass, damping_per_s=float(alpha), params=p,
             spring_i=si, spring_j=sj, spring_k=sk, spring_rest=sr, spring_kl=sk * sr,
             incidence=d, scatter=np.ascontiguousarray(scatter), free=free,
             damping_matrix=damping,

@@ -65,7 +65,7 @@ def _node_force(
         c[0] -= cd * (v[i][0] - v[j][0])
         c[1] -= cd * (v[i][1] - v[j][1])
         c[2] -= cd * (v[i][2] - v[j][2])
-    mv = p.damping_per_s * model.node_mass_kg
+    mv = model.damping_per_s * model.node_mass_kg
     c[0] -= mv * v[i][0]
     c[1] -= mv * v[i][1]
     c[2] -= mv * v[i][2]
