@@ -11,6 +11,7 @@ the running one (the old one ends CANCELED, "preempted").
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import mujoco
@@ -25,6 +26,7 @@ GOAL_TIME_TOLERANCE_S = 2.0
 VELOCITY_LIMIT_RAD_S = math.pi
 LIMIT_SLACK_RAD = 1e-6
 MAX_POINTS = 100_000
+CHECK_EVERY = 5  # physics steps between tolerance checks during a goal
 HOME_Q = np.array([0.0, -1.5, 1.4, 0.0, 0.5, 0.0])  # folded low, below the camera, no self-contact
 
 
@@ -47,6 +49,10 @@ class ArmDriver:
         self._t: np.ndarray | None = None
         self._q: np.ndarray | None = None
         self._t_start = 0.0
+        self._t_list: list[float] = []
+        self._vel = np.zeros((1, 6))
+        self._zero = np.zeros(6)
+        self._ticks = 0
         self.hold = np.zeros(6)
         self.hung = False
         self.estop = False
@@ -106,6 +112,9 @@ class ArmDriver:
         if self.status == GoalStatus.ACTIVE:
             self.status, self.message = GoalStatus.CANCELED, "preempted"
         self._t, self._q = t, q
+        self._t_list = [float(v) for v in t]
+        self._vel = np.diff(q, axis=0) / np.diff(t)[:, None] if len(t) > 1 else np.zeros((1, 6))
+        self._ticks = 0
         self._t_start = now_s
         self.status, self.message, self.progress = GoalStatus.ACTIVE, "", 0.0
         return None
@@ -127,32 +136,33 @@ class ArmDriver:
         if self.status != GoalStatus.ACTIVE or self._t is None or self._q is None:
             data.ctrl[self.act] = self.hold
             return
-        t, q = self._t, self._q
         if self.hung:  # fault: the controller accepted the goal but never moves
             data.ctrl[self.act] = self.hold
             return
+        t, q = self._t_list, self._q
         tr = now_s - self._t_start
         if tr >= t[-1]:
-            ref, vel = q[-1], np.zeros(6)
+            ref, vel = q[-1], self._zero
         else:
-            i = int(np.searchsorted(t, tr, side="right")) - 1
-            i = max(0, min(i, len(t) - 2))
-            w = (tr - t[i]) / (t[i + 1] - t[i])
-            ref = q[i] + w * (q[i + 1] - q[i])
-            vel = (q[i + 1] - q[i]) / (t[i + 1] - t[i])
+            i = min(max(bisect.bisect_right(t, tr) - 1, 0), len(t) - 2)
+            vel = self._vel[i]
+            ref = q[i] + (tr - t[i]) * vel
         data.ctrl[self.act] = ref + self.lead_s * vel
         self.hold = ref
-        self.progress = float(min(1.0, tr / t[-1])) if t[-1] > 0 else 1.0
-        err = np.abs(self.q(data) - ref)
-        if np.max(err) > PATH_TOLERANCE_RAD:
+        self.progress = min(1.0, tr / t[-1]) if t[-1] > 0 else 1.0
+        self._ticks += 1
+        if self._ticks % CHECK_EVERY and tr < t[-1]:
+            return
+        err = np.abs(data.qpos[self.qadr] - ref)
+        if err.max() > PATH_TOLERANCE_RAD:
             j = int(np.argmax(err))
             self.abort(data, f"path tolerance: {ARM_JOINTS[j]} {err[j]:.3f} rad from the "
                              "reference (blocked?)")
             return
         if tr >= t[-1]:
-            err_goal = np.abs(self.q(data) - q[-1])
-            if np.max(err_goal) <= GOAL_TOLERANCE_RAD and \
-                    np.max(np.abs(self.qd(data))) < SETTLED_SPEED_RAD_S:
+            err_goal = np.abs(data.qpos[self.qadr] - q[-1])
+            if err_goal.max() <= GOAL_TOLERANCE_RAD and \
+                    np.abs(data.qvel[self.dadr]).max() < SETTLED_SPEED_RAD_S:
                 self.status, self.message, self.progress = GoalStatus.SUCCEEDED, "", 1.0
                 self.hold = q[-1]
                 self._t = None
@@ -160,7 +170,6 @@ class ArmDriver:
                 j = int(np.argmax(err_goal))
                 self.abort(data, f"goal tolerance: {ARM_JOINTS[j]} {err_goal[j]:.4f} rad from "
                                  f"the goal after {GOAL_TIME_TOLERANCE_S} s")
-
 
 def _velocity_check(t: np.ndarray, q: np.ndarray) -> str | None:
     if len(t) < 2:

@@ -96,7 +96,7 @@ class SimRig:
                 self.arms[s].control(self.data, now)
                 self.grippers[s].control(self.data, now)
             mujoco.mj_step(self.model, self.data)
-            self.tracker.update(self.data, self.time_s, rod_points(self.data))
+            self.tracker.update(self.data, self.time_s, self.data.flexvert_xpos)
 
     # -- arms ------------------------------------------------------------------------------
     def arm_state(self, side: str) -> ArmState:

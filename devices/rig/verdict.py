@@ -26,6 +26,7 @@ from devices.rig.wire_rod import (
 )
 
 EXTRACTION_START_M = 0.002
+STRAIN_EVERY = 5  # physics steps (10 ms) between strain samples; contacts: every step
 CATEGORIES = ("other", "left", "right", "panel", "target", "table")
 _PANEL_PREFIX = ("panel", "track_", "gland_", "socket_")
 
@@ -82,11 +83,11 @@ class VerdictTracker:
             self.max_extraction_m = max(self.max_extraction_m, disp)
             if disp > EXTRACTION_START_M:
                 self.extracting = True
-        strain = edge_strain(rod, self.rest_lengths)
-        self.max_axial_strain = max(self.max_axial_strain, float(np.max(np.abs(strain))))
-        if self._steps % 5 == 0:
+        if self._steps % STRAIN_EVERY == 0:
+            strain = edge_strain(rod, self.rest_lengths)
+            self.max_axial_strain = max(self.max_axial_strain, float(np.abs(strain).max()))
             self.max_bend_strain = max(self.max_bend_strain,
-                                       float(np.max(bend_strain(rod, self.radius_m))))
+                                       float(bend_strain(rod, self.radius_m).max()))
         n = data.ncon
         self._wire_touch = {"left": False, "right": False}
         if n == 0:

@@ -95,7 +95,8 @@ def reference_points(end_a: np.ndarray, end_b: np.ndarray, length_m: float,
 
 def edge_strain(points: np.ndarray, rest_lengths: np.ndarray) -> np.ndarray:
     """Axial strain of each edge, (n-1,)."""
-    return np.asarray(np.linalg.norm(np.diff(points, axis=0), axis=1) / rest_lengths - 1.0)
+    e = points[1:] - points[:-1]
+    return np.asarray(np.sqrt(np.einsum("ij,ij->i", e, e)) / rest_lengths - 1.0)
 
 
 def bend_strain(points: np.ndarray, radius_m: float) -> np.ndarray:
