@@ -54,6 +54,8 @@ def candidate_to_dict(c: Candidate) -> dict[str, Any]:
         "grasp_point": _vec(c.grasp_point),
         "push_vector": _vec(c.push_vector),
         "force_N": c.force_N,
+        "final_grasp_point": _vec(c.final_grasp_point),
+        "move_distance_m": _r(c.move_distance_m),
         "verdict": c.verdict,
         "collides_with": list(c.collides_with),
         "margin_m": _r(c.margin_m),
@@ -102,7 +104,8 @@ def format_text(result: PlanResult, scene: Scene, scene_path: pathlib.Path) -> s
     else:
         a = result.action
         lines.append(f"action: grasp node {a.grasp_index} at {_fmt_vec(a.grasp_point)} m, push "
-                     f"along {_fmt_vec(a.push_vector)} with {a.force_N:.1f} N -> "
+                     f"along {_fmt_vec(a.push_vector)} with {a.force_N:.1f} N (moves it "
+                     f"{a.move_distance_m * 1e3:.0f} mm to {_fmt_vec(a.final_grasp_point)}) -> "
                      f"{a.reason}")
     if result.candidates:
         lines.append(f"candidates ({len(result.candidates)}, ranked best first):")

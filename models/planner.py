@@ -123,6 +123,16 @@ class Candidate:
     reason: str
     solver: str = "dynamic"  # which solver produced final_nodes
 
+    @property
+    def final_grasp_point(self) -> FloatArray:
+        """(3,) where the grasp node comes to rest: where the wire arm moves the wire to."""
+        out: FloatArray = self.final_nodes[self.grasp_index]
+        return out
+
+    @property
+    def move_distance_m(self) -> float:
+        return float(np.linalg.norm(self.final_grasp_point - self.grasp_point))
+
 
 @dataclass(frozen=True)
 class PlanResult:

@@ -47,6 +47,10 @@ def test_json_output(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixt
     assert obj["candidates"][0] == obj["action"]
     assert obj["timing_ms"]["total"] > 0
     assert len(obj["action"]["final_nodes"]) == 20
+    a = obj["action"]
+    moved = [f - g for f, g in zip(a["final_grasp_point"], a["grasp_point"], strict=True)]
+    assert a["move_distance_m"] == pytest.approx(sum(m * m for m in moved) ** 0.5, abs=2e-6)
+    assert a["final_grasp_point"] == a["final_nodes"][a["grasp_index"]]
 
 
 def test_already_clear_exits_0_with_no_action(monkeypatch: pytest.MonkeyPatch,
