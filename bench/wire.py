@@ -3,17 +3,23 @@
 A 20-node wire across the panel (0.9 m span, 0.18 m sag, L = 0.99 m) pushed at its middle node
 with 2 N along 8 (or 48: 3 grasp nodes x 16) directions in the plane normal to the wire.
 Times `simulate_batch` (K = 8, 48), `equilibrium_batch` (K = 8, 48) and `simulate_thesis`
-(K = 8) in the same run and reports ratios of medians. Nothing here asserts on time.
+(K = 8) in the same run and reports ratios of medians; also the 8 pushes on the wire of the
+shipped example scene `horizontal_blocking` (L = 0.53 m), with the push directions in the N-B
+plane of its Bezier curve at the middle node. Nothing here asserts on time.
 """
 
 from __future__ import annotations
 
+import json
+import pathlib
 import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from models.bezier import BezierCurve
+from models.frenet import curve_frames
 from models.wire_dynamics import (
     SimResult,
     WireParams,
@@ -23,6 +29,8 @@ from models.wire_dynamics import (
 )
 
 NAME = "wire"
+SCENE = (pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"
+         / "horizontal_blocking.json")
 
 
 def wire_nodes(span_m: float = 0.9, sag_m: float = 0.18, n: int = 20) -> np.ndarray:
@@ -37,6 +45,21 @@ def candidates(k_dirs: int, grasp: list[int], force_N: float = 2.0) -> tuple[np.
     g = np.repeat(np.asarray(grasp), k_dirs)
     f = force_N * np.tile(dirs, (len(grasp), 1))
     return g, f
+
+
+def scene_candidates(path: pathlib.Path = SCENE) -> tuple[np.ndarray, ...] | None:
+    """Nodes, grasp indices and 2 N forces for 8 pushes at the middle node of a scene's wire."""
+    if not path.exists():
+        return None
+    wire = json.loads(path.read_text())["wire"]
+    nodes = np.asarray(wire["nodes"], dtype=float)
+    if json.loads(path.read_text()).get("units", "m") == "in":
+        nodes = nodes * 0.0254
+    grasp = len(nodes) // 2
+    fr = curve_frames(BezierCurve(nodes), [grasp / (len(nodes) - 1)], fallback_normal=[1, 0, 0])
+    ang = np.arange(8) * np.pi / 4
+    dirs = np.cos(ang)[:, None] * fr.N[0] + np.sin(ang)[:, None] * fr.B[0]
+    return nodes, np.full(8, grasp), 2.0 * dirs
 
 
 def _stats(samples_ms: list[float]) -> dict[str, float]:
@@ -72,6 +95,13 @@ def run(quick: bool) -> dict[str, Any]:
         ("thesis_8", lambda: simulate_thesis(nodes, g8, f8, params), ref_reps),
     ]:
         cases[label], results[label] = _time(fn, r)
+    scene = scene_candidates()
+    if scene is not None:
+        sn, sg, sf = scene
+        cases["scene_batched_8"], results["scene_batched_8"] = _time(
+            lambda: simulate_batch(sn, sg, sf, params), reps)
+        cases["scene_equilibrium_8"], results["scene_equilibrium_8"] = _time(
+            lambda: equilibrium_batch(sn, sg, sf, params), reps)
     med = {k: v["median_ms"] for k, v in cases.items()}
     gap_ref = float(np.max(np.abs(results["thesis_8"].positions - results["batched_8"].positions)))
     gap_eq = float(np.max(np.linalg.norm(
@@ -93,5 +123,7 @@ def run(quick: bool) -> dict[str, Any]:
             "batched_48_max": int(results["batched_48"].iterations.max()),
             "equilibrium_8_newton_max": int(results["equilibrium_8"].iterations.max()),
             "all_at_rest_8": bool(results["batched_8"].at_rest.all()),
+            **({"scene_batched_8_max": int(results["scene_batched_8"].iterations.max())}
+               if "scene_batched_8" in results else {}),
         },
     }
