@@ -125,10 +125,12 @@ def format_text(result: PlanResult, scene: Scene, scene_path: pathlib.Path) -> s
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--picture", type=click.Path(dir_okay=False, path_type=pathlib.Path),
               default=None, help="Draw the candidates on the target plane to this PNG.")
-@click.option("--grasp-nodes", type=click.IntRange(min=1), default=1, show_default=True,
-              help="How many grasp nodes to try (closest projections first).")
-@click.option("--directions", type=click.IntRange(min=1), default=8, show_default=True,
-              help="Push/pull directions per grasp node in the N-B plane.")
+@click.option("--wide", is_flag=True,
+              help="Widen the search: 3 grasp nodes x 16 directions (48 candidates).")
+@click.option("--grasp-nodes", type=click.IntRange(min=1), default=None,
+              help="How many grasp nodes to try, closest projections first [1; 3 with --wide].")
+@click.option("--directions", type=click.IntRange(min=1), default=None,
+              help="Push/pull directions per grasp node in the N-B plane [8; 16 with --wide].")
 @click.option("--force", "force_N", type=click.FloatRange(min=0, min_open=True), default=2.0,
               show_default=True, help="Applied force [N].")
 @click.option("--method", type=click.Choice(["batched", "thesis"]), default="batched",
@@ -140,10 +142,14 @@ def format_text(result: PlanResult, scene: Scene, scene_path: pathlib.Path) -> s
 @click.option("--solver", type=click.Choice(["equilibrium", "dynamic"]), default="equilibrium",
               show_default=True,
               help="Quasi-static equilibrium (dynamic fallback) or Newmark-beta for all.")
-def plan(scene: pathlib.Path, as_json: bool, picture: pathlib.Path | None,
-         grasp_nodes: int, directions: int, force_N: float, method: str,
+def plan(scene: pathlib.Path, as_json: bool, picture: pathlib.Path | None, wide: bool,
+         grasp_nodes: int | None, directions: int | None, force_N: float, method: str,
          criterion: str | None, solver: str) -> None:
     """Choose the push that clears the path to the target in SCENE (a scene JSON file)."""
+    if grasp_nodes is None:
+        grasp_nodes = 3 if wide else 1
+    if directions is None:
+        directions = 16 if wide else 8
     params = PlannerParams(grasp_nodes=grasp_nodes, directions=directions, force_N=force_N,
                            method=method,  # type: ignore[arg-type]
                            criterion=criterion,  # type: ignore[arg-type]

@@ -97,6 +97,12 @@ class PlannerParams:
         if self.criterion is not None and self.criterion not in CRITERIA:
             raise InputError("criterion", self.criterion, " or ".join(CRITERIA))
 
+    @classmethod
+    def wide(cls, **overrides: object) -> PlannerParams:
+        """The widened search: 3 grasp nodes x 16 directions = 48 candidates."""
+        fields: dict[str, object] = {"grasp_nodes": 3, "directions": 16, **overrides}
+        return cls(**fields)  # type: ignore[arg-type]
+
     @property
     def effective_criterion(self) -> Criterion:
         if self.criterion is not None:

@@ -148,3 +148,13 @@ def test_the_installed_command_prints_no_traceback(tmp_path: pathlib.Path) -> No
     assert proc.stderr.strip().splitlines() == [
         proc.stderr.strip()] and "Traceback" not in proc.stderr
     assert proc.stderr.startswith("error: wire.nodes: got ")
+
+
+def test_wide_search_has_48_candidates(monkeypatch: pytest.MonkeyPatch,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run_cli(monkeypatch, capsys, "plan", str(EXAMPLES / "vertical_blocking.json"),
+                           "--wide", "--json")
+    obj = json.loads(out)
+    assert code == 0 and len(obj["candidates"]) == 48
+    assert (obj["params"]["grasp_nodes"], obj["params"]["directions"]) == (3, 16)
+    assert len({c["grasp_index"] for c in obj["candidates"]}) == 3

@@ -186,7 +186,8 @@ def test_push_vectors_span_the_normal_plane_45_degrees_apart() -> None:
 
 
 def test_widened_search_48_candidates() -> None:
-    params = PlannerParams(grasp_nodes=3, directions=16)
+    params = PlannerParams.wide()
+    assert params == PlannerParams(grasp_nodes=3, directions=16)
     result = planned("horizontal_blocking", params)
     assert len(result.candidates) == 48
     keys = {(c.grasp_index, tuple(np.round(c.push_vector, 9))) for c in result.candidates}
