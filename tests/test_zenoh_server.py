@@ -50,6 +50,8 @@ class Rig:
         self.sim = ZenohSimControl(self.session, timeout_s=TIMEOUT_S)
         if not wait_until(lambda: all(d.alive() for d in (*self.arms.values(), self.camera))):
             raise RuntimeError("devices not alive")
+        if not wait_until(lambda: all(a.read_state() is not None for a in self.arms.values())):
+            raise RuntimeError("no arm state published")
 
     def raw(self, key: str, payload: bytes | None) -> list[tuple[str, bytes]]:
         """('ok'|'err', payload) for each reply to a get carrying raw bytes."""
