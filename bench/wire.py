@@ -62,20 +62,23 @@ def scene_candidates(path: pathlib.Path = SCENE) -> tuple[np.ndarray, ...] | Non
     return nodes, np.full(8, grasp), 2.0 * dirs
 
 
-def _stats(samples_ms: list[float]) -> dict[str, float]:
+def _stats(samples_ms: list[float], cpu_ms: list[float]) -> dict[str, float]:
     arr = np.asarray(samples_ms)
     return {"median_ms": round(float(np.median(arr)), 3),
-            "p95_ms": round(float(np.percentile(arr, 95)), 3), "n": len(samples_ms)}
+            "p95_ms": round(float(np.percentile(arr, 95)), 3), "n": len(samples_ms),
+            # CPU time of this process: steadier than wall time on a shared machine.
+            "cpu_median_ms": round(float(np.median(cpu_ms)), 3)}
 
 
 def _time(fn: Callable[[], SimResult], reps: int) -> tuple[dict[str, float], SimResult]:
     result = fn()  # warm-up
-    samples = []
+    samples, cpu = [], []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = fn()
         samples.append((time.perf_counter() - t0) * 1e3)
-    return _stats(samples), result
+        cpu.append((time.process_time() - c0) * 1e3)
+    return _stats(samples, cpu), result
 
 
 def run(quick: bool) -> dict[str, Any]:
@@ -103,6 +106,7 @@ def run(quick: bool) -> dict[str, Any]:
         cases["scene_equilibrium_8"], results["scene_equilibrium_8"] = _time(
             lambda: equilibrium_batch(sn, sg, sf, params), reps)
     med = {k: v["median_ms"] for k, v in cases.items()}
+    cpu = {k: v["cpu_median_ms"] for k, v in cases.items()}
     gap_ref = float(np.max(np.abs(results["thesis_8"].positions - results["batched_8"].positions)))
     gap_eq = float(np.max(np.linalg.norm(
         results["equilibrium_8"].positions - results["batched_8"].positions, axis=2)))
@@ -113,6 +117,8 @@ def run(quick: bool) -> dict[str, Any]:
             "thesis_8_over_equilibrium_8": round(med["thesis_8"] / med["equilibrium_8"], 1),
             "batched_8_over_equilibrium_8": round(med["batched_8"] / med["equilibrium_8"], 2),
             "batched_48_over_batched_8": round(med["batched_48"] / med["batched_8"], 2),
+            "cpu_thesis_8_over_batched_8": round(cpu["thesis_8"] / cpu["batched_8"], 1),
+            "cpu_thesis_8_over_equilibrium_8": round(cpu["thesis_8"] / cpu["equilibrium_8"], 1),
         },
         "agreement": {
             "thesis_vs_batched_max_m": gap_ref,
