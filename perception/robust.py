@@ -167,6 +167,7 @@ class RobustConfig:
     radius_compensation: bool = True
     recover_gaps: bool = True
     trim_end_caps: bool = True
+    oblique_compensation: bool = True  # r / sin(angle to the line of sight)
     anchor_ends: bool = True  # end at the world model's fixtures when they are near
     anchor_radius_m: float = 0.10
     step_px: float = 6.0  # centreline bin spacing in RGB pixels
@@ -295,29 +296,48 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
     if backed.sum() < 2:
         raise TooFewPointsError("robust bins with depth", int(backed.sum()), 2)
     radius = float(np.median(half_px[backed] * zk[backed] / K_rgb.fx))
-    zc = z.copy()
-    if cfg.radius_compensation:
-        x_m = lat_px * z / K_rgb.fx
-        rng = np.linalg.norm(pts_rgb, axis=1)
-        zc = z + np.sqrt(np.maximum(radius * radius - x_m * x_m, 0.0)) * z / rng
-    zk, counts = _bin_median(zc[keep], bins[keep], m)
-    backed = counts >= cfg.min_samples
+    rng = np.linalg.norm(pts_rgb, axis=1)
+    x_m = lat_px * z / K_rgb.fx
+    depth_off = np.sqrt(np.maximum(radius * radius - x_m * x_m, 0.0)) * z / rng
     idx = np.arange(m)
-    if cfg.recover_gaps:
-        zfull = np.interp(idx, idx[backed], zk[backed])
-        use = np.ones(m, dtype=bool)
-    else:
-        zfull = np.where(backed, zk, 0.0)
-        use = backed
-    if cfg.smooth_bins > 0:
-        w = np.where(backed, np.minimum(counts, 50.0), 0.2 if cfg.recover_gaps else 0.0)
-        h = cfg.smooth_bins
-        ii = np.clip(idx[:, None] + np.arange(-h, h + 1)[None, :], 0, m - 1)
-        ww = w[ii]
-        zs = (ww * zfull[ii]).sum(1) / np.maximum(ww.sum(1), 1e-12)
-        zfull = np.where(use, zs, zfull)
-    # robust sanity: a median filter over the bins removes a lone recovered spike
-    zfull[use] = median_filter(zfull[use], size=3, mode="nearest")
+
+    def centreline(inv_sin: F64) -> tuple[F64, F64, npt.NDArray[np.bool_],
+                                          npt.NDArray[np.bool_], F64]:
+        zc = z + depth_off * inv_sin[bins] if cfg.radius_compensation else z.copy()
+        zk, counts = _bin_median(zc[keep], bins[keep], m)
+        backed = counts >= cfg.min_samples
+        if cfg.recover_gaps:
+            zfull = np.interp(idx, idx[backed], zk[backed])
+            use = np.ones(m, dtype=bool)
+        else:
+            zfull = np.where(backed, zk, 0.0)
+            use = backed
+        if cfg.smooth_bins > 0:
+            w = np.where(backed, np.minimum(counts, 50.0), 0.2 if cfg.recover_gaps else 0.0)
+            h = cfg.smooth_bins
+            ii = np.clip(idx[:, None] + np.arange(-h, h + 1)[None, :], 0, m - 1)
+            ww = w[ii]
+            zs = (ww * zfull[ii]).sum(1) / np.maximum(ww.sum(1), 1e-12)
+            zfull = np.where(use, zs, zfull)
+        # a median filter over the bins removes a lone recovered spike
+        zfull[use] = median_filter(zfull[use], size=3, mode="nearest")
+        return (np.asarray(zc, dtype=np.float64), np.asarray(zfull, dtype=np.float64), use,
+                np.asarray(backed, dtype=np.bool_), counts)
+
+    # pass 1: the axis is r behind the front surface; pass 2: where the wire runs at an angle
+    # theta to the line of sight, the ray through the axis meets the surface r / sin(theta)
+    # in front of it
+    inv_sin = np.ones(m)
+    zc, zfull, use, backed, counts = centreline(inv_sin)
+    if cfg.radius_compensation and cfg.oblique_compensation and use.sum() >= 3:
+        c1 = backproject(c_uv[use, 0], c_uv[use, 1], zfull[use], K_rgb)
+        tan = np.gradient(c1, axis=0)
+        tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-12)
+        ray = c1 / np.linalg.norm(c1, axis=1, keepdims=True)
+        sin_t = np.linalg.norm(np.cross(ray, tan), axis=1)
+        inv = np.ones(m)
+        inv[use] = 1.0 / np.clip(median_filter(sin_t, size=5, mode="nearest"), 0.5, 1.0)
+        zc, zfull, use, backed, counts = centreline(inv)
     cen_rgb = backproject(c_uv[use, 0], c_uv[use, 1], zfull[use], K_rgb)
     kept_rgb = pts_rgb[keep] * (zc[keep] / z[keep])[:, None]
     cen_world = transform(T, cen_rgb)
