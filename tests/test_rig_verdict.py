@@ -80,7 +80,8 @@ def test_clean_extraction_succeeds() -> None:
     assert len(gt["marker_points_m"]) == 10 and len(gt["rod_points_m"]) == 32
     seg = np.linalg.norm(np.diff(np.array(gt["marker_points_m"]), axis=0), axis=1)
     np.testing.assert_allclose(seg, seg.mean(), rtol=0.05)  # evenly along the wire
-    assert gt["max_strain"] < 0.01
+    assert gt["max_strain"] < 0.005
+    assert v["max_tension_N"] < 1.0  # at most the wire's own weight: nothing pulled it
     rig.close()
 
 

@@ -226,6 +226,7 @@ class SimRig:
                 "target_pose": self.target_pose(),
                 "contacts": dict(self.tracker.pairs),
                 "max_strain": self.tracker.max_axial_strain,
+                "max_tension_N": self.tracker.max_tension_N,
                 "verdict": self.verdict(),
                 "faults": self.faults.active(),
                 "warnings": [int(v) for v in self.data.warning.number]}

@@ -4,8 +4,11 @@ Success (docs/rig.md, "Verdict") needs all of:
 - the target came out along its grasp axis by its full depth plus EXTRACT_MARGIN;
 - the wire never touched the target or the extracting arm during extraction (from the moment
   the target first moves EXTRACTION_START_M until the end);
-- the wire's axial strain never passed AXIAL_STRAIN_LIMIT and its bending strain never passed
-  BEND_STRAIN_LIMIT (minimum bend radius four diameters);
+- the wire was never damaged: its tension never passed TENSION_LIMIT_N and its bending strain
+  never passed BEND_STRAIN_LIMIT (minimum bend radius four diameters). The rod is inextensible
+  (edge equality constraints), so its geometric stretch (reported as `max_strain`) is solver
+  compliance, not material strain; the tension the constraint carries is the physical measure
+  (docs/rig.md, "Verdict");
 - no arm-arm and no arm-panel contact at any time.
 The extracting arm is the one whose fingers touched the target while it moved.
 """
@@ -18,17 +21,13 @@ import mujoco
 import numpy as np
 
 from devices.rig import layout as L
-from devices.rig.wire_rod import (
-    AXIAL_STRAIN_LIMIT,
-    BEND_STRAIN_LIMIT,
-    bend_strain,
-    edge_strain,
-)
+from devices.rig.wire_rod import BEND_STRAIN_LIMIT, TENSION_LIMIT_N, bend_strain, edge_strain
 
 EXTRACTION_START_M = 0.002
 STRAIN_EVERY = 5  # physics steps (10 ms) between strain samples; contacts: every step
 CATEGORIES = ("other", "left", "right", "panel", "target", "table")
 _PANEL_PREFIX = ("panel", "track_", "gland_", "socket_")
+_EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
 
 
 def _geom_categories(model: mujoco.MjModel) -> np.ndarray:
@@ -57,9 +56,17 @@ class VerdictTracker:
         self.radius_m = radius_m
         jid = model.joint("target_slide").id if _has_joint(model, "target_slide") else -1
         self.target_qadr = int(model.jnt_qposadr[jid]) if jid >= 0 else -1
+        flex_eq = np.flatnonzero(model.eq_type == mujoco.mjtEq.mjEQ_FLEX)
+        self.wire_eq = int(flex_eq[0]) if len(flex_eq) else -1
         self.reset()
 
+    def _wire_rows(self, data: mujoco.MjData) -> np.ndarray:
+        """Constraint rows of the wire's edge-length equality: their force is the tension."""
+        n = data.nefc
+        return np.flatnonzero((data.efc_type[:n] == _EQ) & (data.efc_id[:n] == self.wire_eq))
+
     def reset(self) -> None:
+        self.max_tension_N = 0.0
         self.max_axial_strain = 0.0
         self.max_bend_strain = 0.0
         self.max_extraction_m = 0.0
@@ -84,6 +91,11 @@ class VerdictTracker:
             if disp > EXTRACTION_START_M:
                 self.extracting = True
         if self._steps % STRAIN_EVERY == 0:
+            rows = self._wire_rows(data)
+            if len(rows):
+                # negative force = tension (the edge pulls its ends together); an arch's
+                # compression (positive) is no damage
+                self.max_tension_N = max(self.max_tension_N, float(-data.efc_force[rows].min()))
             strain = edge_strain(rod, self.rest_lengths)
             self.max_axial_strain = max(self.max_axial_strain, float(np.abs(strain).max()))
             self.max_bend_strain = max(self.max_bend_strain,
@@ -128,7 +140,7 @@ class VerdictTracker:
             "target_extracted": self.max_extraction_m >= needed,
             "wire_clear_of_target": self.events["wire_target_during_extraction"] is None,
             "wire_clear_of_extracting_arm": self.events["wire_extracting_arm"] is None,
-            "strain_ok": (self.max_axial_strain <= AXIAL_STRAIN_LIMIT
+            "strain_ok": (self.max_tension_N <= TENSION_LIMIT_N
                           and self.max_bend_strain <= BEND_STRAIN_LIMIT),
             "no_arm_arm_collision": self.events["arm_arm"] is None,
             "no_arm_panel_collision": self.events["arm_panel"] is None,
@@ -137,7 +149,8 @@ class VerdictTracker:
         return {"success": not failed, "checks": checks, "failed": failed,
                 "extraction_m": self.max_extraction_m, "extraction_needed_m": needed,
                 "max_strain": self.max_axial_strain, "max_bend_strain": self.max_bend_strain,
-                "strain_limit": AXIAL_STRAIN_LIMIT, "bend_strain_limit": BEND_STRAIN_LIMIT,
+                "max_tension_N": self.max_tension_N,
+                "tension_limit_N": TENSION_LIMIT_N, "bend_strain_limit": BEND_STRAIN_LIMIT,
                 "extracting_arm": self.extracting_arm,
                 "events": dict(self.events)}
 

@@ -22,8 +22,8 @@ YOUNG_PA = 12.0e6  # soft PVC-jacketed cable, effective
 PLANNER_MASS_PER_LENGTH = 0.037  # [kg/m] for the 0.375 in wire (rig.md)
 DENSITY = PLANNER_MASS_PER_LENGTH / (math.pi * (0.375 * INCH / 2) ** 2)  # [kg/m^3]
 POISSON = 0.4
-# Damage thresholds (docs/rig.md, "Verdict"): axial strain of any edge, bending strain r * kappa.
-AXIAL_STRAIN_LIMIT = 0.01
+# Damage thresholds (docs/rig.md, "Verdict"): tension in any edge, bending strain r * kappa.
+TENSION_LIMIT_N = 10.0
 BEND_STRAIN_LIMIT = 0.125  # = radius / (4 * diameter): minimum bend radius four diameters
 
 
