@@ -1,7 +1,8 @@
 """The mission record, in runs/<time>-<scenario>/:
 
 - trace.jsonl: one line per status change of any behaviour (tick, sim and wall time, path,
-  from, to, message), written, flushed and fsync'd line by line, so a crash loses nothing;
+  from, to, message), flushed to the OS line by line (a crash of the executive loses nothing)
+  and fsync'd to the disk after every tick;
 - frame_<k>.png: every capture with overlays (mask outline, estimated nodes; once planned, the
   chosen push and the free-space polygon);
 - plan_<k>.json: every plan with all its candidates;
@@ -61,17 +62,27 @@ def write_json_atomic(path: pathlib.Path, obj: Any) -> None:
 
 
 class TraceWriter:
+    """JSONL lines, each flushed to the OS as it is written (a killed process loses none);
+    `sync()` fsyncs them to the disk (once per tick: a power cut loses at most one tick)."""
+
     def __init__(self, path: pathlib.Path) -> None:
         self.path = path
         self._fh = open(path, "a", encoding="utf-8")  # noqa: SIM115 - kept open for the run
+        self._dirty = False
 
     def write(self, line: dict[str, Any]) -> None:
         self._fh.write(json.dumps(to_jsonable(line), separators=(",", ":")) + "\n")
         self._fh.flush()
-        os.fsync(self._fh.fileno())
+        self._dirty = True
+
+    def sync(self) -> None:
+        if self._dirty and not self._fh.closed:
+            os.fsync(self._fh.fileno())
+            self._dirty = False
 
     def close(self) -> None:
         if not self._fh.closed:
+            self.sync()
             self._fh.close()
 
 
@@ -103,6 +114,7 @@ class MissionRecord:
         self.failures: list[dict[str, Any]] = []
         self.files: list[str] = []
         self.trace.write({"event": "start", **(header or {})})
+        self.trace.sync()
 
     def on_tick(self, tick: int, root: py_trees.behaviour.Behaviour, sim_s: float,
                 wall_s: float) -> None:
@@ -119,10 +131,12 @@ class MissionRecord:
                 if now[0] == Status.FAILURE:
                     self.failures.append(line)
             self._last[key] = now
+        self.trace.sync()
         self._save_artifacts()
 
     def event(self, name: str, **fields: Any) -> None:
         self.trace.write({"event": name, **fields})
+        self.trace.sync()
 
     def _get(self, name: str) -> Any:
         return self._bb.get(name) if self._bb.exists(name) else None

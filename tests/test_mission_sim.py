@@ -1,0 +1,92 @@
+"""The real mission against the real sim process over Zenoh (executive.launch.start_sim): a few
+seeds of each thickness, checked against the sim's own verdict, and a rig killed mid-mission."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from executive.cmd_mission import wait_for_state
+from executive.launch import connect, start_sim
+from executive.mission import MissionResult, run_mission
+from executive.tick import DeviceClock
+from skills.context import Rig, SkillContext
+from skills.services import default_services
+
+CASES = [
+    "seed=4,thickness=0.5in,layout=horizontal",
+    "seed=2,thickness=0.375in,layout=horizontal",
+    "seed=6,thickness=0.25in,layout=vertical",
+]
+
+
+def mission(spec: str, runs: pathlib.Path, observers=()) -> tuple[MissionResult, dict]:  # noqa: ANN001
+    with start_sim(spec, timeout_s=90.0) as sim, connect(sim.endpoint) as dev:
+        rig = Rig(arms=dev.arms, camera=dev.camera, world_model=dev.world_model)
+        wait_for_state(rig)
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            ctx = SkillContext(rig=rig, services=default_services("robust"),
+                               clock=DeviceClock(rig), executor=pool)
+            obs = [o(sim) for o in observers]
+            result = run_mission("clear_wire", ctx, runs_root=runs, scenario=spec,
+                                 sim=None if observers else dev.sim, observers=obs,
+                                 stall_timeout_s=10.0, max_wall_s=120.0)
+    return result, json.loads((result.record / "result.json").read_text())
+
+
+def trace(result: MissionResult) -> list[dict]:
+    return [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("spec", CASES)
+def test_mission_on_the_sim_agrees_with_the_sim_verdict(spec: str, tmp_path: pathlib.Path):
+    result, saved = mission(spec, tmp_path)
+    verdict = saved["verdict"]
+    checks = verdict["checks"]
+    # the executive never claims a success the sim does not see: the target came out
+    if result.success:
+        assert checks["target_extracted"] is True, verdict
+        assert verdict["extraction_m"] >= verdict["extraction_needed_m"]
+    else:
+        assert saved["reason"], saved
+    # allocation keeps the arms on their own sides: they never touch
+    assert checks["no_arm_arm_collision"] is True, verdict
+    lines = trace(result)
+    assert lines[0]["event"] == "start" and lines[-1]["event"] == "end"
+    perceived = [x for x in lines if x.get("kind") == "Estimate" and x["to"] == "SUCCESS"]
+    assert perceived, "the wire was never estimated"
+    files = saved["files"]
+    assert "frame_000_estimate.png" in files
+    assert any(f.startswith("plan_") for f in files) or any(
+        x.get("kind") == "PathClear" and x["to"] == "SUCCESS" for x in lines)
+
+
+class KillAtGrasp:
+    """Kills the rig (SIGKILL) the first tick a wire grasp is running."""
+
+    def __init__(self, sim) -> None:  # noqa: ANN001
+        self.sim = sim
+        self.killed_at: int | None = None
+
+    def on_tick(self, tick, root, sim_s, wall_s) -> None:  # noqa: ANN001
+        if self.killed_at is None and any(
+                n.name.startswith("Grasp wire") and n.status.name == "RUNNING"
+                for n in root.iterate()):
+            self.sim.kill()
+            self.killed_at = tick
+
+
+@pytest.mark.timeout(120)
+def test_rig_killed_mid_mission_ends_with_a_clear_failure_and_an_intact_trace(tmp_path):
+    result, saved = mission(CASES[1], tmp_path, observers=[KillAtGrasp])
+    assert not result.success
+    assert result.reason.startswith("halted: liveliness lost"), result.reason
+    assert saved["success"] is False and saved["reason"] == result.reason
+    lines = trace(result)  # every line parses
+    assert lines[-1] == {"event": "end", "success": False}
+    grasp = [x for x in lines if x.get("kind") == "GraspWire"]
+    assert grasp[0]["to"] == "RUNNING" and grasp[-1]["to"] == "INVALID"  # preempted, not lost
