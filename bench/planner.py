@@ -29,21 +29,24 @@ TARGETS_MS = {"8": 20.0, "48": 60.0}
 TARGET_SPEEDUP = 20.0
 
 
-def _stats(samples_ms: list[float]) -> dict[str, float]:
+def _stats(samples_ms: list[float], cpu_ms: list[float]) -> dict[str, float]:
+    """Wall-clock median and p95, and the median process CPU time (on a shared machine the CPU
+    time is the steadier number: it does not count time spent waiting for a core)."""
     arr = np.asarray(samples_ms)
     return {"median_ms": round(float(np.median(arr)), 3),
-            "p95_ms": round(float(np.percentile(arr, 95)), 3), "n": len(samples_ms)}
+            "p95_ms": round(float(np.percentile(arr, 95)), 3),
+            "cpu_median_ms": round(float(np.median(cpu_ms)), 3), "n": len(samples_ms)}
 
 
 def _time(fn: Callable[[], PlanResult], reps: int) -> tuple[dict[str, float], PlanResult]:
-    fn()  # warm-up: imports, caches
-    samples, result = [], None
+    result = fn()  # warm-up: imports, caches
+    samples, cpu = [], []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = fn()
         samples.append((time.perf_counter() - t0) * 1e3)
-    assert result is not None  # noqa: S101 (reps >= 1; not a runtime check of input)
-    return _stats(samples), result
+        cpu.append((time.process_time() - c0) * 1e3)
+    return _stats(samples, cpu), result
 
 
 def _stages(fn: Callable[[], PlanResult], reps: int) -> dict[str, float]:

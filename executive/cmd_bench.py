@@ -40,7 +40,8 @@ def discover() -> dict[str, ModuleType | str]:
 def _lines(prefix: str, value: Any) -> list[str]:
     if isinstance(value, dict):
         if set(value) >= {"median_ms", "p95_ms"}:
-            extra = f" (n={value['n']})" if "n" in value else ""
+            extra = f", cpu {value['cpu_median_ms']:.2f} ms" if "cpu_median_ms" in value else ""
+            extra += f" (n={value['n']})" if "n" in value else ""
             return [f"{prefix}: median {value['median_ms']:.2f} ms, p95 {value['p95_ms']:.2f} ms"
                     f"{extra}"]
         out: list[str] = []
