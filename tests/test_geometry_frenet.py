@@ -100,3 +100,28 @@ def test_straight_stretch_parallel_transports_last_good_normal() -> None:
     np.testing.assert_allclose(f.B[2:], [[0, 0, 1], [0, 0, 1]], atol=1e-12)
     assert np.all(np.isnan(f.torsion))  # no third derivative given
     _check_frame(f)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    fallback=st.tuples(*[st.floats(-1, 1) for _ in range(3)]).filter(
+        lambda v: sum(c * c for c in v) > 1e-2
+    ),
+)
+def test_fallback_frames_are_orthonormal_for_any_fallback(
+    seed: int, fallback: tuple[float, float, float]
+) -> None:
+    # A wire with a straight middle stretch: control points 2..5 collinear and equally spaced.
+    rng = np.random.default_rng(seed)
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    P = np.array([i * 0.1 * direction for i in range(8)])
+    P[0] += rng.normal(0, 0.05, 3)
+    P[-1] += rng.normal(0, 0.05, 3)
+    line = BezierCurve(np.array([0.0 * direction, 0.3 * direction]))
+    for curve in (BezierCurve(P), line):
+        f = curve_frames(curve, np.linspace(0, 1, 25), fallback_normal=np.array(fallback))
+        for arr in (f.T, f.N, f.B):
+            assert np.all(np.isfinite(arr))
+        _check_frame(f)
