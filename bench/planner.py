@@ -38,14 +38,17 @@ def _stats(samples_ms: list[float], cpu_ms: list[float]) -> dict[str, float]:
             "cpu_median_ms": round(float(np.median(cpu_ms)), 3), "n": len(samples_ms)}
 
 
-def _time(fn: Callable[[], PlanResult], reps: int) -> tuple[dict[str, float], PlanResult]:
-    result = fn()  # warm-up: imports, caches
+def _time(fn: Callable[[], PlanResult], reps: int,
+          warm_up: bool = True) -> tuple[dict[str, float], PlanResult]:
+    result = fn() if warm_up else None  # warm-up: imports, caches
     samples, cpu = [], []
     for _ in range(reps):
         t0, c0 = time.perf_counter(), time.process_time()
         result = fn()
         samples.append((time.perf_counter() - t0) * 1e3)
         cpu.append((time.process_time() - c0) * 1e3)
+    if result is None:
+        raise ValueError("reps must be >= 1")
     return _stats(samples, cpu), result
 
 
@@ -58,7 +61,7 @@ def _stages(fn: Callable[[], PlanResult], reps: int) -> dict[str, float]:
 
 
 def run(quick: bool) -> dict[str, Any]:
-    reps = 5 if quick else 30
+    reps = 3 if quick else 30
     ref_reps = 1 if quick else 3
     scene: Scene = load_scene(SCENES / "horizontal_blocking.json")
     p8 = PlannerParams()  # the default planner: batched, equilibrium solver
@@ -73,9 +76,10 @@ def run(quick: bool) -> dict[str, Any]:
         answers[label] = _summary(res)
     planner = ClearingPlanner(scene, p8)
     cases["planner_8_reused"], _ = _time(planner.plan, reps)
-    stages = {label: _stages(functools.partial(plan_clearing, scene, params), max(3, reps // 3))
+    stages = {label: _stages(functools.partial(plan_clearing, scene, params), max(2, reps // 3))
               for label, params in [("planner_8", p8), ("planner_48", p48)]}
-    cases["reference_8"], ref = _time(lambda: plan_reference(scene, p8), ref_reps)
+    # the reference takes seconds: its first run is timed too (it shares the warm caches)
+    cases["reference_8"], ref = _time(lambda: plan_reference(scene, p8), ref_reps, warm_up=False)
     answers["reference_8"] = _summary(ref)
     ref_ms = cases["reference_8"]["median_ms"]
     speedup = {f"reference_over_{k}": round(ref_ms / cases[k]["median_ms"], 2)
