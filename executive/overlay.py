@@ -45,7 +45,9 @@ def _pix(uv: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
     return np.round(uv).astype(np.int32)
 
 
-def draw_overlays(frame: RGBDFrame, estimate: Any = None, plan: Any = None) -> np.ndarray:
+def draw_overlays(frame: RGBDFrame, estimate: Any = None, plan: Any = None,
+                  chosen: Any = None) -> np.ndarray:
+    """`chosen`: the candidate being tried (default: the plan's best action)."""
     image = np.ascontiguousarray(frame.rgb.copy())
     scale = max(1, round(image.shape[1] / 640))
     mask = None if estimate is None else getattr(estimate, "debug", {}).get("mask")
@@ -60,7 +62,8 @@ def draw_overlays(frame: RGBDFrame, estimate: Any = None, plan: Any = None) -> n
             cv2.polylines(image, [_pix(good)], False, NODES, scale)
         for u, v in good:
             cv2.circle(image, (round(u), round(v)), 3 * scale, NODES, -1)
-    action = None if plan is None else getattr(plan, "action", None)
+    action = chosen if chosen is not None else (
+        None if plan is None else getattr(plan, "action", None))
     if action is not None:
         g = np.asarray(action.grasp_point, dtype=float)
         tip = g + 0.08 * np.asarray(action.push_vector, dtype=float)

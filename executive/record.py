@@ -24,7 +24,7 @@ import py_trees
 from py_trees.common import Status
 
 from executive.overlay import draw_overlays
-from skills.blackboard import ESTIMATE, FRAME, PLAN
+from skills.blackboard import CANDIDATE, ESTIMATE, FRAME, PLAN
 
 
 def behaviour_path(node: py_trees.behaviour.Behaviour) -> str:
@@ -109,7 +109,7 @@ class MissionRecord:
         self._estimate_index = -1
         self._plan_key: tuple[int, int] | None = None
         self._bb = py_trees.blackboard.Client(name="mission record")
-        for key in (FRAME, ESTIMATE, PLAN):
+        for key in (FRAME, ESTIMATE, PLAN, CANDIDATE):
             self._bb.register_key(key=key.name, access=py_trees.common.Access.READ)
         self.failures: list[dict[str, Any]] = []
         self.files: list[str] = []
@@ -156,15 +156,17 @@ class MissionRecord:
             self._plan_key = (plan.estimate_index, id(plan))
             self._write_plan(plan)
             if est.index == plan.estimate_index:
-                self._write_frame(frame, est, plan)
+                choice = self._get(CANDIDATE.name)
+                self._write_frame(frame, est, plan,
+                                  None if choice is None else choice.candidate)
 
-    def _write_frame(self, frame: Any, est: Any, plan: Any) -> None:
+    def _write_frame(self, frame: Any, est: Any, plan: Any, chosen: Any = None) -> None:
         import cv2  # noqa: PLC0415
 
         suffix = "" if est is None else ("_estimate" if plan is None else "_plan")
         name = f"frame_{frame.index:03d}{suffix}.png"
         image = draw_overlays(frame.frame, None if est is None else est.estimate,
-                              None if plan is None else plan.result)
+                              None if plan is None else plan.result, chosen)
         cv2.imwrite(str(self.dir / name), cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
                     [cv2.IMWRITE_PNG_COMPRESSION, 1])
         self.files.append(name)
