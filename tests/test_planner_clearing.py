@@ -68,24 +68,25 @@ def sphere_box_gap(p: np.ndarray, radius: float, box: Box) -> np.ndarray:
     return np.where(inside, -1.0, np.linalg.norm(excess, axis=-1)) - radius
 
 
-def touched(scene: Scene, nodes: np.ndarray) -> set[str]:
-    """Independent collision check of the interior nodes (analytic sphere-box distances)."""
+def gaps(scene: Scene, nodes: np.ndarray) -> dict[str, float]:
+    """Independent: the smallest gap [m] between the interior nodes' spheres and each object
+    (analytic sphere-box, sphere-sphere and floor distances; negative = overlap)."""
     inner = nodes[1:-1]
     rad = scene.wire.radius_m
-    out = set()
     t = scene.target
     boxes = [scene.panel, Box("target", t.position_m, t.size_m, t.quat_wxyz)]
     boxes += [ob for ob in scene.obstacles if isinstance(ob, Box)]
-    for box in boxes:
-        if np.any(sphere_box_gap(inner, rad, box) < -1e-6):
-            out.add(box.name)
+    out = {box.name: float(sphere_box_gap(inner, rad, box).min()) for box in boxes}
     for ob in scene.obstacles:
-        if isinstance(ob, Sphere) and np.any(
-                np.linalg.norm(inner - ob.center_m, axis=1) < ob.radius_m + rad - 1e-6):
-            out.add(ob.name)
-    if np.any(inner[:, 2] - rad < scene.floor_z_m - 1e-6):
-        out.add("floor")
+        if isinstance(ob, Sphere):
+            out[ob.name] = float(np.min(np.linalg.norm(inner - ob.center_m, axis=1))
+                                 - ob.radius_m - rad)
+    out["floor"] = float(np.min(inner[:, 2]) - rad - scene.floor_z_m)
     return out
+
+
+def touched(scene: Scene, nodes: np.ndarray) -> set[str]:
+    return {name for name, gap in gaps(scene, nodes).items() if gap < 0}
 
 
 @pytest.mark.parametrize("solver", ["equilibrium", "dynamic"])
@@ -121,11 +122,10 @@ def test_every_verdict_agrees_with_independent_checks(name: str) -> None:
     result = planned(name)
     assert len(result.candidates) == 8
     for c in result.candidates:
-        hits = touched(scene, c.final_nodes)
-        # FCL inflates spheres by 0.1 mm: an analytic gap inside that band may differ
-        gaps = [sphere_box_gap(c.final_nodes[1:-1], scene.wire.radius_m, scene.panel).min()]
-        if min(gaps) > 2e-4 or min(gaps) < -2e-4:
-            assert set(c.collides_with) == hits, c
+        for name, gap in gaps(scene, c.final_nodes).items():
+            # FCL inflates the spheres by 0.1 mm: a gap inside that band may go either way
+            if abs(gap) > 2e-4:
+                assert (name in c.collides_with) == (gap < 0), (c.order, name, gap)
         if c.verdict == "clears":
             assert nodes_outside_swept(scene, c.final_nodes)
         assert (c.verdict == "collides") == bool(c.collides_with)
