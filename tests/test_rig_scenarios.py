@@ -100,3 +100,27 @@ def test_bad_specs_name_the_field_and_the_options(spec: str, field: str, hint: s
         parse_spec(spec)
     assert err.value.field == field
     assert hint in str(err.value)
+
+
+def test_world_model_is_a_valid_scene_file_and_runs_are_deterministic() -> None:
+    from devices.interfaces import JointTrajectory
+    from models.scene import parse_scene
+
+    scenario = generate(8, 0.375 * INCH, "vertical")
+    rigs = [SimRig(scenario, noise=False) for _ in range(2)]
+    scene = parse_scene(rigs[0].world_model())
+    assert scene.wire is None
+    np.testing.assert_allclose(scene.target.position_m, scenario.target_position_m)
+    # grasp axis (local +x) points out of the panel, toward the robots (world -x)
+    np.testing.assert_allclose(scene.target.R_world_target @ scene.target.grasp_axis_local,
+                               [-1.0, 0.0, 0.0], atol=1e-12)
+    q0 = rigs[0].arm_state("left").q_rad
+    traj = JointTrajectory(np.array([0.5, 1.0]), np.vstack([q0 + 0.1, q0 + 0.2]))
+    for r in rigs:
+        assert r.start_trajectory("left", traj) is None
+        r.step(0.7)
+        assert r.start_gripper("right", "close", 4.0) is None
+        r.step(0.6)
+    np.testing.assert_array_equal(rigs[0].data.qpos, rigs[1].data.qpos)
+    np.testing.assert_array_equal(rod_points(rigs[0].data), rod_points(rigs[1].data))
+    assert rigs[0].time_s == rigs[1].time_s == pytest.approx(1.3)
