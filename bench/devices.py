@@ -8,7 +8,8 @@ executive's side:
 - capture: request to decoded RGBDFrame with the real rig (render + noise + encode + transfer +
   decode; target <= 300 ms), and the same with an in-process FakeRig server, whose capture costs
   nothing, so its time is the transfer of a full 1920x1080 RGB + 1280x720 depth pair;
-- sim speed while a trajectory executes: sim seconds per wall second (target >= 5x).
+- sim speed while a trajectory executes: sim seconds per wall second (target >= 5x), and the
+  same with --realtime (should be 1).
 Nothing here asserts on time.
 """
 
@@ -120,6 +121,17 @@ def run(quick: bool) -> dict[str, Any]:
         _capture_ms(dev.camera)  # warm-up: renderer creation
         out["capture_sim"] = _stats([_capture_ms(dev.camera) for _ in range(n_cap)])
     out["capture_transfer_only"] = _transfer_only(n_cap)
+    with start_sim(SCENARIO, realtime=True) as sim, connect(sim.endpoint) as dev:
+        arm = dev.arms["left"]
+        _wait(lambda: arm.read_state() is not None)
+        state = arm.read_state()
+        if state is None:
+            raise RuntimeError("no arm state")
+        paced = arm.send_trajectory(_ramp(state.q_rad, 2.0, 0.3))
+        _wait(lambda: paced.snapshot().status is not GoalStatus.PENDING)
+        t0 = time.perf_counter()
+        _wait(lambda: paced.snapshot().status.done, 60.0)
+        out["real_time_factor_realtime_mode"] = round(2.0 / (time.perf_counter() - t0), 3)
     out["ratio_goal_rtt_to_bare"] = round(out["goal_rtt_idle"]["median_ms"]
                                           / out["bare_query_rtt"]["median_ms"], 2)
     out["ratio_transfer_to_capture"] = round(out["capture_transfer_only"]["median_ms"]

@@ -152,8 +152,10 @@ def test_gripper_result_carries_the_rig_result(rig: tuple[SimProcess, Devices]) 
 
 
 def test_liveliness_disappears_when_the_process_hangs_and_comes_back() -> None:
-    with start_sim(SPEC, timeout_s=60.0) as sim, connect(sim.endpoint, sim_control=False) as dev:
+    with start_sim(SPEC, timeout_s=60.0, realtime=True) as sim, \
+            connect(sim.endpoint, sim_control=False) as dev:
         assert wait_until(dev.camera.alive)
+        assert dev.sim is None and dev.info.diagnostics().realtime
         os.kill(sim.pid, signal.SIGSTOP)  # hung: sockets open, no keep-alives
         try:
             assert wait_until(lambda: not dev.camera.alive(), 5.0)  # lease 1 s, not 10 s
