@@ -6,6 +6,8 @@ import pathlib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from models.collision import CollisionGroup, WireCollisionChecker, environment_from_scene
 from models.scene import load_scene
@@ -116,3 +118,37 @@ def test_example_scene_environment() -> None:
     expected = [(0, int(i), "target") for i in np.flatnonzero(near) if 8 <= i < 12]
     assert expected  # the example's wire does cross the target
     assert [p for p in report.pairs if p[0] == 0] == expected
+
+
+def _analytic_gap(p: np.ndarray, r: float, center: np.ndarray, size: np.ndarray,
+                  R: np.ndarray) -> float:
+    local = R.T @ (p - center)
+    excess = np.maximum(np.abs(local) - size / 2, 0)
+    if np.all(excess == 0):
+        return -1.0
+    return float(np.linalg.norm(excess)) - r
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(-0.4, 0.4)),
+                min_size=1, max_size=16),
+       st.floats(0.0, np.pi), st.floats(0.005, 0.03))
+def test_batch_verdicts_match_analytic_distances(points: list[tuple[float, float, float]],
+                                                 yaw: float, radius: float) -> None:
+    """Random spheres against a yawed box and a sphere: FCL through the managers agrees with
+    the analytic distance, except within the contact tolerance band."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    center, size = np.array([0.05, -0.02, 0.0]), np.array([0.3, 0.1, 0.2])
+    ball_c, ball_r = np.array([-0.2, 0.2, 0.1]), 0.06
+    env = CollisionGroup()
+    env.make_box("box", center, size, R)
+    env.make_sphere("ball", ball_c, ball_r)
+    checker = WireCollisionChecker(env, radius, contact_tolerance_m=TOL)
+    report = checker.check(wires_with_middle([list(p) for p in points]))
+    for k, p in enumerate(np.array(points)):
+        gap_box = _analytic_gap(p, radius, center, size, R)
+        gap_ball = float(np.linalg.norm(p - ball_c)) - ball_r - radius
+        for name, gap in (("box", gap_box), ("ball", gap_ball)):
+            if abs(gap - TOL) > 1e-6:  # outside the band where rounding decides
+                assert (name in report.hits[k]) == (gap < TOL), (k, name, gap)
