@@ -54,8 +54,8 @@ def _capture(rig: SimRig, reps: int) -> dict[str, Any]:
                                   DepthNoiseParams(DEPTH_INTRINSICS.fx), rng)
         rgb = rgb_noise(rgb, rng)
         t3 = time.perf_counter()
-        blob = msgspec.msgpack.encode({"rgb": memoryview(np.ascontiguousarray(rgb)).cast("B"),
-                                       "depth": memoryview(depth).cast("B")})
+        blob = msgspec.msgpack.encode({"rgb": np.ascontiguousarray(rgb).data.cast("B"),
+                                       "depth": np.ascontiguousarray(depth).data.cast("B")})
         t4 = time.perf_counter()
         if len(blob) < rgb.nbytes + depth.nbytes:
             raise RuntimeError("encode lost data")

@@ -214,14 +214,14 @@ def _configure_robot(spec: mujoco.MjSpec) -> None:
                           name1=f"{side}_left_finger", name2=f"{side}_right_finger",
                           solref=[0.01, 1.0])
     for body in spec.bodies:
-        name = body.name
-        if not name.startswith(SIDES) or name.endswith("base_link"):
+        body_name = str(body.name)
+        if not body_name.startswith(SIDES) or body_name.endswith("base_link"):
             continue
         body.gravcomp = 1.0
-        finger = "finger" in name
+        is_finger = "finger" in body_name
         for geom in body.geoms:
-            geom.rgba = [0.30, 0.30, 0.32, 1] if finger else [0.10, 0.10, 0.11, 1]
-            if finger:
+            geom.rgba = [0.30, 0.30, 0.32, 1] if is_finger else [0.10, 0.10, 0.11, 1]
+            if is_finger:
                 geom.friction = [1.5, 0.02, 0.001]
                 geom.solref = [0.004, 1.0]
                 geom.solimp = [0.99, 0.9999, 0.0005, 0.5, 2.0]

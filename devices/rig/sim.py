@@ -58,8 +58,9 @@ class SimRig:
         self.model = built.model
         self.data = mujoco.MjData(self.model)
         self.rest_lengths = built.rest_lengths
-        self.arms = {s: ArmDriver(self.model, s) for s in SIDES}
-        self.grippers = {s: GripperDriver(self.model, s) for s in SIDES}
+        self.arms: dict[str, ArmDriver] = {s: ArmDriver(self.model, s) for s in SIDES}
+        self.grippers: dict[str, GripperDriver] = {s: GripperDriver(self.model, s)
+                                                   for s in SIDES}
         for s in SIDES:
             self.arms[s].set_home(self.data)
             self.grippers[s].set_open(self.data)
