@@ -9,6 +9,8 @@ import pathlib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from models.errors import InputError
 from models.scene import Box, Sphere, load_scene, parse_scene, scene_to_dict
@@ -166,3 +168,57 @@ def test_missing_file_and_bad_json(tmp_path: pathlib.Path) -> None:
     with pytest.raises(InputError) as err:
         load_scene(bad)
     assert "line 1 column" in str(err.value)
+
+
+finite = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
+positive = st.floats(0.001, 1.0)
+vec3 = st.lists(finite, min_size=3, max_size=3)
+size3 = st.lists(positive, min_size=3, max_size=3)
+
+
+@st.composite
+def scenes(draw: st.DrawFn) -> dict:
+    q = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4)))
+    if np.linalg.norm(q) < 1e-3:
+        q = np.array([1.0, 0, 0, 0])
+    q = (q / np.linalg.norm(q)).tolist()
+    n_obs = draw(st.integers(0, 3))
+    obstacles = []
+    for i in range(n_obs):
+        if draw(st.booleans()):
+            obstacles.append({"name": f"b{i}", "type": "box", "center": draw(vec3),
+                              "size": draw(size3)})
+        else:
+            obstacles.append({"name": f"s{i}", "type": "sphere", "center": draw(vec3),
+                              "radius": draw(positive)})
+    n = draw(st.integers(3, 25))
+    base = np.array(draw(vec3))
+    steps = np.array(draw(st.lists(st.lists(st.floats(0.01, 0.1), min_size=3, max_size=3),
+                                   min_size=n - 1, max_size=n - 1)))
+    nodes = np.vstack([base, base + np.cumsum(steps, axis=0)]).tolist()
+    axis = draw(vec3)
+    if np.linalg.norm(axis) < 1e-3:
+        axis = [1.0, 0.0, 0.0]
+    return {"version": 1, "units": draw(st.sampled_from(["m", "in"])),
+            "panel": {"center": draw(vec3), "size": draw(size3)},
+            "floor": {"z": draw(finite)}, "obstacles": obstacles,
+            "target": {"position": draw(vec3), "quat_wxyz": q, "size": draw(size3),
+                       "grasp_axis": axis},
+            "end_effector": {"width": draw(positive), "height": draw(positive)},
+            "wire": {"nodes": nodes, "radius": draw(positive)}}
+
+
+@settings(max_examples=60, deadline=None)
+@given(scenes())
+def test_round_trip_property(obj: dict) -> None:
+    scene = parse_scene(obj)
+    again = parse_scene(json.loads(json.dumps(scene_to_dict(scene))))
+    scale = 0.0254 if obj["units"] == "in" else 1.0
+    np.testing.assert_allclose(again.wire.nodes_m, np.array(obj["wire"]["nodes"]) * scale,
+                               rtol=1e-12, atol=1e-15)
+    assert again.wire.nodes_m.shape == scene.wire.nodes_m.shape
+    np.testing.assert_allclose(again.target.R_world_target @ again.target.R_world_target.T,
+                               np.eye(3), atol=1e-12)
+    assert np.linalg.norm(again.target.grasp_axis_local) == pytest.approx(1.0, abs=1e-12)
+    assert [o.name for o in again.obstacles] == [o["name"] for o in obj["obstacles"]]
+    assert again.end_effector.width_m == pytest.approx(obj["end_effector"]["width"] * scale)
