@@ -302,3 +302,32 @@ def test_a_stalled_sim_loop_withdraws_the_devices_until_it_recovers(rig: Rig) ->
     assert wait_until(lambda: arm.alive() and rig.camera.alive(), 5.0)
     handle = arm.send_gripper("close", 5.0)  # serving again
     assert wait_done(handle) is GoalStatus.SUCCEEDED
+
+
+def test_fuzzed_messages_never_stop_the_server(rig: Rig) -> None:
+    rng = np.random.default_rng(1234)
+    valid = [P.encode(P.TrajectoryGoal(goal_id="f", t_s=[0.5, 1.0], q_rad=[[0.1] * 6] * 2)),
+             P.encode(P.GripperGoal(goal_id="f", command="close", max_force_N=5.0)),
+             P.encode(P.ResetRequest(scenario="seed=1")), P.encode(P.CaptureRequest())]
+    for i in range(150):
+        base = bytearray(valid[i % len(valid)])
+        kind = i % 3
+        if kind == 0:  # random bytes
+            payload = bytes(rng.integers(0, 256, int(rng.integers(1, 80)), dtype=np.uint8))
+        elif kind == 1:  # a few flipped bytes in a valid message
+            for j in rng.integers(0, len(base), 3):
+                base[j] = int(rng.integers(0, 256))
+            payload = bytes(base)
+        else:  # truncated
+            payload = bytes(base[: int(rng.integers(1, len(base)))])
+        key = f"wireclear/sim/{QUERY_KEYS[int(rng.integers(0, len(QUERY_KEYS)))]}"
+        replies = rig.raw(key, payload)
+        assert len(replies) == 1, (key, payload)
+        if replies[0][0] == "err":
+            assert P.decode_error(replies[0][1]).code in P.ERROR_CODES
+    rig.sim.estop(False)
+    assert rig.fake.estopped is False
+    state = rig.arms["right"].read_state()
+    assert state is not None
+    handle = rig.arms["right"].send_gripper("open", 5.0)
+    assert wait_done(handle) is GoalStatus.SUCCEEDED
