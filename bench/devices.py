@@ -109,7 +109,7 @@ def run(quick: bool) -> dict[str, Any]:
         moving = left.send_trajectory(_ramp(state.q_rad, duration_s, 0.3))
         _wait(lambda: moving.snapshot().status is not GoalStatus.PENDING)
         t_wall0 = time.perf_counter()
-        busy = []
+        busy: list[float] = []
         while not moving.snapshot().status.done and len(busy) < n_rtt:
             busy.append(_accept_ms(lambda: right.send_gripper("open", 5.0)))
         _wait(lambda: moving.snapshot().status.done, 120.0)
