@@ -36,7 +36,7 @@ from models.path_planner import JointPathPlanner, PlannerParams
 from models.scene import Scene
 from models.target_grasp import grasp_candidates
 from models.trajectory import waypoint_trajectory
-from models.wire_grasp import WireGrasp, shallower
+from models.wire_grasp import WireGrasp, pregrasp_distance, shallower, with_pregrasp_distance
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,8 @@ class GraspMotion:
     grasp: WireGrasp | None = None  # wire grasps: the grasp planned (maybe shallower)
 
 
-PINCH_OFFSETS_M = (0.0, 0.010, 0.016)
+PINCH_OFFSETS_M = (0.0, 0.010, 0.016)  # wire grasps retried shallower (fingertips)
+SHORT_PREGRASPS_M = (0.05, 0.03)  # then with a shorter approach
 
 
 def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "") -> TrajectoryPlan:
@@ -132,40 +133,44 @@ class MotionPlanner:
                          "line")
         return TrajectoryPlan(line.t_s, line.q_rad, True, "", s, "line", ms)
 
-    def _reach(self, side: Side, q: dict[Side, npt.NDArray[np.float64]],
-               T: npt.NDArray[np.float64], holding_wire: Side | None,
-               grasping_target: Side | None) -> TrajectoryPlan:
-        ik = self.kin.ik(side, T, q, hold_other=True)
-        if not ik.success:
-            return _fail(side, q[side], f"pre-grasp IK: {ik.reason}", "ik")
-        return self.joint_move(side, q, ik.q[side], holding_wire, grasping_target)
-
     # ---- skills' motions ------------------------------------------------------------------
     def plan_wire_grasp_motion(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                                grasp: WireGrasp) -> GraspMotion:
         """Reach the pre-grasp, then the approach line. If the fingertips would hit something
         beyond the wire (the target or the panel just behind it), the grasp is retried shallower
-        (`PINCH_OFFSETS_M`: the wire nearer the fingertips). The grasp actually planned is in
-        `GraspMotion.grasp`."""
+        (`PINCH_OFFSETS_M`: the wire nearer the fingertips); a pre-grasp that cannot be reached
+        is retried closer (`SHORT_PREGRASPS_M`). The grasp actually planned is in
+        `GraspMotion.grasp`, the variant in `grasp_name`."""
         t0 = time.perf_counter()
         s = check_side(side)
+        o = other_side(s)
         q0 = self._q(q_start)
         tried: list[tuple[str, str]] = []
+        own = pregrasp_distance(grasp)
+        pres = [own] + [d for d in SHORT_PREGRASPS_M if d < own - 1e-9]
         for off in PINCH_OFFSETS_M:
-            g = shallower(grasp, off) if off > 0.0 else grasp
-            q = dict(q0)
-            reach = self._reach(s, q, g.T_world_pregrasp, None, None)
-            if not reach.ok:
-                tried.append((f"offset {off * 1e3:.0f} mm", reach.reason))
-                continue
-            q[s] = reach.q_end
-            line = self.cartesian_line(s, q, g.T_world_grasp, holding_wire=s)
-            if not line.ok:
-                tried.append((f"offset {off * 1e3:.0f} mm", line.reason))
-                continue
-            ms = (time.perf_counter() - t0) * 1e3
-            return GraspMotion((("reach", reach), ("approach", line)), True, "",
-                               f"pinch offset {off * 1e3:.0f} mm", tuple(tried), ms, g)
+            for pre in pres:
+                g = shallower(grasp, off) if off > 0.0 else grasp
+                if pre != own:
+                    g = with_pregrasp_distance(g, pre)
+                label = f"offset {off * 1e3:.0f} mm, pre-grasp {pre * 1e3:.0f} mm"
+                ik = self.kin.ik(s, g.T_world_pregrasp, q0, hold_other=True)
+                if not ik.success:
+                    tried.append((label, f"pre-grasp IK: {ik.reason}"))
+                    continue
+                # the cheap straight approach first, the (maybe sampling) reach last
+                line = self.cartesian_line(s, {s: ik.q[s], o: q0[o]}, g.T_world_grasp,
+                                           holding_wire=s)
+                if not line.ok:
+                    tried.append((label, line.reason))
+                    continue
+                reach = self.joint_move(s, q0, ik.q[s])
+                if not reach.ok:
+                    tried.append((label, f"reach: {reach.reason}"))
+                    continue
+                ms = (time.perf_counter() - t0) * 1e3
+                return GraspMotion((("reach", reach), ("approach", line)), True, "", label,
+                                   tuple(tried), ms, g)
         ms = (time.perf_counter() - t0) * 1e3
         why = "wire grasp infeasible: " + "; ".join(f"{n}: {r}" for n, r in tried)
         return GraspMotion((("reach", _fail(s, q0[s], why)),), False, why, "", tuple(tried), ms)
@@ -202,15 +207,11 @@ class MotionPlanner:
         tried: list[tuple[str, str]] = []
         cands = grasp_candidates(self.scene.target)
         for c in cands[:max_candidates]:
-            ik = self.kin.ik(s, c.T_world_grasp, q, hold_other=True)
+            ik = self.kin.ik(s, c.T_world_pregrasp, q, hold_other=True)
             if not ik.success:
-                tried.append((c.name, f"grasp IK: {ik.reason}"))
+                tried.append((c.name, f"pre-grasp IK: {ik.reason}"))
                 continue
-            reach = self._reach(s, q, c.T_world_pregrasp, o, None)
-            if not reach.ok:
-                tried.append((c.name, reach.reason))
-                continue
-            q1 = {s: reach.q_end, o: q[o]}
+            q1 = {s: ik.q[s], o: q[o]}
             app = self.cartesian_line(s, q1, c.T_world_grasp, o, s)
             if not app.ok:
                 tried.append((c.name, f"approach: {app.reason}"))
@@ -227,6 +228,10 @@ class MotionPlanner:
                 self.checker.carry(None)
             if not ext.ok:
                 tried.append((c.name, f"extraction: {ext.reason}"))
+                continue
+            reach = self.joint_move(s, q, ik.q[s], holding_wire=o)
+            if not reach.ok:
+                tried.append((c.name, f"reach: {reach.reason}"))
                 continue
             if skip > 0:
                 skip -= 1

@@ -27,7 +27,7 @@ RETRACTS_RAD = ((-0.4, -0.4), (-0.7, -0.5), (-1.0, -0.3), (-0.4, -0.9))  # (shou
 @dataclass(frozen=True)
 class PlannerParams:
     step_rad: float = 0.15  # RRT extension step (joint-space norm)
-    max_iterations: int = 1500
+    max_iterations: int = 800
     shortcut_attempts: int = 40
     seed: int = 0
     use_waypoints: bool = True  # False: straight to RRT-Connect after the direct try

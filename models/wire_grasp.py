@@ -192,6 +192,19 @@ def shallower(grasp: WireGrasp, pinch_offset_m: float) -> WireGrasp:
                    pinch_offset_m=grasp.pinch_offset_m + pinch_offset_m)
 
 
+def with_pregrasp_distance(grasp: WireGrasp, distance_m: float) -> WireGrasp:
+    """The same grasp with the pre-grasp `distance_m` back from the grasp along the approach."""
+    if not (math.isfinite(distance_m) and distance_m >= 0.0):
+        raise InputError("distance_m", distance_m, "a finite distance >= 0 m")
+    T = grasp.T_world_grasp.copy()
+    T[:3, 3] -= distance_m * grasp.approach_world
+    return replace(grasp, T_world_pregrasp=T)
+
+
+def pregrasp_distance(grasp: WireGrasp) -> float:
+    return float(np.linalg.norm(grasp.T_world_grasp[:3, 3] - grasp.T_world_pregrasp[:3, 3]))
+
+
 def _pose(R: npt.NDArray[np.float64], p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     T = np.eye(4)
     T[:3, :3] = R
