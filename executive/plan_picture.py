@@ -65,6 +65,9 @@ def draw_plan(result: PlanResult, scene: Scene, out: pathlib.Path, title: str = 
 
     seen: set[str] = set()
     extent: list[np.ndarray] = [result.end_effector_uv * mm, result.target_uv * mm]
+    # label every candidate with its generation order when few; else the best five only
+    shown = result.candidates if len(result.candidates) <= 16 else result.candidates[:5]
+    labelled = {c.order for c in shown}
     for c in reversed(result.candidates):  # best drawn last, on top
         uv = plane.to_2d(c.final_nodes) * mm
         label = None if c.verdict in seen else f"candidate: {c.verdict}"
@@ -72,8 +75,9 @@ def draw_plan(result: PlanResult, scene: Scene, out: pathlib.Path, title: str = 
         ax.plot(uv[:, 0], uv[:, 1], "-", color=COLOURS[c.verdict], lw=1.0, alpha=0.7,
                 label=label, zorder=5)
         extent.append(uv)
-        ax.annotate(str(c.order), tuple(uv[c.grasp_index]), fontsize=7,
-                    color=COLOURS[c.verdict], xytext=(3, 3), textcoords="offset points")
+        if c.order in labelled:
+            ax.annotate(str(c.order), tuple(uv[c.grasp_index]), fontsize=7,
+                        color=COLOURS[c.verdict], xytext=(3, 3), textcoords="offset points")
 
     wire = scene.wire
     if wire is not None:
