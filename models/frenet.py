@@ -14,7 +14,9 @@ division by zero, chosen in this order:
 3. If no sample is non-degenerate (a straight line) or the fallback is parallel to T: N is
    the world axis least aligned with T, with its tangential part removed.
 
-Degenerate samples report curvature as computed (near 0) and torsion 0.
+Degenerate samples report curvature as computed (near 0) and torsion 0. Where r' = 0 (a Bezier
+curve with repeated end control points), T is the direction of r'' (or r'''), the sample is
+degenerate and its curvature is reported as 0.
 """
 
 from __future__ import annotations
@@ -109,14 +111,26 @@ def frenet_frames(
     m = r1.shape[0]
     r2 = _as_vectors("d2", d2, m)
     speed = np.linalg.norm(r1, axis=1)
-    if np.any(speed <= 0.0):
-        raise InputError("d1", "a zero tangent", "a regular curve (r' != 0 at every sample)")
+    stopped = speed <= 0.0
+    if np.any(stopped):
+        # r' = 0 (e.g. repeated end control points): the tangent is the limit direction,
+        # along r'' (or r'''); such samples are degenerate.
+        r1 = r1.copy()
+        alt = r2[stopped]
+        if d3 is not None:
+            r3_all = _as_vectors("d3", d3, m)
+            weak = np.linalg.norm(alt, axis=1) <= 0.0
+            alt[weak] = r3_all[stopped][weak]
+        if np.any(np.linalg.norm(alt, axis=1) <= 0.0):
+            raise InputError("d1", "a zero tangent", "a regular curve (r', r'' or r''' != 0)")
+        r1[stopped] = alt
+        speed = np.linalg.norm(r1, axis=1)
     T = r1 / speed[:, None]
     c = np.cross(r1, r2)
     cn = np.linalg.norm(c, axis=1)
     acc = np.linalg.norm(r2, axis=1)
     degenerate = cn <= DEGENERATE_SIN * speed * np.maximum(acc, speed)
-    degenerate |= acc == 0.0
+    degenerate |= (acc == 0.0) | stopped
     good = ~degenerate
     B = np.zeros_like(T)
     N = np.zeros_like(T)
@@ -125,7 +139,7 @@ def frenet_frames(
     if np.any(degenerate):
         N = _fill_degenerate(N, T, degenerate, fallback_normal, m)
         B[degenerate] = np.cross(T[degenerate], N[degenerate])
-    curvature = cn / speed**3
+    curvature = np.where(stopped, 0.0, cn / speed**3)
     if d3 is None:
         torsion = np.full(m, np.nan)
     else:

@@ -26,6 +26,15 @@ IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
 
+def _is_real(value: object) -> bool:
+    """A finite real number (bool excluded)."""
+    return (
+        isinstance(value, int | float | np.integer | np.floating)
+        and not isinstance(value, bool)
+        and bool(np.isfinite(value))
+    )
+
+
 #: Automatic viscous damping rate for a 1 m wire [1/s] (scaled by (L / 1 m)^-1/2).
 DAMPING_REF_PER_S = 30.0
 
@@ -61,17 +70,17 @@ class WireParams:
         for name in ("ks_N_m", "kb_N_m", "mass_per_length_kg_m", "dt_s", "rest_speed_m_s",
                      "rest_force_N", "solver_tol_m", "bending_rest_factor"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+            if not (_is_real(value) and value > 0):
                 raise InputError(name, value, "a finite number > 0")
         for name in ("damping_per_s", "relative_damping_s", "g_m_s2"):
             value = getattr(self, name)
             if name == "damping_per_s" and value is None:
                 continue
-            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+            if not (_is_real(value) and value >= 0):
                 raise InputError(name, value, "a finite number >= 0")
         for name in ("max_iterations", "max_solver_iterations"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise InputError(name, value, "an integer >= 1")
 
 

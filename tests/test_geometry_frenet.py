@@ -125,3 +125,13 @@ def test_fallback_frames_are_orthonormal_for_any_fallback(
         for arr in (f.T, f.N, f.B):
             assert np.all(np.isfinite(arr))
         _check_frame(f)
+
+
+def test_repeated_end_control_point_uses_the_limit_tangent() -> None:
+    # P0 == P1: r'(0) = 0; the tangent there is the direction of r''(0) = 2 (P2 - P1) * 3.
+    P = np.array([[0.0, 0, 0], [0.0, 0, 0], [1.0, 1, 0], [2.0, 0, 0.5]])
+    f = curve_frames(BezierCurve(P), np.array([0.0, 0.5]))
+    np.testing.assert_allclose(f.T[0], np.array([1.0, 1, 0]) / np.sqrt(2), atol=1e-12)
+    assert f.degenerate.tolist() == [True, False]
+    assert f.curvature[0] == 0.0
+    _check_frame(f)
