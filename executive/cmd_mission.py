@@ -86,6 +86,10 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
 
     sim_proc = None
     launch_s = 0.0
+    if rig_endpoint is None:
+        from devices.rig.scenario import parse_spec  # noqa: PLC0415
+
+        parse_spec(scenario_spec)  # bad input: InputError naming the field, exit 2
     try:
         if rig_endpoint is None:
             t = time.monotonic()
