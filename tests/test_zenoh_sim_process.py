@@ -124,6 +124,19 @@ def test_bad_input_to_the_process_gets_named_errors(rig: tuple[SimProcess, Devic
     assert wait_done(handle) is GoalStatus.SUCCEEDED
 
 
+def test_reset_to_another_scenario_changes_the_world(rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    assert dev.sim is not None
+    other = "seed=4,thickness=0.5in,layout=horizontal"
+    out = dev.sim.reset(other)
+    assert out["world"] == world_model_dict(parse_spec(other)) != dev.world_model
+    assert out["scenario"]["seed"] == 4 and out["scenario"]["layout"] == "horizontal"
+    assert out["time_s"] == 0.0
+    assert dev.info.world_model() == out["world"]
+    back = dev.sim.reset(SPEC)
+    assert back["world"] == dev.world_model
+
+
 def test_injected_camera_fault_aborts_one_capture(rig: tuple[SimProcess, Devices]) -> None:
     _sim, dev = rig
     assert dev.sim is not None
@@ -162,6 +175,7 @@ def test_liveliness_disappears_when_the_process_hangs_and_comes_back() -> None:
         finally:
             os.kill(sim.pid, signal.SIGCONT)
         assert wait_until(dev.camera.alive, 10.0)
+    assert sim.proc.returncode == 0  # the context manager's stop: SIGINT, clean exit
 
 
 def test_snapshot_writes_a_png_and_exits(tmp_path: pathlib.Path) -> None:
