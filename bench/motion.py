@@ -11,6 +11,7 @@
   target grasp (reach, approach, extraction) while the other arm holds.
 - Joint-path planner: random start/goal pairs across a planted box in front of the arm;
   how often each stage (direct, raised waypoint, RRT-Connect) solves it, and failures.
+- Wire-grasp feasibility: all 8 push directions at a few grasp nodes, both arms.
 Nothing here asserts on time.
 """
 
@@ -34,7 +35,7 @@ from models.path_planner import JointPathPlanner, PlannerParams
 from models.planner import plan_clearing
 from models.scene import load_scene
 from models.trajectory import joint_trajectory
-from models.wire_grasp import GraspParams, plan_wire_grasp
+from models.wire_grasp import GraspParams, plan_wire_grasp, tnb_at_node
 
 NAME = "motion"
 SCENES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"
@@ -117,6 +118,37 @@ def _grasp_plan(kin: DualArmKinematics, name: str) -> dict[str, Any]:
             "motion_total_ms": round((t6 - t2) * 1e3, 1)}
 
 
+def _wire_grasp_feasibility(kin: DualArmKinematics, nodes_idx: tuple[int, ...]) -> dict[str, Any]:
+    """Every push direction (8, 45 deg apart in N-B) at a few grasp nodes, both arms, from rest,
+    on the horizontal example scene: how many wire grasps plan, and why the others do not."""
+    scene = load_scene(SCENES / "horizontal_blocking.json")
+    if scene.wire is None:
+        return {}
+    mp = MotionPlanner(kin, scene)
+    nodes = scene.wire.nodes_m
+    counts: Counter[str] = Counter()
+    times = []
+    for gi in nodes_idx:
+        t, n, b, _ = tnb_at_node(nodes, gi, np.array([1.0, 0.0, 0.0]))
+        for j in range(8):
+            a = j * math.pi / 4.0
+            g = plan_wire_grasp(nodes, gi, math.cos(a) * n + math.sin(a) * b)
+            for side in ("left", "right"):
+                q = {"left": REST, "right": REST}
+                t0 = time.perf_counter()
+                gm = mp.plan_wire_grasp_motion(side, q, g)  # type: ignore[arg-type]
+                times.append((time.perf_counter() - t0) * 1e3)
+                if gm.ok:
+                    counts["ok"] += 1
+                elif all("IK" in why for _n, why in gm.tried):
+                    counts["no_ik"] += 1
+                else:
+                    counts["blocked"] += 1
+    total = sum(counts.values())
+    return {"attempts": total, "plan_rate": round(counts["ok"] / max(total, 1), 3),
+            **dict(counts), **_stats(times)}
+
+
 def _planner(kin: DualArmKinematics, n: int, rng: np.random.Generator) -> dict[str, Any]:
     """Random pairs of the right arm's waist sweeps across a planted 10 cm box."""
     env = CollisionGroup()
@@ -188,5 +220,6 @@ def run(quick: bool) -> dict[str, Any]:
     out["grasp_plan"] = {nm: _grasp_plan(kin, nm) for nm in
                          ("horizontal_blocking.json", "vertical_blocking.json")}
     out["joint_path_planner"] = _planner(kin, 5 if quick else 30, rng)
+    out["wire_grasp_feasibility"] = _wire_grasp_feasibility(kin, (9,) if quick else (6, 9, 12))
     out["targets"] = {"ik_success_rate": 0.995, "ik_median_ms": 3.0}
     return out

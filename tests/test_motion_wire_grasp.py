@@ -131,3 +131,24 @@ def test_bad_inputs_name_the_field() -> None:
         plan_wire_grasp(nodes, 3, [0, 0, 0])
     with pytest.raises(InputError, match="method"):
         plan_wire_grasp(nodes, 3, [0, 0, 1], method="rrt")
+
+
+def test_shallower_and_shorter_pregrasp_variants() -> None:
+    from models.wire_grasp import pregrasp_distance, shallower, with_pregrasp_distance
+
+    rng = np.random.default_rng(6)
+    nodes, i, v = _random_case(rng, in_plane=True)
+    g = plan_wire_grasp(nodes, i, v)
+    s = shallower(g, 0.01)
+    x = g.approach_world
+    np.testing.assert_allclose(s.T_world_grasp[:3, 3], nodes[i] - 0.01 * x, atol=1e-12)
+    np.testing.assert_allclose(s.T_world_postgrasp[:3, 3] - s.T_world_grasp[:3, 3],
+                               g.T_world_postgrasp[:3, 3] - g.T_world_grasp[:3, 3], atol=1e-12)
+    assert s.pinch_offset_m == pytest.approx(0.01)
+    assert pregrasp_distance(s) == pytest.approx(pregrasp_distance(g))
+    w = with_pregrasp_distance(s, 0.03)
+    assert pregrasp_distance(w) == pytest.approx(0.03)
+    np.testing.assert_allclose(w.T_world_grasp - w.T_world_pregrasp,
+                               np.pad((0.03 * x)[:, None], ((0, 1), (3, 0))), atol=1e-12)
+    with pytest.raises(InputError, match="pinch_offset_m"):
+        shallower(g, 0.05)
