@@ -18,6 +18,7 @@ from devices.rig import layout as L
 from devices.rig.arms import ArmDriver
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS
 from devices.rig.d435_noise import DepthNoiseParams, apply_depth_noise, rgb_noise
+from devices.rig.depth_render import DepthSegRenderer
 from devices.rig.faults import CameraFault, FaultState, corrupt_depth, parse_fault
 from devices.rig.gripper import GripperDriver
 from devices.rig.scenario import Scenario, parse_spec
@@ -43,6 +44,7 @@ class SimRig:
     def __init__(self, scenario: Scenario | str, noise: bool = True) -> None:
         self.noise = noise
         self._renderers: dict[str, mujoco.Renderer] = {}
+        self._depth_renderer: DepthSegRenderer | None = None
         self.reset(scenario)
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -78,6 +80,9 @@ class SimRig:
         for r in self._renderers.values():
             r.close()
         self._renderers = {}
+        if self._depth_renderer is not None:
+            self._depth_renderer.close()
+            self._depth_renderer = None
 
     @property
     def time_s(self) -> float:
@@ -174,15 +179,11 @@ class SimRig:
     def render_depth(self) -> tuple[np.ndarray, np.ndarray]:
         """True z-depth [m] (H, W) and segmentation (H, W, 2: object id, mjtObj type), both from
         the depth sensor. Background (no object) is id -1."""
-        r = self._renderer("depth", DEPTH_INTRINSICS)
-        r.update_scene(self.data, camera="d435_depth")
-        r.enable_depth_rendering()
-        z = np.asarray(r.render(), dtype=np.float32)
-        r.disable_depth_rendering()
-        r.enable_segmentation_rendering()
-        seg = np.asarray(r.render())
-        r.disable_segmentation_rendering()
-        return z, seg
+        if self._depth_renderer is None:
+            self._depth_renderer = DepthSegRenderer(self.model, "d435_depth",
+                                                    DEPTH_INTRINSICS.width,
+                                                    DEPTH_INTRINSICS.height)
+        return self._depth_renderer.render(self.data)
 
     def capture(self) -> RGBDFrame:
         index = self._captures
