@@ -94,8 +94,13 @@ class Keys:
     def alive_all(self) -> str:
         return f"{self.root}/alive/*"
 
-    def arm_all(self) -> str:
-        return f"{self.root}/arm/*/**"
+    def everything(self) -> str:
+        return f"{self.root}/**"
+
+    def relative(self, key: str) -> str | None:
+        """'wireclear/sim/camera/capture' -> 'camera/capture'; None if not under this rig."""
+        prefix = self.root + "/"
+        return key[len(prefix):] if key.startswith(prefix) else None
 
     def split_arm_key(self, key: str) -> tuple[str, str]:
         """'wireclear/sim/arm/left/goal/gripper' -> ('left', 'goal/gripper')."""

@@ -77,23 +77,22 @@ class DeviceServer:
     def start(self) -> None:
         k = self.keys
         s = self.session
+        self._routes = {
+            "camera/capture": self._query_handler(P.CaptureRequest, self._do_capture),
+            "world": self._query_handler(P.WorldRequest, self._do_world),
+            "diagnostics": self._query_handler(P.DiagnosticsRequest, self._do_diag,
+                                               in_sim_thread=False),
+            "sim/reset": self._query_handler(P.ResetRequest, self._do_reset),
+            "sim/ground_truth": self._query_handler(P.GroundTruthRequest, self._do_truth),
+            "sim/fault": self._query_handler(P.FaultRequest, self._do_fault),
+            "sim/estop": self._query_handler(P.EstopRequest, self._do_estop),
+        }
+        # One queryable and one subscriber for the whole rig prefix, dispatching by key, so a
+        # query to a device or key nobody serves still gets an error reply naming it.
         self._entities += [
-            s.declare_queryable(k.arm_all(), self._on_arm_query),
-            s.declare_subscriber(k.arm_all(), self._on_arm_put,
+            s.declare_queryable(k.everything(), self._on_query),
+            s.declare_subscriber(k.everything(), self._on_put,
                                  allowed_origin=zenoh.Locality.REMOTE),
-            s.declare_queryable(k.camera_capture(), self._query_handler(
-                P.CaptureRequest, self._do_capture)),
-            s.declare_queryable(k.world(), self._query_handler(P.WorldRequest, self._do_world)),
-            s.declare_queryable(k.diagnostics(), self._query_handler(
-                P.DiagnosticsRequest, self._do_diag, in_sim_thread=False)),
-            s.declare_queryable(k.sim("reset"), self._query_handler(P.ResetRequest,
-                                                                     self._do_reset)),
-            s.declare_queryable(k.sim("ground_truth"), self._query_handler(
-                P.GroundTruthRequest, self._do_truth)),
-            s.declare_queryable(k.sim("fault"), self._query_handler(P.FaultRequest,
-                                                                     self._do_fault)),
-            s.declare_queryable(k.sim("estop"), self._query_handler(P.EstopRequest,
-                                                                     self._do_estop)),
         ]
         self._heartbeat = time.monotonic()
         self._thread.start()
@@ -206,6 +205,20 @@ class DeviceServer:
                 self.reply_error(query, exc)
         return handler
 
+    def _on_query(self, query: zenoh.Query) -> None:
+        key = str(query.key_expr)
+        relative = self.keys.relative(key)
+        if relative is not None and relative.startswith("arm/"):
+            self._on_arm_query(query)
+            return
+        handler = self._routes.get(relative or "")
+        if handler is not None:
+            handler(query)
+            return
+        self.reply_error(query, P.ProtocolError(
+            "unknown_device", f"key {key[:80]!r}; accepted: {self.keys.root}/arm/<left|right>/"
+            f"..., {', '.join(f'{self.keys.root}/{r}' for r in self._routes)}"))
+
     def _on_arm_query(self, query: zenoh.Query) -> None:
         goal_id = None
         try:
@@ -237,14 +250,14 @@ class DeviceServer:
             log.exception("arm query handler failed on %s", query.key_expr)
             self.reply_error(query, exc, goal_id)
 
-    def _on_arm_put(self, sample: zenoh.Sample) -> None:
+    def _on_put(self, sample: zenoh.Sample) -> None:
         """Puts are accepted on <arm>/cancel only; anything else is logged and counted."""
         key = str(sample.key_expr)
         try:
             side, leaf = self.keys.split_arm_key(key)
             side = P.check_side(side)
             if leaf != "cancel":
-                raise P.ProtocolError("unknown_device", f"put on {key!r}; accepted: "
+                raise P.ProtocolError("unknown_device", f"put on {key[:80]!r}; accepted: "
                                       "<arm>/cancel (goals are queries)")
             req = P.decode(sample.payload.to_bytes(), P.CancelGoal)
             self._commands.put(Command(self.goals.cancel, None, (side, req.goal_id)))

@@ -165,6 +165,12 @@ def test_goal_to_an_unknown_side_is_rejected_by_name(rig: Rig) -> None:
     assert [kind for kind, _ in replies] == ["err"]
     err = P.decode_error(replies[0][1])
     assert err.code == "unknown_device" and "'goal/dance'" in err.detail
+    lidar = rig.raw("wireclear/sim/lidar/capture", P.encode(P.CaptureRequest()))
+    assert [kind for kind, _ in lidar] == ["err"]
+    err = P.decode_error(lidar[0][1])
+    assert err.code == "unknown_device"
+    assert err.detail.startswith("key 'wireclear/sim/lidar/capture'; accepted: ")
+    assert "wireclear/sim/camera/capture" in err.detail
 
 
 QUERY_KEYS = ["arm/left/goal/trajectory", "arm/right/goal/gripper", "arm/left/cancel",
@@ -203,9 +209,10 @@ def test_bad_puts_are_counted_not_fatal(rig: Rig) -> None:
     rig.session.put("wireclear/sim/arm/left/cancel", b"\x00garbage")
     rig.session.put("wireclear/sim/arm/left/goal/trajectory", b"goals are queries")
     rig.session.put("wireclear/sim/arm/up/cancel", P.encode(P.CancelGoal()))
-    assert wait_until(lambda: sum(rig.sim.diagnostics().errors.values()) == 3)
+    rig.session.put("wireclear/sim/camera/capture", P.encode(P.CaptureRequest()))
+    assert wait_until(lambda: sum(rig.sim.diagnostics().errors.values()) == 4)
     errors = rig.sim.diagnostics().errors
-    assert errors == {"malformed": 1, "unknown_device": 2}
+    assert errors == {"malformed": 1, "unknown_device": 3}
 
 
 def test_nan_and_out_of_limit_goals_via_the_client(rig: Rig) -> None:
