@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from models.errors import InputError
-from models.wire_dynamics import WireModel, WireParams, simulate_batch
+from models.wire_dynamics import WireModel, WireParams, equilibrium_batch, simulate_batch
 
 PARAMS = WireParams()
 
@@ -160,3 +160,31 @@ def test_spring_forces_are_minus_the_energy_gradient() -> None:
         # And the stiffness is minus the force Jacobian (column of dof (i, c)).
         dfd = (model.spring_forces(xp) - model.spring_forces(xm)).reshape(2, -1) / (2 * h)
         np.testing.assert_allclose(model.stiffness(x)[:, :, 3 * i + c], -dfd, atol=1e-4)
+
+
+def test_violent_push_switches_to_fresh_jacobians_and_still_agrees(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # 20 N on a 0.1 m wire: the shared chord Jacobian stalls and per-candidate ones are formed.
+    import models.wire_dynamics as wd
+
+    calls: list[int] = []
+    real = wd._inverse_jacobians
+
+    def counting(*args: object) -> np.ndarray:
+        calls.append(1)
+        return real(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(wd, "_inverse_jacobians", counting)
+    nodes = sagging_wire(span_m=0.1, sag_m=0.05)
+    forces = pushes(20.0, k=4)
+    grasp = np.full(4, 9)
+    r = simulate_batch(nodes, grasp, forces, PARAMS)
+    assert len(calls) >= 2  # the shared inverse, then at least one refresh
+    assert r.at_rest.all()
+    eq = equilibrium_batch(nodes, grasp, forces, PARAMS)
+    assert np.max(np.linalg.norm(r.positions - eq.positions, axis=2)) < 2e-3
+    # Separate runs may refresh at other steps: equal to the solver tolerance, not bitwise.
+    for k in range(4):
+        one = simulate_batch(nodes, grasp[k : k + 1], forces[k : k + 1], PARAMS)
+        np.testing.assert_allclose(r.positions[k], one.positions[0], atol=1e-6, rtol=0)
