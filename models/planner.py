@@ -38,6 +38,7 @@ from shapely.geometry import Polygon
 
 from models import wire_dynamics
 from models.bezier import BezierCurve
+from models.candidate import Candidate, Criterion, Verdict, margin_of, rank, verdict_of
 from models.collision import (
     DEFAULT_CONTACT_TOLERANCE_M,
     WireCollisionChecker,
@@ -59,9 +60,22 @@ from models.free_space import (
 from models.frenet import frenet_frames
 from models.scene import Scene, Wire
 
+__all__ = [
+    "Candidate",
+    "ClearingPlanner",
+    "Criterion",
+    "PlanResult",
+    "PlannerParams",
+    "Verdict",
+    "choose_grasp_nodes",
+    "margin_of",
+    "plan_clearing",
+    "push_vectors",
+    "rank",
+    "verdict_of",
+]
+
 FloatArray = NDArray[np.float64]
-Verdict = Literal["clears", "collides", "not_contained"]
-Criterion = Literal["wire", "polygon", "both"]
 METHODS = ("batched", "thesis")
 SOLVERS = ("dynamic", "equilibrium")
 CRITERIA = ("wire", "polygon", "both")
@@ -108,36 +122,6 @@ class PlannerParams:
         if self.criterion is not None:
             return self.criterion
         return "polygon" if self.method == "thesis" else "wire"
-
-
-@dataclass(frozen=True)
-class Candidate:
-    order: int  # generation order (grasp-node rank, then direction)
-    grasp_index: int
-    grasp_point: FloatArray  # (3,) world [m], before the push
-    push_vector: FloatArray  # (3,) unit, world
-    force_N: float
-    final_nodes: FloatArray  # (N, 3) world [m], where the wire comes to rest
-    verdict: Verdict
-    collides_with: tuple[str, ...]
-    margin_m: float  # by criterion: wire clearance, polygon margin or their minimum; < 0 fails
-    contained: bool  # the thesis's area test
-    wire_clearance_m: float
-    free_space_uv: FloatArray  # (4, 2) the free-space polygon on the target plane [m]
-    iterations: int
-    at_rest: bool
-    reason: str
-    solver: str = "dynamic"  # which solver produced final_nodes
-
-    @property
-    def final_grasp_point(self) -> FloatArray:
-        """(3,) where the grasp node comes to rest: where the wire arm moves the wire to."""
-        out: FloatArray = self.final_nodes[self.grasp_index]
-        return out
-
-    @property
-    def move_distance_m(self) -> float:
-        return float(np.linalg.norm(self.final_grasp_point - self.grasp_point))
 
 
 @dataclass(frozen=True)
@@ -278,27 +262,6 @@ class ClearingPlanner:
                           np.asarray(self.ee_poly.exterior.coords)[:-1], self.params)
 
 
-def verdict_of(hits: tuple[str, ...], contained: bool, wire_clear_m: float,
-               criterion: str) -> tuple[Verdict, str]:
-    if hits:
-        return "collides", "collides with " + ", ".join(hits)
-    if criterion in ("polygon", "both") and not contained:
-        return "not_contained", "free-space polygon does not contain the target and end effector"
-    if criterion in ("wire", "both") and wire_clear_m <= 0:
-        return "not_contained", (f"wire crosses the swept area ({wire_clear_m * 1e3:.1f} mm "
-                                 "clearance)")
-    return "clears", "clears"
-
-
-def margin_of(polygon_margin_m: FloatArray, wire_clearance_m: FloatArray,
-              criterion: str) -> FloatArray:
-    if criterion == "wire":
-        return wire_clearance_m
-    if criterion == "polygon":
-        return polygon_margin_m
-    return np.minimum(polygon_margin_m, wire_clearance_m)
-
-
 def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
                 p: PlannerParams, sim: wire_dynamics.SimResult, used: NDArray[np.str_],
                 hits: tuple[tuple[str, ...], ...], check: PathCheck,
@@ -321,19 +284,6 @@ def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
             free_space_uv=quads[k], iterations=int(sim.iterations[k]),
             at_rest=bool(sim.at_rest[k]), reason=reason, solver=str(used[k])))
     return out
-
-
-_VERDICT_RANK = {"clears": 0, "not_contained": 1, "collides": 2}
-
-
-def rank(candidates: list[Candidate], method: str) -> tuple[Candidate, ...]:
-    """batched: clears by margin (largest first), then not_contained by margin, then collides.
-    thesis: clears first, each group in generation order (the first clearing one is chosen)."""
-    if method == "thesis":
-        return tuple(sorted(candidates, key=lambda c: (c.verdict != "clears", c.order)))
-    return tuple(sorted(candidates, key=lambda c: (_VERDICT_RANK[c.verdict],
-                                                   -c.margin_m if c.verdict != "collides" else 0,
-                                                   c.order)))
 
 
 def plan_clearing(scene: Scene, params: PlannerParams | None = None) -> PlanResult:

@@ -15,7 +15,6 @@ a `Scene` is SI. Decisions:
 from __future__ import annotations
 
 import json
-import math
 import pathlib
 from dataclasses import dataclass
 from typing import Any
@@ -24,12 +23,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from models.errors import InputError
+from models.scene_fields import (
+    IDENTITY,
+    frozen,
+    mapping,
+    number,
+    positive,
+    quat,
+    require,
+    vector,
+)
 
 FloatArray = NDArray[np.float64]
 
 SCENE_VERSION = 1
 UNITS = {"m": 1.0, "in": 0.0254}
-QUAT_NORM_TOLERANCE = 1e-3
 RESERVED_NAMES = ("panel", "floor", "target")
 _TOP_KEYS = ("version", "units", "panel", "floor", "obstacles", "target", "end_effector", "wire")
 
@@ -125,22 +133,22 @@ def load_scene(path: pathlib.Path | str) -> Scene:
 
 
 def parse_scene(obj: object) -> Scene:
-    top = _mapping(obj, "scene", _TOP_KEYS)
-    version = _require(top, "version", "scene")
+    top = mapping(obj, "scene", _TOP_KEYS)
+    version = require(top, "version", "scene")
     if isinstance(version, bool) or version != SCENE_VERSION:
         raise InputError("version", version, f"{SCENE_VERSION}")
-    units = _require(top, "units", "scene")
+    units = require(top, "units", "scene")
     if not isinstance(units, str) or units not in UNITS:
         raise InputError("units", units, " or ".join(f'"{u}"' for u in UNITS))
     scale = UNITS[units]
 
-    panel_obj = _mapping(_require(top, "panel", "scene"), "panel", ("center", "size", "quat_wxyz"))
+    panel_obj = mapping(require(top, "panel", "scene"), "panel", ("center", "size", "quat_wxyz"))
     panel = _box(panel_obj, "panel", "panel", scale)
 
     floor_z = 0.0
     if "floor" in top:
-        floor_obj = _mapping(top["floor"], "floor", ("z",))
-        floor_z = _number(_require(floor_obj, "z", "floor"), "floor.z") * scale
+        floor_obj = mapping(top["floor"], "floor", ("z",))
+        floor_z = number(require(floor_obj, "z", "floor"), "floor.z") * scale
 
     obstacles: list[Box | Sphere] = []
     raw_obstacles = top.get("obstacles", [])
@@ -150,12 +158,12 @@ def parse_scene(obj: object) -> Scene:
     for i, raw in enumerate(raw_obstacles):
         obstacles.append(_obstacle(raw, f"obstacles[{i}]", scale, seen))
 
-    target = _target(_require(top, "target", "scene"), scale)
+    target = _target(require(top, "target", "scene"), scale)
 
-    ee_obj = _mapping(_require(top, "end_effector", "scene"), "end_effector", ("width", "height"))
+    ee_obj = mapping(require(top, "end_effector", "scene"), "end_effector", ("width", "height"))
     end_effector = EndEffector(
-        width_m=_positive(_require(ee_obj, "width", "end_effector"), "end_effector.width") * scale,
-        height_m=_positive(_require(ee_obj, "height", "end_effector"), "end_effector.height")
+        width_m=positive(require(ee_obj, "width", "end_effector"), "end_effector.width") * scale,
+        height_m=positive(require(ee_obj, "height", "end_effector"), "end_effector.height")
         * scale,
     )
 
@@ -198,22 +206,22 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
 
 
 def _box(obj: dict[str, Any], name: str, path: str, scale: float) -> Box:
-    center = _vector(_require(obj, "center", path), f"{path}.center", 3) * scale
-    size = _vector(_require(obj, "size", path), f"{path}.size", 3) * scale
+    center = vector(require(obj, "center", path), f"{path}.center", 3) * scale
+    size = vector(require(obj, "size", path), f"{path}.size", 3) * scale
     if np.any(size <= 0):
         raise InputError(f"{path}.size", obj["size"], "three positive edge lengths")
-    quat = _quat(obj["quat_wxyz"], f"{path}.quat_wxyz") if "quat_wxyz" in obj else _IDENTITY
-    return Box(name, _frozen(center), _frozen(size), quat)
+    q = quat(obj["quat_wxyz"], f"{path}.quat_wxyz") if "quat_wxyz" in obj else IDENTITY
+    return Box(name, frozen(center), frozen(size), q)
 
 
 def _obstacle(raw: object, path: str, scale: float, seen: set[str]) -> Box | Sphere:
-    obj = _mapping(raw, path, ("name", "type", "center", "size", "radius", "quat_wxyz"))
-    name = _require(obj, "name", path)
+    obj = mapping(raw, path, ("name", "type", "center", "size", "radius", "quat_wxyz"))
+    name = require(obj, "name", path)
     if not isinstance(name, str) or not name or name in RESERVED_NAMES or name in seen:
         raise InputError(f"{path}.name", name,
                          f"a non-empty unique string other than {', '.join(RESERVED_NAMES)}")
     seen.add(name)
-    kind = _require(obj, "type", path)
+    kind = require(obj, "type", path)
     if kind == "box":
         if "radius" in obj:
             raise InputError(f"{path}.radius", obj["radius"], "no radius on a box (use size)")
@@ -222,100 +230,39 @@ def _obstacle(raw: object, path: str, scale: float, seen: set[str]) -> Box | Sph
         for key in ("size", "quat_wxyz"):
             if key in obj:
                 raise InputError(f"{path}.{key}", obj[key], "only name, type, center, radius")
-        center = _vector(_require(obj, "center", path), f"{path}.center", 3) * scale
-        radius = _positive(_require(obj, "radius", path), f"{path}.radius") * scale
-        return Sphere(name, _frozen(center), radius)
+        center = vector(require(obj, "center", path), f"{path}.center", 3) * scale
+        radius = positive(require(obj, "radius", path), f"{path}.radius") * scale
+        return Sphere(name, frozen(center), radius)
     raise InputError(f"{path}.type", kind, '"box" or "sphere"')
 
 
 def _target(raw: object, scale: float) -> Target:
-    obj = _mapping(raw, "target", ("position", "quat_wxyz", "size", "grasp_axis"))
-    position = _vector(_require(obj, "position", "target"), "target.position", 3) * scale
-    quat = _quat(_require(obj, "quat_wxyz", "target"), "target.quat_wxyz")
-    size = _vector(_require(obj, "size", "target"), "target.size", 3) * scale
+    obj = mapping(raw, "target", ("position", "quat_wxyz", "size", "grasp_axis"))
+    position = vector(require(obj, "position", "target"), "target.position", 3) * scale
+    q = quat(require(obj, "quat_wxyz", "target"), "target.quat_wxyz")
+    size = vector(require(obj, "size", "target"), "target.size", 3) * scale
     if np.any(size <= 0):
         raise InputError("target.size", obj["size"], "three positive edge lengths")
-    axis = _vector(_require(obj, "grasp_axis", "target"), "target.grasp_axis", 3)
+    axis = vector(require(obj, "grasp_axis", "target"), "target.grasp_axis", 3)
     norm = float(np.linalg.norm(axis))
     if norm < 1e-9:
         raise InputError("target.grasp_axis", obj["grasp_axis"],
                          "a non-zero 3-vector in the target frame (the removal direction)")
-    return Target(_frozen(position), quat, _frozen(size), _frozen(axis / norm))
+    return Target(frozen(position), q, frozen(size), frozen(axis / norm))
 
 
 def _wire(raw: object, scale: float) -> Wire:
-    obj = _mapping(raw, "wire", ("nodes", "radius"))
-    nodes_raw = _require(obj, "nodes", "wire")
+    obj = mapping(raw, "wire", ("nodes", "radius"))
+    nodes_raw = require(obj, "nodes", "wire")
     if not isinstance(nodes_raw, list) or len(nodes_raw) < 3:
         shown = f"{len(nodes_raw)} nodes" if isinstance(nodes_raw, list) else nodes_raw
         raise InputError("wire.nodes", shown, "a list of at least 3 [x, y, z] nodes")
-    nodes = np.stack([_vector(p, f"wire.nodes[{i}]", 3) for i, p in enumerate(nodes_raw)]) * scale
+    nodes = np.stack([vector(p, f"wire.nodes[{i}]", 3) for i, p in enumerate(nodes_raw)]) * scale
     seg = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
     bad = np.flatnonzero(seg < 1e-9)
     if bad.size:
         i = int(bad[0])
         raise InputError(f"wire.nodes[{i + 1}]", nodes_raw[i + 1],
                          f"a node distinct from wire.nodes[{i}] (zero-length segment)")
-    radius = _positive(_require(obj, "radius", "wire"), "wire.radius") * scale
-    return Wire(_frozen(nodes), radius)
-
-
-# ---------------------------------------------------------------- primitives
-
-_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
-_IDENTITY.flags.writeable = False
-
-
-def _frozen(a: FloatArray) -> FloatArray:
-    out = np.array(a, dtype=np.float64)
-    out.flags.writeable = False
-    return out
-
-
-def _mapping(obj: object, path: str, keys: tuple[str, ...]) -> dict[str, Any]:
-    if not isinstance(obj, dict):
-        raise InputError(path, obj, f"an object with keys {', '.join(keys)}")
-    unknown = [k for k in obj if k not in keys]
-    if unknown:
-        where = f"{path}.{unknown[0]}" if path != "scene" else str(unknown[0])
-        raise InputError(where, obj[unknown[0]],
-                         f"no such key; valid keys here: {', '.join(keys)}")
-    return obj
-
-
-def _require(obj: dict[str, Any], key: str, path: str) -> Any:
-    if key not in obj:
-        where = key if path == "scene" else f"{path}.{key}"
-        raise InputError(where, None, "a required field (missing)")
-    return obj[key]
-
-
-def _number(value: object, path: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(path, value, "a finite number")
-    out = float(value)
-    if not math.isfinite(out):
-        raise InputError(path, value, "a finite number (no NaN or infinity)")
-    return out
-
-
-def _positive(value: object, path: str) -> float:
-    out = _number(value, path)
-    if out <= 0:
-        raise InputError(path, value, "a positive number")
-    return out
-
-
-def _vector(value: object, path: str, n: int) -> FloatArray:
-    if not isinstance(value, list) or len(value) != n:
-        raise InputError(path, value, f"a list of {n} finite numbers")
-    return np.array([_number(v, f"{path}[{i}]") for i, v in enumerate(value)], dtype=np.float64)
-
-
-def _quat(value: object, path: str) -> FloatArray:
-    q = _vector(value, path, 4)
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
-        raise InputError(path, value,
-                         f"a unit quaternion [w, x, y, z] (norm within {QUAT_NORM_TOLERANCE} of 1)")
-    return _frozen(q / norm)
+    radius = positive(require(obj, "radius", "wire"), "wire.radius") * scale
+    return Wire(frozen(nodes), radius)
