@@ -88,8 +88,8 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
         hole_idx = np.flatnonzero(edge)[(r >= FLYING_P) & (r < FLYING_P + HOLE_EDGE_P)]
         hole.flat[hole_idx] = True
     # 3. axial noise, grows with z^2
-    sig = sigma_z(out, params.f_px, params.subpixel_px, params.baseline_m).astype(np.float32)
-    out = out + sig * rng.standard_normal((h, w), dtype=np.float32)
+    k_sigma = np.float32(params.subpixel_px / (params.f_px * params.baseline_m))
+    out = out + (out * out) * k_sigma * rng.standard_normal((h, w), dtype=np.float32)
     # 4. dropout and range limits
     hole |= u < DROPOUT_P * (1.0 - wire_mask)
     hole |= (out < MIN_RANGE_M) | (out > MAX_RANGE_M)
@@ -100,10 +100,14 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
 
 def rgb_noise(rgb: np.ndarray, rng: np.random.Generator, sigma: float = 2.0,
               tile: int = 256) -> np.ndarray:
-    """Sensor noise on the colour image: a random tile of Gaussian noise, shifted at random."""
+    """Sensor noise on the colour image: a random tile of Gaussian noise, shifted at random,
+    added with uint8 saturation (split into its positive and negative parts)."""
     h, w, _ = rgb.shape
-    noise = (rng.standard_normal((tile, tile, 3)) * sigma).astype(np.int16)
+    noise = np.round(rng.standard_normal((tile, tile, 3)) * sigma)
     oy, ox = (int(v) for v in rng.integers(0, tile, size=2))
     reps = (-(-(h + oy) // tile), -(-(w + ox) // tile), 1)
-    big = np.tile(noise, reps)[oy:oy + h, ox:ox + w]
-    return np.clip(rgb.astype(np.int16) + big, 0, 255).astype(np.uint8)
+    pos = np.clip(noise, 0, 255).astype(np.uint8)
+    neg = np.clip(-noise, 0, 255).astype(np.uint8)
+    pos = np.ascontiguousarray(np.tile(pos, reps)[oy:oy + h, ox:ox + w])
+    neg = np.ascontiguousarray(np.tile(neg, reps)[oy:oy + h, ox:ox + w])
+    return np.asarray(cv2.subtract(cv2.add(np.ascontiguousarray(rgb), pos), neg))
