@@ -28,4 +28,3 @@ def demo(out: pathlib.Path) -> None:
     for scene in scenes:
         picture = out / f"{scene.stem}.png"
         run_plan(scene, as_json=False, picture=picture)
-        click.echo(f"picture: {picture}")
