@@ -97,3 +97,14 @@ def test_thesis_bending_rest_length_option_changes_the_answer() -> None:
     a = equilibrium_batch(nodes, [9], [[0.0, 0.0, 0.0]])
     b = equilibrium_batch(nodes, [9], [[0.0, 0.0, 0.0]], WireParams(bending_rest_factor=1.0))
     assert np.max(np.linalg.norm(a.positions - b.positions, axis=2)) > 0.01
+
+
+def test_equilibrium_warm_start_reaches_the_same_rest_in_fewer_iterations() -> None:
+    nodes = sagging_wire(0.5, 0.1)
+    forces = pushes(k=16)
+    grasp = np.full(16, 7)
+    warm = equilibrium_batch(nodes, grasp, forces)
+    cold = equilibrium_batch(nodes, grasp, forces, warm_start=False)
+    assert warm.at_rest.all() and cold.at_rest.all()
+    np.testing.assert_allclose(warm.positions, cold.positions, atol=1e-6, rtol=0)
+    assert warm.iterations.sum() < cold.iterations.sum()
