@@ -41,7 +41,7 @@ def _stats(samples_ms: list[float]) -> dict[str, float]:
 def _capture(rig: SimRig, reps: int) -> dict[str, Any]:
     stages: dict[str, list[float]] = {k: [] for k in
                                       ("render_rgb", "render_depth_seg", "noise", "encode",
-                                       "total", "capture_api")}
+                                       "total", "capture_api", "capture_api_cpu")}
     rig.capture()  # renderer creation and warm-up
     for i in range(reps):
         t0 = time.perf_counter()
@@ -59,12 +59,15 @@ def _capture(rig: SimRig, reps: int) -> dict[str, Any]:
         t4 = time.perf_counter()
         if len(blob) < rgb.nbytes + depth.nbytes:
             raise RuntimeError("encode lost data")
+        c0 = time.process_time()
         frame = rig.capture()
         t5 = time.perf_counter()
+        cpu_ms = (time.process_time() - c0) * 1e3  # all threads of this process (llvmpipe)
         frame.validate()
-        for key, dt in zip(stages, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0, t5 - t4),
-                           strict=True):
+        walls = (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0, t5 - t4)
+        for key, dt in zip(list(stages)[:6], walls, strict=True):
             stages[key].append(dt * 1e3)
+        stages["capture_api_cpu"].append(cpu_ms)
     return {k: _stats(v) for k, v in stages.items()}
 
 
