@@ -5,8 +5,11 @@ is the removal direction, out of the panel toward the robots. Every grasp approa
 (x_tool = -g: the gripper moves toward the panel) and differs by the roll of the fingers about
 the approach axis and a small pitch of the approach (from above / below), in this order of
 preference: fingers closing horizontally, then vertically, then rolled 45 deg, each first
-straight, then pitched +-15 deg. The pinch point sits at the cube's centre, moved out along g
-just enough that the palm clears the front face.
+straight, then pitched +-15 deg. The fingers hold only the front `grip_depth_m` of the target
+(default: its front half): the back of a part in a rack sits in its socket or connector, which
+the world model may not describe (the simulated rig's socket walls hold the cube's back 19 mm
+and are not in its world model), so the fingertips stop at the target's middle. The palm always
+clears the front face.
 
 Each grasp gives three tool poses: pre-grasp (`pregrasp_distance_m` out along g), grasp, and
 post-grasp (`extract_distance_m` out along g: the extraction, tool and target together).
@@ -20,10 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from models.robot.generate_urdf import PINCH_X_M
+from models.robot.generate_urdf import FINGER_ORIGIN_X_M, PINCH_X_M
 from models.scene import Target
+from models.wire_grasp import PAD_HALF_LENGTH_M
 
-PALM_FROM_PINCH_M = PINCH_X_M - 0.065  # palm front (finger carriage origin) behind the pinch
+PALM_FROM_PINCH_M = PINCH_X_M - FINGER_ORIGIN_X_M  # palm front (finger carriage) behind pinch
 PALM_CLEARANCE_M = 0.003
 ROLLS_DEG = (0.0, 180.0, 90.0, -90.0, 45.0, -45.0)
 PITCHES_DEG = (0.0, 15.0, -15.0)
@@ -61,12 +65,18 @@ def _base_rotation(R_world_target: npt.NDArray[np.float64],
 
 
 def grasp_candidates(target: Target, pregrasp_distance_m: float = 0.10,
-                     extract_distance_m: float = 0.15) -> list[TargetGraspPoses]:
+                     extract_distance_m: float = 0.15,
+                     grip_depth_m: float | None = None) -> list[TargetGraspPoses]:
+    """The repository for `target`, in order of preference. `grip_depth_m`: how far the
+    fingertips reach behind the target's front face (default half its depth)."""
     R_t = target.R_world_target
     g = R_t @ target.grasp_axis_local
     g = g / np.linalg.norm(g)
     half_depth = 0.5 * float(np.abs(target.size_m @ np.abs(target.grasp_axis_local)))
-    offset = max(0.0, PALM_FROM_PINCH_M + PALM_CLEARANCE_M - half_depth)
+    depth = half_depth if grip_depth_m is None else float(grip_depth_m)
+    # fingertips (PAD_HALF_LENGTH_M past the pinch, along -g) at depth behind the front face
+    offset = half_depth - depth + PAD_HALF_LENGTH_M
+    offset = max(offset, half_depth + PALM_CLEARANCE_M - PALM_FROM_PINCH_M)  # palm clear
     p = target.position_m + offset * g
     R0 = _base_rotation(R_t, target.grasp_axis_local)
     out: list[TargetGraspPoses] = []
