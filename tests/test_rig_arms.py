@@ -200,3 +200,27 @@ def test_weak_grip_slips_under_the_slip_fault() -> None:
     wire1 = rod_points(rig.data)[i]
     assert np.linalg.norm(wire1 - wire0) < 0.035
     rig.close()
+
+
+def test_trajectory_validation_never_raises_and_accepts_only_valid_goals(rig: SimRig) -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    arm = rig.arms["left"]
+    values = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([np.nan, np.inf, -np.inf]))
+
+    @settings(max_examples=150, deadline=None, derandomize=True)
+    @given(st.integers(1, 6).flatmap(lambda m: st.tuples(
+        st.lists(st.floats(-1.0, 5.0) | st.just(np.nan), min_size=m, max_size=m),
+        st.lists(st.lists(values, min_size=6, max_size=6), min_size=m, max_size=m))))
+    def check(tq: tuple[list[float], list[list[float]]]) -> None:
+        t, q = np.array(tq[0]), np.array(tq[1])
+        reason = arm.validate(JointTrajectory(t, q))
+        if reason is None:
+            assert np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and t[0] >= 0
+            assert np.all(np.diff(t) > 0)
+            assert np.all(q >= arm.lower - 1e-6) and np.all(q <= arm.upper + 1e-6)
+        else:
+            assert isinstance(reason, str) and reason
+
+    check()

@@ -175,3 +175,16 @@ def test_camera_faults(rig: SimRig) -> None:
     assert "camera_drop" in str(err.value) and err.value.field == "fault"
     with pytest.raises(InputError):
         rig.set_fault("depth_corrupt", {"mode": "plaid"})
+
+
+def test_snapshot_shows_the_pink_wire_and_the_orange_target(tmp_path: object) -> None:
+    from devices.rig.snapshot import write_snapshot
+
+    out = write_snapshot("seed=9,thickness=0.5in,layout=horizontal",
+                         os.path.join(str(tmp_path), "snap.png"))
+    img = cv2.imread(str(out))[:, :, ::-1]
+    assert img.shape == (1080, 1920, 3)
+    hsv = cv2.cvtColor(np.ascontiguousarray(img[:540, :960]), cv2.COLOR_RGB2HSV)
+    pink = (hsv[:, :, 0] >= 155) & (hsv[:, :, 0] <= 172) & (hsv[:, :, 1] > 90)
+    orange = (hsv[:, :, 0] >= 5) & (hsv[:, :, 0] <= 20) & (hsv[:, :, 1] > 200)
+    assert np.count_nonzero(pink) > 1500 and np.count_nonzero(orange) > 1000
