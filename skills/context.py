@@ -82,8 +82,10 @@ class MissionParams:
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)
+    carry_slowdown: float = 3.0  # the target is carried home at 1/3 of the planned speed
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
-    extract_m: float = 0.12  # how far the target is pulled out along its grasp axis
+    extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth
+                             # and clear of where the wire springs back when released
     capture_timeout_s: float = 10.0  # [s] on the mission clock
     motion_timeout_s: float = 60.0  # [s] per motion skill, on the mission clock
     resense_attempts: int = 3  # sense + estimate until the estimate is good

@@ -46,12 +46,17 @@ class GoHome(Skill):
         for side in self.sides:
             steps += [(f"plan {side}", lambda s=side: compute(self.ctx, f"plan {s} home",
                                                               self._plan, s)),
-                      (f"home {side}", lambda s=side: run_plan(self.ctx, s,
-                                                               self.results[f"plan {s}"],
-                                                               "home"))]
+                      (f"home {side}", lambda s=side: run_plan(
+                          self.ctx, s, self.results[f"plan {s}"], "home",
+                          self.ctx.params.carry_slowdown if self._carrying() == s else 1.0))]
         return steps
+
+    def _carrying(self) -> Side | None:
+        """The arm that carries the target home (not in a safe abort: the grippers are open)."""
+        held = self.bb.get(HELD_TARGET)
+        return held.side if held is not None and self.arms == "target" else None
 
     def _plan(self, side: Side) -> PlannedMotion:
         return self.ctx.services.motion.joint_move(
             side, joints(self.ctx), self.ctx.home_q[side], motion_scene(self.ctx, self.bb),
-            holding_wire=wire_holder(self.bb))
+            holding_wire=wire_holder(self.bb), grasping_target=self._carrying())

@@ -55,8 +55,10 @@ class RealMotion:
                                                   grasping_target=grasping_target)
 
     def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
-                   holding_wire: Side | None = None) -> PlannedMotion:
-        return self.planner(scene).joint_move(side, dict(q), q_goal, holding_wire=holding_wire)
+                   holding_wire: Side | None = None,
+                   grasping_target: Side | None = None) -> PlannedMotion:
+        return self.planner(scene).joint_move(side, dict(q), q_goal, holding_wire=holding_wire,
+                                              grasping_target=grasping_target)
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                           scene: Any) -> tuple[PlannedMotion, PlannedMotion, Any]:

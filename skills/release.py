@@ -9,11 +9,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from devices.interfaces import SIDES, Side
-from skills.arm_ops import compute, gripper, joints, motion_scene, run_plan
+from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
 from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, ReleasedWire, wire_holder
 from skills.context import SkillContext
-from skills.ops import AllOp, DoneOp
+from skills.ops import AllOp, DoneOp, NearGoalOp
 
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
@@ -44,9 +44,17 @@ class Release(Skill):
             for side in self._released:
                 steps += [(f"plan back off {side}", lambda s=side: compute(
                               self.ctx, "plan back off", self._plan_back_off, s)),
-                          (f"back off {side}", lambda s=side: run_plan(
-                              self.ctx, s, self.results[f"plan back off {s}"], "back off"))]
+                          (f"back off {side}", lambda s=side: NearGoalOp(run_plan(
+                              self.ctx, s, self.results[f"plan back off {s}"], "back off"),
+                              lambda s=s: self._near(s)))]
         return steps
+
+    def _near(self, side: Side) -> bool:
+        """The fingers may drag on the wire as they leave it: a back-off that stops within
+        loaded_tolerance_rad of its goal is done."""
+        q_goal = np.asarray(self.results[f"plan back off {side}"].q_rad, dtype=float)[-1]
+        q_now = np.asarray(arm_state(self.ctx, side).q_rad, dtype=float)
+        return float(np.max(np.abs(q_now - q_goal))) <= self.ctx.params.loaded_tolerance_rad
 
     def _plan_back_off(self, side: Side) -> object:
         motion = self.ctx.services.motion

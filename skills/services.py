@@ -48,7 +48,8 @@ class MotionService(Protocol):
              grasping_target: Side | None = None) -> PlannedMotion: ...
 
     def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
-                   holding_wire: Side | None = None) -> PlannedMotion: ...
+                   holding_wire: Side | None = None,
+                   grasping_target: Side | None = None) -> PlannedMotion: ...
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                           scene: Any) -> tuple[PlannedMotion, PlannedMotion, Any]:

@@ -313,7 +313,8 @@ class FakeMotion:
         return self._plan(q[side], f"{side}:line")
 
     def joint_move(self, side: Side, q: Mapping[Side, np.ndarray], q_goal: np.ndarray,
-                   scene: Any, *, holding_wire: Side | None = None) -> FakeMotion.Plan:
+                   scene: Any, *, holding_wire: Side | None = None,
+                   grasping_target: Side | None = None) -> FakeMotion.Plan:
         return self._plan(q[side], f"{side}:home")
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, np.ndarray], grasp: Any,

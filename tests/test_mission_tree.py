@@ -69,8 +69,7 @@ def test_nominal_mission_moves_wire_with_allocated_arm_and_extracts_with_the_oth
             if "tick" in x and x["to"] == "SUCCESS"}
     started = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
                if "tick" in x and x["to"] == "RUNNING"}
-    assert done["Extract target"] <= started["Carry the target home"]
-    assert done["Carry the target home"] <= started["Release the wire"]
+    assert done["Extract target"] <= started["Release the wire"]
     assert done["Release the wire"] <= started["Park the wire arm"]
 
 
@@ -292,7 +291,7 @@ def test_trace_is_valid_jsonl_and_complete(tmp_path):
     names = {p.rsplit("/", 1)[-1] for p in first}
     for expected in ("Sense wire", "Estimate wire", "Simulate pushes", "Allocate arms",
                      "Grasp wire (primary arm)", "Move wire", "Grasp target", "Extract target",
-                     "Carry the target home", "Release the wire", "Park the wire arm"):
+                     "Release the wire", "Park the wire arm"):
         assert expected in names
     files = json.loads((result.record / "result.json").read_text())["files"]
     assert "plan_000.json" in files and "frame_000_plan.png" in files

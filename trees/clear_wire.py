@@ -13,7 +13,8 @@
           take the target: grasp target (Retry through the grasp repository)
                            or put the wire back (release, back off) and fail
         extract target
-        carry the target home (best effort), release the wire, park the wire arm (best effort)
+        release the wire (the target is out of its swing), park the wire arm (best effort);
+        the target arm keeps the part
       safe abort: let go of the wire (open, back off), open both grippers, home both arms,
                   FAILURE (each step best effort)
 """
@@ -82,8 +83,6 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     mission = Sequence("Mission", memory=True, children=[
         Retry("Next candidate", attempt, p.candidate_attempts),
         timed(ctx, ExtractTarget(ctx)),
-        FailureIsSuccess("Best effort: carry away", timed(ctx, GoHome(
-            ctx, "target", name="Carry the target home"))),
         timed(ctx, Release(ctx, name="Release the wire")),
         FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
             ctx, "wire", name="Park the wire arm"))),
