@@ -85,7 +85,7 @@ class Keys:
         return f"{self.root}/diagnostics"
 
     def sim(self, leaf: str) -> str:
-        """leaf: reset | ground_truth | fault | estop"""
+        """leaf: reset | ground_truth | fault | estop | log"""
         return f"{self.root}/sim/{leaf}"
 
     def alive(self, device: str) -> str:
@@ -228,6 +228,10 @@ class GroundTruthRequest(_Msg, tag="ground_truth_request"):
     pass
 
 
+class CommandLogRequest(_Msg, tag="command_log_request"):
+    pass
+
+
 class FaultRequest(_Msg, tag="fault_request"):
     name: str
     params: dict[str, Any] = msgspec.field(default_factory=dict)
@@ -254,6 +258,7 @@ Message = (
     | GoalFeedback
     | GoalResult | StatusRequest | CaptureRequest | CaptureReply | WorldRequest | WorldReply
     | DiagnosticsRequest | DiagnosticsReply | ResetRequest | GroundTruthRequest | FaultRequest
+    | CommandLogRequest
     | EstopRequest | SimReply | ErrorReply
 )
 _TYPES: dict[str, type] = {t.__struct_config__.tag: t for t in Message.__args__}  # type: ignore

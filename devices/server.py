@@ -31,6 +31,7 @@ import zenoh
 from devices import protocol as P
 from devices.commands import Command, GoalBook
 from devices.interfaces import SIDES, GoalStatus
+from devices.replay import RecordingRig
 from devices.session import open_listening
 from models.errors import InputError, WireclearError
 
@@ -43,14 +44,16 @@ FEEDBACK_PERIOD_S = 0.05  # feedback period in sim time [s]
 WATCHDOG_S = 10.0  # a sim loop silent this long withdraws the devices' liveliness tokens
 MAX_LAG_S = 0.25  # --realtime: re-anchor the clock when the sim falls this far behind
 DEFAULT_SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"
-_EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest)
+_EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest,
+             P.CommandLogRequest)
 
 
 class DeviceServer:
     def __init__(self, rig: Any, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
                  realtime: bool = False, parse_scenario: Callable[[str], Any] = str,
-                 control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S) -> None:
-        self.rig = rig
+                 control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S,
+                 scenario_spec: str = "") -> None:
+        self.rig = RecordingRig(rig, scenario_spec, control_dt_s)  # logs what changes the rig
         self.session = session
         self.keys = P.Keys(rig_id)
         self.realtime = realtime
@@ -61,7 +64,7 @@ class DeviceServer:
         self._stats_lock = threading.Lock()
         self.errors: Counter[str] = Counter()
         self.handled = 0
-        self.goals = GoalBook(self, rig)
+        self.goals = GoalBook(self, self.rig)
         self._entities: list[Any] = []
         self._tokens: list[Any] = []
         self._thread = threading.Thread(target=self._run, name="sim-loop", daemon=True)
@@ -86,6 +89,7 @@ class DeviceServer:
             "sim/ground_truth": self._query_handler(P.GroundTruthRequest, self._do_truth),
             "sim/fault": self._query_handler(P.FaultRequest, self._do_fault),
             "sim/estop": self._query_handler(P.EstopRequest, self._do_estop),
+            "sim/log": self._query_handler(P.CommandLogRequest, self._do_log),
         }
         # One queryable and one subscriber for the whole rig prefix, dispatching by key, so a
         # query to a device or key nobody serves still gets an error reply naming it.
@@ -287,7 +291,7 @@ class DeviceServer:
     def _do_reset(self, query: zenoh.Query, req: P.ResetRequest) -> None:
         scenario = self.parse_scenario(req.scenario)
         self.goals.abort_all("reset to a new scenario")
-        self.rig.reset(scenario)
+        self.rig.reset(scenario, spec=req.scenario)
         world = dict(self.rig.world_model())
         world.pop("wire", None)
         self.reply(query, P.SimReply(data={"scenario": _plain(scenario), "world": world,
@@ -300,6 +304,9 @@ class DeviceServer:
         out = self.rig.set_fault(req.name, dict(req.params))
         self.reply(query, P.SimReply(data=_plain(out) if isinstance(out, dict)
                                      else {"name": req.name, "applied": True}))
+
+    def _do_log(self, query: zenoh.Query, _req: P.CommandLogRequest) -> None:
+        self.reply(query, P.SimReply(data=self.rig.log()))
 
     def _do_estop(self, query: zenoh.Query, req: P.EstopRequest) -> None:
         self.rig.estop(bool(req.on))
@@ -332,7 +339,7 @@ class DeviceServer:
 
     def _run(self) -> None:
         wall0, sim0 = time.monotonic(), float(self.rig.time_s)
-        next_state = next_feedback = sim0
+        next_state = next_feedback = prev_sim = sim0
         last_pub_wall = 0.0
         rtf_wall, rtf_sim = wall0, sim0
         while not self._stop.is_set():
@@ -354,6 +361,10 @@ class DeviceServer:
                     wall0, sim0 = time.monotonic(), float(self.rig.time_s)
                 self.rig.step(self.dt_s)
                 now_sim, now_wall = float(self.rig.time_s), time.monotonic()
+                if now_sim < prev_sim:  # a reset restarted sim time
+                    next_state = next_feedback = now_sim
+                    rtf_wall, rtf_sim = now_wall, now_sim
+                prev_sim = now_sim
                 if now_sim >= next_feedback:
                     next_feedback = now_sim + FEEDBACK_PERIOD_S
                     self.goals.poll(feedback=True)
@@ -430,7 +441,7 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
             session = open_listening(endpoint)
         except zenoh.ZError as exc:
             raise InputError("endpoint", endpoint, f"a free local port ({exc})") from None
-        server = DeviceServer(rig, session, rig_id, realtime, parse)
+        server = DeviceServer(rig, session, rig_id, realtime, parse, scenario_spec=scenario_spec)
         server.start()
         try:
             if ready is not None:

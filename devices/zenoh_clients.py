@@ -327,3 +327,7 @@ class ZenohSimControl(ZenohRigInfo, SimControl):
 
     def estop(self, on: bool) -> dict[str, Any]:
         return self._sim("estop", P.EstopRequest(on=bool(on)))
+
+    def command_log(self) -> dict[str, Any]:
+        """Every rig-changing call since the last reset, with step counts: devices.replay."""
+        return self._sim("log", P.CommandLogRequest())

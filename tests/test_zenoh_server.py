@@ -338,3 +338,28 @@ def test_fuzzed_messages_never_stop_the_server(rig: Rig) -> None:
     assert state is not None
     handle = rig.arms["right"].send_gripper("open", 5.0)
     assert wait_done(handle) is GoalStatus.SUCCEEDED
+
+
+def test_command_log_replays_the_session_exactly(rig: Rig) -> None:
+    from devices.replay import replay
+
+    arm = rig.arms["left"]
+    first = arm.send_trajectory(ramp(0.4, 0.6))
+    grip = rig.arms["right"].send_gripper("close", 5.0)
+    assert wait_done(first) is GoalStatus.SUCCEEDED and wait_done(grip) is GoalStatus.SUCCEEDED
+    second = arm.send_trajectory(ramp(-0.2, 0.5, q_start=0.4))
+    assert wait_done(second) is GoalStatus.SUCCEEDED
+    log = rig.sim.command_log()
+    assert [e["op"] for e in log["entries"]] == ["start_trajectory", "start_gripper",
+                                                 "start_trajectory"]
+    steps = [e["step"] for e in log["entries"]]
+    assert steps == sorted(steps) and log["dt_s"] == 0.005
+    again = replay(log, make_rig=FakeRig, until_step=log["steps"])
+    live = rig.sim.command_log()["steps"]  # the live rig kept stepping; compare at log["steps"]
+    assert live >= log["steps"]
+    assert again.time_s == pytest.approx(log["steps"] * 0.005, abs=1e-9)
+    np.testing.assert_allclose(again.arm_state("left").q_rad, -0.2, atol=1e-12)
+    assert again.arm_state("right").gripper_opening_m == pytest.approx(GRIPPER_CLOSED_M)
+    rig.sim.reset("seed=5")
+    assert rig.sim.command_log()["entries"] == [] and \
+        rig.sim.command_log()["scenario"] == "seed=5"

@@ -17,6 +17,7 @@ import pytest
 
 from devices import protocol as P
 from devices.interfaces import GoalHandle, GoalStatus, JointTrajectory
+from devices.replay import replay
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS, camera_poses_world
 from devices.rig.scenario import parse_spec
 from devices.rig.sim import world_model_dict
@@ -135,6 +136,32 @@ def test_reset_to_another_scenario_changes_the_world(rig: tuple[SimProcess, Devi
     assert dev.info.world_model() == out["world"]
     back = dev.sim.reset(SPEC)
     assert back["world"] == dev.world_model
+
+
+def test_replay_of_the_command_log_reproduces_the_live_physics(
+        rig: tuple[SimProcess, Devices]) -> None:
+    _sim, dev = rig
+    assert dev.sim is not None
+    dev.sim.reset(SPEC)  # a fresh log
+    left, right = dev.arms["left"], dev.arms["right"]
+    assert wait_until(lambda: left.read_state() is not None and left.read_state().stamp_s < 0.5)
+    q0 = left.read_state().q_rad
+    t = np.linspace(0.1, 1.0, 10)
+    move = left.send_trajectory(JointTrajectory(t, q0 + np.outer(t, [0.3, 0.2, -0.2, 0, 0, 0])))
+    grip = right.send_gripper("close", 5.0)  # concurrently: lands on a network-chosen step
+    assert wait_done(move) is GoalStatus.SUCCEEDED and wait_done(grip) is GoalStatus.SUCCEEDED
+    truth = dev.sim.ground_truth()
+    log = dev.sim.command_log()
+    assert [e["op"] for e in log["entries"]][-3:] == ["start_trajectory", "start_gripper",
+                                                      "ground_truth"] or \
+        [e["op"] for e in log["entries"]][-3:] == ["start_gripper", "start_trajectory",
+                                                   "ground_truth"]
+    again = replay(log, until_step=truth["replay_step"])
+    replayed = again.ground_truth()
+    np.testing.assert_array_equal(np.asarray(replayed["rod_points_m"]),
+                                  np.asarray(truth["rod_points_m"]))
+    assert replayed["stamp_s"] == truth["stamp_s"]
+    again.close()
 
 
 def test_injected_camera_fault_aborts_one_capture(rig: tuple[SimProcess, Devices]) -> None:
