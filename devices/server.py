@@ -185,12 +185,12 @@ class DeviceServer:
 
     # --- callbacks (Zenoh threads: decode, validate, enqueue; never block) ------------------
     def _payload(self, query: zenoh.Query, expect: type) -> Any:
-        payload = query.payload
-        if payload is None or len(payload.to_bytes()) == 0:
+        data = b"" if query.payload is None else query.payload.to_bytes()
+        if not data:
             if expect in _EMPTY_OK:
                 return expect()
             raise P.ProtocolError("malformed", "empty payload")
-        return P.decode(payload.to_bytes(), expect)
+        return P.decode(data, expect)
 
     def _query_handler(self, expect: type, action: Callable[[zenoh.Query, Any], None],
                        in_sim_thread: bool = True) -> Callable[[zenoh.Query], None]:
@@ -436,6 +436,7 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
     previous = {sig: signal.signal(sig, lambda *_: stop.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
+        P.Keys(rig_id)  # a bad rig id fails before anything is built
         rig, parse = make_rig(backend, scenario_spec)
         try:
             session = open_listening(endpoint)

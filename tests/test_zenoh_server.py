@@ -363,3 +363,11 @@ def test_command_log_replays_the_session_exactly(rig: Rig) -> None:
     rig.sim.reset("seed=5")
     assert rig.sim.command_log()["entries"] == [] and \
         rig.sim.command_log()["scenario"] == "seed=5"
+
+
+def test_connect_to_nothing_fails_with_a_named_launch_error() -> None:
+    from executive.launch import LaunchError, connect
+
+    endpoint = free_endpoint()
+    with pytest.raises(LaunchError, match=f"world model from {endpoint}: no_reply"):
+        connect(endpoint, timeout_s=1.0)
