@@ -13,9 +13,9 @@ Jacobian ``A (x) I3 + H`` (H the analytic spring stiffness) is inverted once, at
 nodes, and shared by all candidates; if an iteration contracts the correction by less than 2x,
 per-candidate Jacobians are computed at the current iterate and used from then on. Iterations
 stop when the estimated remaining error ``theta / (1 - theta) * |correction|`` is below
-``solver_tol_m`` (1 nm), theta being the measured contraction rate (Hairer & Wanner's test for
+``solver_tol_m`` (10 nm), theta being the measured contraction rate (Hairer & Wanner's test for
 simplified Newton; floor 0.05). The predictor extrapolates the acceleration linearly from the
-last two steps, so about 1.3 force evaluations are needed per step. Why chord Newton: each
+last two steps, so about 1.2 force evaluations are needed per step. Why chord Newton: each
 iteration costs one matrix product, like a fixed-point iteration, but contracts ~20x per
 iteration and stays convergent for short, light wires, where the fixed-point contraction
 dt^2 k / (4 m) exceeds 1 (wires shorter than about 0.2 m).

@@ -61,7 +61,7 @@ class WireParams:
     #: ... the net spring + gravity + applied force on every free node is below this.
     rest_force_N: float = 1e-3
     #: Implicit-step convergence: Newton correction below this [m] on every coordinate.
-    solver_tol_m: float = 1e-9
+    solver_tol_m: float = 1e-8
     max_solver_iterations: int = 50
     #: Natural length of bending springs in units of l: 2 (errata 3) or 1 (thesis eq 30).
     bending_rest_factor: float = 2.0

@@ -32,7 +32,7 @@ def test_thesis_reference_equals_batched_to_rest() -> None:
     bat = simulate_batch(nodes, [9, 9], forces)
     assert ref.at_rest.all() and bat.at_rest.all()
     np.testing.assert_array_equal(ref.iterations, bat.iterations)
-    # Both solve every implicit step to ~1 nm; differences accumulate to ~1e-7 m.
+    # Both solve every implicit step to ~10 nm; differences accumulate to ~1e-7 m.
     np.testing.assert_allclose(ref.positions, bat.positions, atol=1e-6, rtol=0)
 
 
@@ -45,9 +45,10 @@ def test_thesis_reference_equals_batched_mid_flight() -> None:
     ref = simulate_thesis(nodes, grasp, forces, params)
     bat = simulate_batch(nodes, grasp, forces, params)
     assert not ref.at_rest.any()
-    # Each step is solved to ~1 nm by both (different iterations): 1e-7 m after 60 steps.
-    np.testing.assert_allclose(ref.positions, bat.positions, atol=1e-7, rtol=0)
-    np.testing.assert_allclose(ref.velocities, bat.velocities, atol=1e-5, rtol=0)
+    # Each step is solved to ~10 nm by both (different iterations): 1e-6 m after 60 steps.
+    np.testing.assert_allclose(ref.positions, bat.positions, atol=1e-6, rtol=0)
+    # v1 = v0 + 2 y / dt turns a 10 nm step error into 2e-5 m/s.
+    np.testing.assert_allclose(ref.velocities, bat.velocities, atol=1e-4, rtol=0)
 
 
 @pytest.mark.parametrize(("span_m", "sag_m"), [(0.9, 0.18), (0.4, 0.1), (1.2, 0.3)])
