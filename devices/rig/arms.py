@@ -26,7 +26,7 @@ GOAL_TIME_TOLERANCE_S = 2.0
 VELOCITY_LIMIT_RAD_S = math.pi
 LIMIT_SLACK_RAD = 1e-6
 MAX_POINTS = 100_000
-CHECK_EVERY = 5  # physics steps between tolerance checks during a goal
+CHECK_EVERY = 3  # servo ticks between tolerance checks during a goal
 HOME_Q = np.array([0.0, -1.5, 1.4, 0.0, 0.5, 0.0])  # folded low, below the camera, no self-contact
 
 

@@ -30,6 +30,7 @@ from models.errors import InputError
 from perception.frame import Intrinsics, RGBDFrame
 
 N_MARKERS = 10
+CONTROL_EVERY = 2  # physics steps (2 ms each) per servo update and verdict sample: 250 Hz
 MAX_STEP_S = 600.0
 _CV_FROM_GL = np.diag([1.0, -1.0, -1.0])  # MuJoCo camera (y up, looks -z) -> OpenCV axes
 
@@ -96,13 +97,15 @@ class SimRig:
         self._pending_s += float(dt_s)
         n = int(math.floor(self._pending_s / ts + 1e-9))
         self._pending_s -= n * ts
-        for _ in range(n):
+        while n > 0:
+            k = min(CONTROL_EVERY, n)
             now = self.time_s
             for s in SIDES:
                 self.arms[s].control(self.data, now)
                 self.grippers[s].control(self.data, now)
-            mujoco.mj_step(self.model, self.data)
+            mujoco.mj_step(self.model, self.data, k)
             self.tracker.update(self.data, self.time_s, self.data.flexvert_xpos)
+            n -= k
 
     # -- arms ------------------------------------------------------------------------------
     def arm_state(self, side: str) -> ArmState:

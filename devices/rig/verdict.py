@@ -24,7 +24,8 @@ from devices.rig import layout as L
 from devices.rig.wire_rod import BEND_STRAIN_LIMIT, TENSION_LIMIT_N, bend_strain, edge_strain
 
 EXTRACTION_START_M = 0.002
-STRAIN_EVERY = 5  # physics steps (10 ms) between strain samples; contacts: every step
+STRAIN_EVERY = 3  # updates (one per servo tick, 4 ms) between strain samples; contacts: every
+# update
 CATEGORIES = ("other", "left", "right", "panel", "target", "table")
 _PANEL_PREFIX = ("panel", "track_", "gland_", "socket_")
 _EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
