@@ -1,0 +1,70 @@
+"""`wireclear evaluate [--trials N] [--thickness LIST] [--layout LIST] [--seed S]
+[--workers W] [--method thesis|robust] [--json] [--out DIR]`."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import shlex
+
+import click
+
+from models.errors import WireclearError
+
+
+@click.command("evaluate")
+@click.option("--trials", type=click.IntRange(min=1), default=30, show_default=True,
+              help="Random wire configurations per thickness (the thesis ran 30).")
+@click.option("--thickness", "thickness", default="0.25in,0.375in,0.5in", show_default=True,
+              help="Comma-separated wire thicknesses, each with a unit.")
+@click.option("--layout", "layout", default="horizontal,vertical", show_default=True,
+              help="Layouts, alternated over the trials of each thickness.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Evaluation seed; every trial's scenario seed derives from it.")
+@click.option("--workers", type=click.IntRange(min=1, max=16), default=1, show_default=True,
+              help="Trials run at once (each its own process and sim port).")
+@click.option("--method", type=click.Choice(["thesis", "robust"]), default="robust",
+              show_default=True, help="Perception method.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path),
+              default=None, help="Trial files and report [default: out/eval-METHOD].")
+def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, method: str,
+             as_json: bool, out_dir: pathlib.Path | None) -> None:
+    """Run the thesis's experiment in simulation: N missions per wire thickness, failures
+    classed as vision or planning, vision accuracy tables, DIR/report.md with charts.
+
+    Resumable: trials already in DIR are skipped. Exit 0 when done, 2 on bad input."""
+    from executive.eval_plan import parse_layouts, parse_thicknesses  # noqa: PLC0415
+    from executive.eval_runner import Progress  # noqa: PLC0415
+    from executive.evaluate import evaluate as run_evaluation  # noqa: PLC0415
+
+    try:
+        thicknesses = parse_thicknesses(thickness)
+        layouts = parse_layouts(layout)
+        out = out_dir or pathlib.Path("out") / f"eval-{method}"
+        command = "wireclear evaluate " + shlex.join(
+            [f"--trials={trials}", f"--thickness={thickness}", f"--layout={layout}",
+             f"--seed={seed}", f"--workers={workers}", f"--method={method}", f"--out={out}"])
+        from executive.eval_plan import plan_trials  # noqa: PLC0415
+
+        total = len(plan_trials(trials, thicknesses, layouts, seed, method))
+        result = run_evaluation(out, trials=trials, thicknesses_in=thicknesses,
+                                layouts=layouts, seed=seed, workers=workers, method=method,
+                                command=command.strip(), progress=Progress(total))
+    except WireclearError as exc:
+        raise click.UsageError(str(exc)) from None
+    if as_json:
+        click.echo(json.dumps(result.summary))
+        return
+    s = result.summary
+    click.echo(f"evaluate {method}: {s['trials_done']}/{s['trials_planned']} trials "
+               f"({result.stats.launched} run now, {result.stats.skipped} already done)")
+    for key, v in s["thickness"].items():
+        rate = "-" if v["success_rate"] is None else f"{100 * v['success_rate']:.1f} %"
+        click.echo(f"  {key}: {rate} success of {v['trials']}; failures vision "
+                   f"{v['failures']['vision']}, planning {v['failures']['planning']}")
+    click.echo(f"report: {result.report}")
+
+
+if __name__ == "__main__":
+    evaluate(prog_name="wireclear evaluate")

@@ -1,0 +1,56 @@
+"""`wireclear evaluate`: the thesis's experiment (4.1, 4.2) in simulation. Plans the trials,
+runs the ones not yet in DIR in worker processes, then writes DIR/summary.json, DIR/report.md
+and the two charts from every trial file in DIR."""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from executive.eval_plan import plan_trials
+from executive.eval_report import write_report
+from executive.eval_runner import (
+    Launcher,
+    Progress,
+    RunStats,
+    launch_trial,
+    load_trial,
+    run_trials,
+    trial_path,
+)
+from executive.eval_summary import summarize
+from executive.eval_trial import write_json_atomic
+from models.errors import InputError
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    summary: dict[str, Any]
+    stats: RunStats
+    report: pathlib.Path
+    out_dir: pathlib.Path
+
+
+def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
+             thicknesses_in: Sequence[float] = (0.25, 0.375, 0.5),
+             layouts: Sequence[str] = ("horizontal", "vertical"), seed: int = 0,
+             workers: int = 1, method: str = "robust", command: str = "wireclear evaluate",
+             progress: Progress | None = None, launcher: Launcher = launch_trial
+             ) -> Evaluation:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError("workers", workers, "an integer >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError("seed", seed, "a non-negative integer")
+    specs = plan_trials(trials, thicknesses_in, layouts, seed, method)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stats = run_trials(specs, out_dir, workers=workers, progress=progress, launcher=launcher)
+    results = [obj for s in specs if (obj := load_trial(trial_path(out_dir, s))) is not None]
+    summary = summarize(results, method, planned=len(specs))
+    summary["run"] = {"launched": stats.launched, "skipped": stats.skipped,
+                      "wall_s": round(stats.wall_s, 1), "workers": workers, "seed": seed,
+                      "command": command}
+    write_json_atomic(out_dir / "summary.json", summary)
+    report = write_report(summary, out_dir, command)
+    return Evaluation(summary=summary, stats=stats, report=report, out_dir=out_dir)
