@@ -88,3 +88,27 @@ def confidence(curve: npt.ArrayLike, points: npt.ArrayLike,
     dr, _ = cKDTree(fine).query(sub, k=1)
     resid = float(np.sqrt(np.mean(dr ** 2)))
     return Confidence(frac, gap, resid, int(pts.shape[0]))
+
+
+def confidence_from_backing(curve: npt.ArrayLike, backed: npt.ArrayLike,
+                            points: npt.ArrayLike) -> Confidence:
+    """Confidence of an ordered centreline whose points are flagged as measured (`backed`) or
+    inferred (recovered from RGB, bridged to a fixture). A segment counts as backed when both
+    its ends are; the largest gap is the longest run of unbacked segments."""
+    c = np.asarray(curve, dtype=np.float64)
+    b = np.asarray(backed, dtype=bool)
+    pts = np.asarray(points, dtype=np.float64)
+    seg = np.linalg.norm(np.diff(c, axis=0), axis=1)
+    total = float(seg.sum())
+    ok = b[:-1] & b[1:]
+    frac = float(seg[ok].sum() / total) if total > 0 else 0.0
+    gap = run = 0.0
+    for length, good in zip(seg, ok, strict=True):
+        run = 0.0 if good else run + float(length)
+        gap = max(gap, run)
+    if pts.shape[0] == 0:
+        return Confidence(frac, gap, float("inf"), 0)
+    fine, _ = densify(c, 0.0005)
+    sub = pts[:: max(1, pts.shape[0] // 2000)]
+    dr, _ = cKDTree(fine).query(sub, k=1)
+    return Confidence(frac, gap, float(np.sqrt(np.mean(dr ** 2))), int(pts.shape[0]))

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from models.errors import InputError
-from perception.confidence import Confidence, confidence
+from perception.confidence import Confidence, confidence, confidence_from_backing
 from perception.curve import NodeMode, bezier_nodes, polyline_nodes
 from perception.errors import TooFewPointsError
 from perception.frame import RGBDFrame
@@ -160,7 +160,7 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
         raise TooFewPointsError("centreline", int(rr.centreline_world.shape[0]), 2)
     fit = polyline_nodes(rr.centreline_world, config.n_nodes)
     clock.lap("curve")
-    conf = confidence(rr.centreline_world, rr.points_world)
+    conf = confidence_from_backing(rr.centreline_world, rr.backed, rr.points_world)
     clock.lap("confidence")
     debug.update(cloud=rr.points_world, path_uv=rr.path_uv, backed=rr.backed,
                  radius_m=rr.radius_m, rejected={"panel": rr.rejected_panel,

@@ -122,7 +122,7 @@ def _bridge(p: F64, t_p: F64, q: F64, t_q: F64, n: int) -> F64:
 
 
 def attach_anchors(centreline: F64, boxes: F64, radius_m: float,
-                   tangent_back_m: float = 0.015) -> tuple[F64, int]:
+                   tangent_back_m: float = 0.015) -> tuple[F64, tuple[int, int]]:
     """End the wire at its fixture when one is within radius_m of a centreline end. The last
     centimetres of a wire leaving a gland toward the camera hide behind its own nearer part, so
     neither RGB nor depth sees them. The end is where the line from the last seen point to the
@@ -130,9 +130,9 @@ def attach_anchors(centreline: F64, boxes: F64, radius_m: float,
     leaves the last seen point along the wire's tangent and arrives along the line into the
     fixture (a gland holds the wire along its axis)."""
     out = centreline
-    added = 0
+    added = [0, 0]  # points prepended, appended
     if boxes.shape[0] == 0 or centreline.shape[0] < 3:
-        return out, 0
+        return out, (0, 0)
     centres = boxes.mean(axis=1)
     for end in (0, -1):
         poly = out if end == 0 else out[::-1]
@@ -152,8 +152,8 @@ def attach_anchors(centreline: F64, boxes: F64, radius_m: float,
         bridge = _bridge(p, t_p, q, t_q, n)
         poly = np.vstack([bridge[::-1], poly])
         out = poly if end == 0 else poly[::-1]
-        added += 1
-    return out, added
+        added[0 if end == 0 else 1] = bridge.shape[0]
+    return out, (added[0], added[1])
 
 
 @dataclass(frozen=True)
@@ -167,6 +167,7 @@ class RobustConfig:
     radius_compensation: bool = True
     recover_gaps: bool = True
     trim_end_caps: bool = True
+    end_gaps: str = "trim"  # "trim": drop unbacked bins at the ends; "hold": keep the last depth
     oblique_compensation: bool = True  # r / sin(angle to the line of sight)
     anchor_ends: bool = True  # end at the world model's fixtures when they are near
     anchor_radius_m: float = 0.10
@@ -181,7 +182,7 @@ class RobustConfig:
 @dataclass(frozen=True)
 class RobustResult:
     centreline_world: F64  # (m, 3) ordered
-    backed: npt.NDArray[np.bool_]  # (m,) bin had valid depth after rejection
+    backed: npt.NDArray[np.bool_]  # (m,) point had valid depth after rejection
     radius_m: float
     points_world: F64  # (n, 3) kept samples, centre-corrected
     path_uv: F64  # (m, 2)
@@ -203,7 +204,9 @@ def _resample_uv(uv: F64, step_px: float, smooth: int) -> F64:
 
 
 def _running_median(values: F64, valid: npt.NDArray[np.bool_], half: int) -> F64:
-    """Median over the valid entries of a +-half window (NaN where none)."""
+    """Robust local reference for each bin: the median over the valid bins of a +-half window
+    of each bin's value carried to the centre along the window's median slope (so that a wire
+    running steeply in depth is not mistaken for outliers). NaN where no valid bin is near."""
     x = np.where(valid, values, np.nan)
     n = x.size
     # windows near the ends shift inward instead of repeating the end bin
@@ -211,8 +214,16 @@ def _running_median(values: F64, valid: npt.NDArray[np.bool_], half: int) -> F64
     idx = np.clip(start[:, None] + np.arange(2 * half + 1)[None, :], 0, n - 1)
     win = x[idx]
     out = np.full(n, np.nan)
-    has = np.isfinite(win).any(axis=1)
-    out[has] = np.nanmedian(win[has], axis=1)
+    has = np.isfinite(win).sum(axis=1) >= 1
+    if not has.any():
+        return out
+    # median slope per window from differences of valid neighbours (per bin step)
+    d = np.diff(win, axis=1) / np.diff(idx, axis=1).clip(min=1)
+    fin = np.isfinite(d).any(axis=1)
+    slope = np.zeros(n)
+    slope[fin] = np.nanmedian(d[fin], axis=1)
+    carried = win + slope[:, None] * (np.arange(n)[:, None] - idx)
+    out[has] = np.nanmedian(carried[has], axis=1)
     return out
 
 
@@ -309,6 +320,9 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
         if cfg.recover_gaps:
             zfull = np.interp(idx, idx[backed], zk[backed])
             use = np.ones(m, dtype=bool)
+            if cfg.end_gaps == "trim":  # no depth to hold on to beyond the last backed bin
+                first, last = int(np.argmax(backed)), int(m - 1 - np.argmax(backed[::-1]))
+                use = (idx >= first) & (idx <= last)
         else:
             zfull = np.where(backed, zk, 0.0)
             use = backed
@@ -345,6 +359,8 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
     n_anchor = 0
     if cfg.anchor_ends and anchors is not None:
         boxes = np.asarray(anchors, dtype=np.float64).reshape(-1, 2, 3)
-        cen_world, n_anchor = attach_anchors(cen_world, boxes, cfg.anchor_radius_m)
+        cen_world, (pre, post) = attach_anchors(cen_world, boxes, cfg.anchor_radius_m)
+        n_anchor = int(pre > 0) + int(post > 0)
+        backed_use = np.concatenate([np.zeros(pre, bool), backed_use, np.zeros(post, bool)])
     return RobustResult(cen_world, backed_use, radius, transform(T, kept_rgb),
                         c_uv[use], rejected_panel, rejected_median, rejected_border, n_anchor)
