@@ -71,10 +71,12 @@ class WireEstimate:
     method: str
     curve: F64  # (m, 3) the curve the nodes were taken from
     debug: dict[str, Any] = field(default_factory=dict)  # arrays for pictures
+    radius_m: float | None = None  # estimated from the mask width and depth (robust only)
 
     def to_dict(self) -> dict[str, Any]:
         return {"method": self.method, "nodes": self.nodes.tolist(), "length_m": self.length_m,
-                "confidence": self.confidence.to_dict(), "timing_ms": dict(self.timings_ms)}
+                "radius_m": self.radius_m, "confidence": self.confidence.to_dict(),
+                "timing_ms": dict(self.timings_ms)}
 
 
 class _Clock:
@@ -168,4 +170,4 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
                                                  "border": rr.rejected_border},
                  anchors_added=rr.anchors_added)
     return WireEstimate(fit.nodes, fit.length_m, conf, clock.total(), method,
-                        rr.centreline_world, debug)
+                        rr.centreline_world, debug, rr.radius_m)
