@@ -10,7 +10,6 @@ serves this" (never seen) from "it died" (seen, then gone; every open goal turns
 from __future__ import annotations
 
 import logging
-import threading
 import uuid
 from typing import Any, Literal
 
@@ -18,6 +17,7 @@ import numpy as np
 import zenoh
 
 from devices import protocol as P
+from devices.goal_client import GoalClient, call
 from devices.interfaces import (
     ArmClient,
     ArmState,
@@ -39,102 +39,7 @@ SIM_TIMEOUT_S = 60.0  # reset recompiles the scene
 MAX_UNTAKEN_FRAMES = 4
 
 
-class _Liveliness:
-    """Tracks one liveliness token: seen / alive, and calls on_lost when it disappears."""
-
-    def __init__(self, session: zenoh.Session, key: str, on_lost: Any) -> None:
-        self.key = key
-        self.ever_seen = False
-        self._alive = False
-        self._on_lost = on_lost
-        self._sub = session.liveliness().declare_subscriber(key, self._on_sample, history=True)
-
-    def _on_sample(self, sample: zenoh.Sample) -> None:
-        if sample.kind == zenoh.SampleKind.PUT:
-            self._alive = self.ever_seen = True
-        else:
-            self._alive = False
-            self._on_lost()
-
-    def alive(self) -> bool:
-        return self._alive
-
-    def close(self) -> None:
-        self._sub.undeclare()
-
-
-class _GoalClient:
-    """Shared goal plumbing: handles by goal id, reply callbacks, result/feedback routing."""
-
-    def __init__(self, session: zenoh.Session, device: str, keys: P.Keys) -> None:
-        self.session = session
-        self.device = device
-        self.keys = keys
-        self._lock = threading.Lock()
-        self._handles: dict[str, GoalHandle] = {}
-        self._live: _Liveliness | None = None
-
-    def alive(self) -> bool:
-        return self._live is not None and self._live.alive()
-
-    def _start_liveliness(self) -> None:
-        self._live = _Liveliness(self.session, self.keys.alive(self.device), self._lost_all)
-
-    def _lost_all(self) -> None:
-        with self._lock:
-            handles, self._handles = list(self._handles.values()), {}
-        for handle in handles:
-            handle.update(GoalStatus.LOST, f"device {self.device} vanished (liveliness lost)")
-
-    def _track(self, handle: GoalHandle) -> None:
-        with self._lock:
-            self._handles[handle.goal_id] = handle
-
-    def _forget(self, goal_id: str) -> GoalHandle | None:
-        with self._lock:
-            return self._handles.pop(goal_id, None)
-
-    def _find(self, goal_id: str) -> GoalHandle | None:
-        with self._lock:
-            return self._handles.get(goal_id)
-
-    def _no_reply_message(self, timeout_s: float) -> str:
-        if self._live is None or not self._live.ever_seen:
-            return f"no reply: nobody serves {self.device} (no liveliness token seen)"
-        if not self._live.alive():
-            return f"no reply: device {self.device} vanished"
-        return f"no reply from {self.device} within {timeout_s:g} s"
-
-    refused = GoalStatus.REJECTED  # what an error reply means for this device's goals
-
-    def _query(self, key: str, payload: bytes, handle: GoalHandle, timeout_s: float,
-               on_ok: Any) -> None:
-        replied = threading.Event()
-
-        def on_reply(reply: zenoh.Reply) -> None:
-            replied.set()
-            try:
-                if reply.ok is not None:
-                    on_ok(handle, reply.ok.payload.to_bytes())
-                else:
-                    err = P.decode_error(_err_bytes(reply))
-                    status = self.refused if err.code != "internal" else GoalStatus.ABORTED
-                    handle.update(status, str(err))
-                    self._forget(handle.goal_id)
-            except P.ProtocolError as exc:
-                handle.update(GoalStatus.ABORTED, f"bad reply: {exc}")
-                self._forget(handle.goal_id)
-
-        def on_done() -> None:
-            if not replied.is_set():
-                handle.update(GoalStatus.LOST, self._no_reply_message(timeout_s))
-                self._forget(handle.goal_id)
-
-        self.session.get(key, zenoh.handlers.Callback(on_reply, on_done), payload=payload,
-                         timeout=timeout_s)
-
-
-class ZenohArmClient(_GoalClient, ArmClient):
+class ZenohArmClient(GoalClient, ArmClient):
     def __init__(self, session: zenoh.Session, side: Side, rig_id: str = P.DEFAULT_RIG_ID,
                  goal_timeout_s: float = GOAL_REPLY_TIMEOUT_S) -> None:
         super().__init__(session, side, P.Keys(rig_id))
@@ -233,7 +138,7 @@ class ZenohArmClient(_GoalClient, ArmClient):
                          P.encode(P.CancelGoal(goal_id=handle.goal_id)))
 
 
-class ZenohCameraClient(_GoalClient, CameraClient):
+class ZenohCameraClient(GoalClient, CameraClient):
     refused = GoalStatus.ABORTED  # a capture that failed (dropped frame, fault) is aborted
     def __init__(self, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
                  capture_timeout_s: float = CAPTURE_TIMEOUT_S) -> None:
@@ -274,19 +179,6 @@ class ZenohCameraClient(_GoalClient, CameraClient):
             return self._frames.pop(handle.goal_id, None)
 
 
-def _err_bytes(reply: zenoh.Reply) -> bytes:
-    return b"" if reply.err is None else reply.err.payload.to_bytes()
-
-
-def _call(session: zenoh.Session, key: str, msg: Any, expect: type, timeout_s: float) -> Any:
-    """One blocking query (caller's thread, never a callback): the decoded reply or raise."""
-    for reply in session.get(key, payload=P.encode(msg), timeout=timeout_s):
-        if reply.ok is not None:
-            return P.decode(reply.ok.payload.to_bytes(), expect)
-        raise P.decode_error(_err_bytes(reply))
-    raise P.ProtocolError("no_reply", f"no reply on {key} within {timeout_s:g} s")
-
-
 class ZenohRigInfo:
     """Non-sim rig queries an executive may make at connect time (blocking, with timeouts)."""
 
@@ -296,11 +188,11 @@ class ZenohRigInfo:
 
     def world_model(self, timeout_s: float = 10.0) -> dict[str, Any]:
         """The scene-file dict (docs/contracts.md) without `wire`."""
-        reply = _call(self.session, self.keys.world(), P.WorldRequest(), P.WorldReply, timeout_s)
+        reply = call(self.session, self.keys.world(), P.WorldRequest(), P.WorldReply, timeout_s)
         return dict(reply.world)
 
     def diagnostics(self, timeout_s: float = 5.0) -> P.DiagnosticsReply:
-        return _call(self.session, self.keys.diagnostics(), P.DiagnosticsRequest(),  # type: ignore[no-any-return]
+        return call(self.session, self.keys.diagnostics(), P.DiagnosticsRequest(),  # type: ignore[no-any-return]
                      P.DiagnosticsReply, timeout_s)
 
 
@@ -313,7 +205,7 @@ class ZenohSimControl(ZenohRigInfo, SimControl):
         self.timeout_s = timeout_s
 
     def _sim(self, leaf: str, msg: Any) -> dict[str, Any]:
-        reply = _call(self.session, self.keys.sim(leaf), msg, P.SimReply, self.timeout_s)
+        reply = call(self.session, self.keys.sim(leaf), msg, P.SimReply, self.timeout_s)
         return dict(reply.data)
 
     def reset(self, scenario_spec: str) -> dict[str, Any]:
