@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import fcl
@@ -27,10 +28,12 @@ import numpy.typing as npt
 
 from models.arm_side import SIDES, Side
 from models.collision import CollisionGroup
+from models.errors import InputError
 from models.kinematics import DualArmKinematics
 
 # upper bound of the distance of any point of the arm distal to joint i from its axis [m]
 REACH_BOUND_M = np.array([0.85, 0.85, 0.55, 0.25, 0.25, 0.15])
+WireNodes = npt.NDArray[np.float64] | Sequence[npt.NDArray[np.float64]]
 GRIPPER_LINKS = ("gripper_link", "left_finger_link", "right_finger_link")
 NOT_VS_ENV = ("base_link",)
 
@@ -103,7 +106,7 @@ class ArmCollisionChecker:
         self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
         self._wire: CollisionGroup | None = None
         self._wire_key: bytes = b""
-        self.wire_nodes: npt.NDArray[np.float64] | None = None
+        self.wire_nodes: WireNodes | None = None
         self.wire_radius_m = 0.0
         self._carried: tuple[Side, fcl.CollisionObject, npt.NDArray[np.float64]] | None = None
         self._carried_mgr: fcl.DynamicAABBTreeCollisionManager | None = None
@@ -127,26 +130,40 @@ class ArmCollisionChecker:
         self._carried = (side, obj, np.asarray(T_tool_object, dtype=np.float64))
         self._carried_mgr = mgr
 
-    def set_wire(self, nodes: npt.NDArray[np.float64] | None, radius_m: float) -> None:
-        self.wire_nodes = None if nodes is None else np.asarray(nodes, dtype=np.float64).copy()
-        self.wire_radius_m = float(radius_m)
+    def set_wire(self, nodes: WireNodes | None, radius_m: float) -> None:
+        """The wire as spheres of `radius_m`: one chain (N, 3), or several chains (e.g. the
+        latest estimate, which may miss a part hidden by the gripper, and the planner's
+        prediction). None: no wire."""
         if nodes is None:
+            self.wire_nodes, self.wire_radius_m = None, float(radius_m)
             self._wire, self._wire_key = None, b""
             return
-        key = np.asarray(nodes, dtype=np.float64).tobytes() + np.float64(radius_m).tobytes()
+        arr0 = nodes if isinstance(nodes, np.ndarray) else None
+        if arr0 is not None and arr0.ndim == 2:
+            chains = [np.asarray(arr0, dtype=np.float64)]
+        else:
+            chains = [np.asarray(c, dtype=np.float64) for c in nodes]
+        for c in chains:
+            if c.ndim != 2 or c.shape[1] != 3 or c.shape[0] < 2 or not np.all(np.isfinite(c)):
+                raise InputError("wire nodes", c.shape, "finite (N, 3) chains with N >= 2")
+        self.wire_nodes = chains[0].copy() if len(chains) == 1 else [c.copy() for c in chains]
+        self.wire_radius_m = float(radius_m)
+        key = b"|".join(c.tobytes() for c in chains) + np.float64(radius_m).tobytes()
         if key == self._wire_key:
             return
         g = CollisionGroup()
-        pts = np.asarray(nodes, dtype=np.float64)
         # spheres at most one radius apart along each segment, so the wire has no gaps; the
-        # end nodes sit in their glands on the panel and are left out
-        for i in range(pts.shape[0] - 1):
-            seg = pts[i + 1] - pts[i]
-            n = max(int(np.ceil(float(np.linalg.norm(seg)) / max(radius_m, 1e-4))), 1)
-            for k in range(n):
-                if i == 0 and k == 0:
-                    continue
-                g.make_sphere(f"wire_{i}", pts[i] + seg * (k / n), radius_m)
+        # end nodes of each chain (glands on the panel, or where the wire enters the gripper)
+        # are left out
+        for j, pts in enumerate(chains):
+            for i in range(pts.shape[0] - 1):
+                seg = pts[i + 1] - pts[i]
+                n = max(int(np.ceil(float(np.linalg.norm(seg)) / max(radius_m, 1e-4))), 1)
+                for k in range(n):
+                    if i == 0 and k == 0:
+                        continue
+                    g.make_sphere(f"wire{j}_{i}" if j else f"wire_{i}", pts[i] + seg * (k / n),
+                                  radius_m)
         self._wire, self._wire_key = g, key
 
     def _place(self, q: dict[Side, npt.NDArray[np.float64]]) -> None:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from models.arm_collision import ArmCollisionChecker
+from models.arm_collision import ArmCollisionChecker, WireNodes
 from models.arm_side import SIDES, Side, check_side, other_side
 from models.cartesian import CartesianLimits, cartesian_line
 from models.collision import environment_from_scene
@@ -67,6 +67,7 @@ class GraspMotion:
     grasp: WireGrasp | None = None  # wire grasps: the grasp planned (maybe shallower)
 
 
+WIRE_MARGIN_M = 0.01  # clearance kept from the wire estimate (3D error ~1 cm, thesis Table 1-6)
 PINCH_OFFSETS_M = (0.0, 0.010, 0.016)  # wire grasps retried shallower (fingertips)
 SHORT_PREGRASPS_M = (0.05, 0.03)  # then with a shorter approach
 
@@ -78,19 +79,24 @@ def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "")
 class MotionPlanner:
     def __init__(self, kinematics: DualArmKinematics, scene: Scene,
                  planner_params: PlannerParams | None = None,
-                 line_limits: CartesianLimits | None = None) -> None:
+                 line_limits: CartesianLimits | None = None,
+                 wire_margin_m: float = WIRE_MARGIN_M) -> None:
         self.kin = kinematics
         self.scene = scene
         self.checker = ArmCollisionChecker(kinematics, environment_from_scene(scene))
         self.paths = JointPathPlanner(self.checker, planner_params)
         self.line_limits = line_limits or CartesianLimits()
-        self.wire_radius_m = scene.wire.radius_m if scene.wire is not None else 0.0
+        if not (np.isfinite(wire_margin_m) and wire_margin_m >= 0.0):
+            raise InputError("wire_margin_m", wire_margin_m, "a finite margin >= 0 m")
+        # the wire is known only as well as it is seen: keep the arms this far from its estimate
+        self.wire_radius_m = (scene.wire.radius_m if scene.wire is not None else 0.0) \
+            + wire_margin_m
         self.set_wire(scene.wire.nodes_m if scene.wire is not None else None)
 
-    def set_wire(self, nodes: npt.ArrayLike | None) -> None:
-        """The wire's current (or predicted) nodes, checked as spheres; None = no wire."""
-        arr = None if nodes is None else np.asarray(nodes, dtype=np.float64)
-        self.checker.set_wire(arr, self.wire_radius_m)
+    def set_wire(self, nodes: WireNodes | None) -> None:
+        """The wire's current (or predicted) nodes (N, 3), or several chains (say the latest
+        estimate and the planner's prediction), checked as spheres; None = no wire."""
+        self.checker.set_wire(nodes, self.wire_radius_m)
 
     @staticmethod
     def _q(q: Mapping[Side, npt.ArrayLike]) -> dict[Side, npt.NDArray[np.float64]]:
@@ -191,7 +197,7 @@ class MotionPlanner:
             self.set_wire(saved)
 
     def plan_target_grasp(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
-                          moved_wire_nodes: npt.ArrayLike | None = None,
+                          moved_wire_nodes: WireNodes | None = None,
                           max_candidates: int | None = None, skip: int = 0) -> GraspMotion:
         """Grasp and extract the target with `side` while the other arm holds the wire.
 

@@ -7,6 +7,7 @@ import pytest
 
 from models.arm_collision import ArmCollisionChecker
 from models.collision import CollisionGroup
+from models.errors import InputError
 from models.kinematics import DualArmKinematics
 from models.path_planner import JointPathPlanner, PlannerParams
 
@@ -134,3 +135,22 @@ def test_carried_box_is_checked(kin: DualArmKinematics) -> None:
     assert not res.ok and any(a == "right_carried_target" for a, _b in res.hits)
     chk.carry(None)
     assert chk.check({"right": q, "left": HOME}).ok
+
+
+def test_several_wire_chains(kin: DualArmKinematics) -> None:
+    """An estimate that misses the part of the wire hidden by the gripper, plus the planner's
+    prediction that has it: the union is checked."""
+    chk = ArmCollisionChecker(kin, _env(None))
+    q = np.array([0.0, 0.2, 0.0, 0.0, 0.4, 0.0])
+    T = kin.fk("right", q)
+    p = T[:3, 3]
+    far = np.column_stack([np.full(5, p[0] + 0.3), np.linspace(-0.3, 0.3, 5), np.full(5, 0.4)])
+    # through the gripper body (5 cm behind the pinch point), across it along y_tool
+    through = (p - 0.05 * T[:3, 0]) + np.outer(np.linspace(-0.2, 0.2, 5), T[:3, 1])
+    chk.set_wire(far, 0.005)
+    assert chk.check({"right": q, "left": HOME}).ok
+    chk.set_wire([far, through], 0.005)
+    res = chk.check({"right": q, "left": HOME})
+    assert not res.ok and any(o.startswith("wire1_") for _l, o in res.hits)
+    with pytest.raises(InputError, match="wire nodes"):
+        chk.set_wire([np.zeros((1, 3))], 0.005)
