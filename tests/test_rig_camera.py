@@ -175,6 +175,9 @@ def test_camera_faults(rig: SimRig) -> None:
     assert "camera_drop" in str(err.value) and err.value.field == "fault"
     with pytest.raises(InputError):
         rig.set_fault("depth_corrupt", {"mode": "plaid"})
+    with pytest.raises(InputError) as err:
+        rig.set_fault("camera_drop", {"cuont": 2})
+    assert err.value.field == "params.cuont" and "count" in str(err.value)
 
 
 def test_snapshot_shows_the_pink_wire_and_the_orange_target(tmp_path: object) -> None:

@@ -23,6 +23,11 @@ from models.errors import InputError, WireclearError
 FAULTS = ("camera_drop", "depth_corrupt", "rgb_blackout", "gripper_slip", "arm_hung", "estop",
           "clear")
 DEPTH_MODES = ("zeros", "stripes", "invalid")
+PARAMS: dict[str, tuple[str, ...]] = {
+    "camera_drop": ("count",), "depth_corrupt": ("mode", "count"), "rgb_blackout": ("count",),
+    "gripper_slip": ("side", "force_scale", "friction_scale"), "arm_hung": ("side",),
+    "estop": ("on",), "clear": (),
+}
 
 
 class CameraFault(WireclearError):
@@ -82,6 +87,11 @@ def parse_fault(name: Any, params: Any) -> tuple[str, dict[str, Any]]:
         params = {}
     if not isinstance(params, dict):
         raise InputError("params", params, "an object of fault parameters")
+    accepted = PARAMS[str(name)]
+    for key in params:
+        if key not in accepted:
+            raise InputError(f"params.{key}", params[key],
+                             f"parameters of {name}: " + (", ".join(accepted) or "none"))
     out: dict[str, Any] = {}
     if name in ("camera_drop", "depth_corrupt", "rgb_blackout"):
         out["count"] = _count(params)
