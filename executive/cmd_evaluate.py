@@ -51,8 +51,9 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         result = run_evaluation(out, trials=trials, thicknesses_in=thicknesses,
                                 layouts=layouts, seed=seed, workers=workers, method=method,
                                 command=command.strip(), progress=Progress(total))
-    except WireclearError as exc:
-        raise click.UsageError(str(exc)) from None
+    except WireclearError as exc:  # bad input: one line, exit 2
+        click.echo(f"error: {exc}", err=True)
+        raise click.exceptions.Exit(2) from None
     if as_json:
         click.echo(json.dumps(result.summary))
         return

@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from executive.eval_summary import THESIS_SUCCESS, THESIS_TRIALS, thesis_failures  # noqa: E402
 
@@ -32,9 +33,9 @@ def _ours(summary: dict[str, Any], t_in: float) -> dict[str, Any] | None:
 def successes_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
     ts = _thicknesses(summary)
     x = np.arange(len(ts))
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=False)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, who in zip(axes, ("thesis", "ours"), strict=True):
-        succ, fail = [], []
+        succ, fail, missing = [], [], []
         for t in ts:
             if who == "thesis":
                 rate = THESIS_SUCCESS.get(t)
@@ -45,15 +46,23 @@ def successes_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
                 o = _ours(summary, t)
                 succ.append(o["successes"] if o else 0)
                 fail.append(o["failures"]["total"] if o else 0)
+                if o is None:
+                    missing.append(len(succ) - 1)
         b1 = ax.bar(x - 0.18, succ, 0.36, color=GREEN, label="successes")
         b2 = ax.bar(x + 0.18, fail, 0.36, color=RED, label="failures")
-        ax.bar_label(b1, fontsize=8)
-        ax.bar_label(b2, fontsize=8)
+        ax.bar_label(b1, ["" if i in missing else str(v) for i, v in enumerate(succ)],
+                     fontsize=8)
+        ax.bar_label(b2, ["" if i in missing else str(v) for i, v in enumerate(fail)],
+                     fontsize=8)
+        for i in missing:
+            ax.text(x[i], 0.5, "not run", ha="center", fontsize=8, color="0.4")
         ax.set_xticks(x, [f"{t:g} in" for t in ts])
         ax.set_xlabel("wire thickness")
         ax.set_ylabel("trials")
-        n = (f"{THESIS_TRIALS} trials each" if who == "thesis" else
-             ", ".join(f"{v['trials']}" for v in summary["thickness"].values()) + " trials")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        n = (f"{THESIS_TRIALS} trials per wire" if who == "thesis" else
+             "trials per wire: " + ", ".join(f"{k} {v['trials']}"
+                                             for k, v in summary["thickness"].items()))
         ax.set_title(("Thesis (hardware), Fig. 39" if who == "thesis" else
                       f"wireclear sim, method {summary['method']}") + f"\n{n}", fontsize=10)
         ax.legend(fontsize=8)
@@ -67,9 +76,10 @@ def successes_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
 def failures_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
     ts = _thicknesses(summary)
     x = np.arange(len(ts))
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    top = 3
     for ax, who in zip(axes, ("thesis", "ours"), strict=True):
-        plan, vis, unknown = [], [], []
+        plan, vis, unknown, missing = [], [], [], []
         for t in ts:
             if who == "thesis":
                 f = thesis_failures(t) or {"total": 0, "vision": 0, "planning": 0}
@@ -86,6 +96,8 @@ def failures_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
                 plan.append(o["failures"]["planning"] if o else 0)
                 vis.append(o["failures"]["vision"] if o else 0)
                 unknown.append(0)
+                if o is None:
+                    missing.append(len(plan) - 1)
         ax.bar(x, plan, 0.5, color=BLUE, label="planning")
         ax.bar(x, vis, 0.5, bottom=plan, color=ORANGE, label="vision")
         if any(unknown):
@@ -93,15 +105,17 @@ def failures_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
                    label="split not in the text (figure lost)")
         for i in range(len(ts)):
             total = plan[i] + vis[i] + unknown[i]
-            ax.text(x[i], total + 0.1, f"{total}", ha="center", fontsize=8)
+            ax.text(x[i], total + 0.1, "not run" if i in missing else f"{total}",
+                    ha="center", fontsize=8, color="0.4" if i in missing else "black")
+            top = max(top, total + 2)
         ax.set_xticks(x, [f"{t:g} in" for t in ts])
         ax.set_xlabel("wire thickness")
         ax.set_ylabel("failures")
         ax.set_title("Thesis (hardware), Fig. 40" if who == "thesis" else
                      f"wireclear sim, method {summary['method']}", fontsize=10)
         ax.legend(fontsize=8)
-        ax.set_ylim(0, max(3, max(p + v + u for p, v, u in zip(plan, vis, unknown,
-                                                                strict=True)) + 2))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    axes[0].set_ylim(0, top)
     fig.suptitle("Failures due to vision vs planning")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

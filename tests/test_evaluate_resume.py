@@ -1,0 +1,70 @@
+"""The runner skips finished trials and retries the rest; counted by launches (workers here
+are tiny real subprocesses that write a trial file, standing in for a mission)."""
+
+from __future__ import annotations
+
+import io
+import json
+import pathlib
+import subprocess
+import sys
+
+from executive.eval_plan import TrialSpec, plan_trials
+from executive.eval_runner import Progress, is_done, run_trials, trial_path
+
+WRITER = """
+import json, sys
+from executive.eval_trial import write_json_atomic
+spec = json.loads(sys.argv[1])
+write_json_atomic(__import__('pathlib').Path(sys.argv[2]),
+                  {"spec": spec, "outcome": "success", "success": True, "wall_s": 0.1})
+"""
+
+
+class CountingLauncher:
+    def __init__(self) -> None:
+        self.launched: list[str] = []
+
+    def __call__(self, spec: TrialSpec, path: pathlib.Path, runs_root: pathlib.Path
+                 ) -> subprocess.Popen[bytes]:
+        self.launched.append(spec.trial_id)
+        return subprocess.Popen([sys.executable, "-c", WRITER, json.dumps(spec.to_dict()),
+                                 str(path)])
+
+
+def test_resume_skips_finished_trials_and_retries_the_rest(tmp_path: pathlib.Path):
+    specs = plan_trials(3, (0.25, 0.5), ("horizontal", "vertical"), 5, "thesis")
+    first = CountingLauncher()
+    out = io.StringIO()
+    stats = run_trials(specs[:4], tmp_path, workers=2, launcher=first,
+                       progress=Progress(4, out=out, tty=False))
+    assert (stats.launched, stats.skipped, stats.finished) == (4, 0, 4)
+    assert len(first.launched) == 4 and all(is_done(tmp_path, s) for s in specs[:4])
+    assert out.getvalue().count("\n") == 4 and "trial 4/4" in out.getvalue()
+
+    # spoil three: a torn file, a harness error, a file for another configuration
+    trial_path(tmp_path, specs[0]).write_text('{"spec": ')
+    trial_path(tmp_path, specs[1]).write_text(json.dumps(
+        {"spec": specs[1].to_dict(), "harness_error": "sim did not start"}))
+    other = {**specs[2].to_dict(), "scenario": "seed=1,thickness=0.25in,layout=vertical"}
+    trial_path(tmp_path, specs[2]).write_text(json.dumps({"spec": other, "outcome": "success"}))
+    again = CountingLauncher()
+    stats = run_trials(specs, tmp_path, workers=2, launcher=again)
+    assert stats.skipped == 1  # only specs[3] was intact
+    assert sorted(again.launched) == sorted(s.trial_id for s in specs if s != specs[3])
+    assert stats.launched == len(specs) - 1
+
+    third = CountingLauncher()
+    stats = run_trials(specs, tmp_path, workers=2, launcher=third)
+    assert third.launched == [] and stats.launched == 0 and stats.skipped == len(specs)
+
+
+def test_tty_progress_redraws_one_line():
+    specs = plan_trials(2, (0.5,), ("horizontal",), 0, "robust")
+    out = io.StringIO()
+    bar = Progress(2, out=out, tty=True)
+    bar.update(specs[0], {"outcome": "success", "wall_s": 1.0})
+    bar.update(specs[1], {"harness_error": "x"})
+    text = out.getvalue()
+    assert text.count("\r") == 2 and text.endswith("\n") and text.count("\n") == 1
+    assert "2/2" in text and "error 1" in text and "success 1" in text
