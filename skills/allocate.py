@@ -83,6 +83,17 @@ def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarra
     return np.asarray(m + h * v / nv, dtype=float)
 
 
+def with_move(actual: Any, asked: Any, move: np.ndarray) -> Any:
+    """The grasp as motion planned it (maybe shallower than asked), its post-grasp pose moved
+    from its grasp pose by `move`."""
+    grasp = actual if actual is not None else asked
+    if not dataclasses.is_dataclass(grasp) or isinstance(grasp, type):
+        return grasp
+    T_post = np.array(grasp.T_world_grasp, dtype=float)
+    T_post[:3, 3] += np.asarray(move, dtype=float)
+    return dataclasses.replace(grasp, T_world_postgrasp=T_post)
+
+
 def target_position(world: Mapping[str, Any]) -> np.ndarray:
     """The target's origin from the rig's world model, in metres."""
     scale = 0.0254 if world.get("units", "m") == "in" else 1.0
@@ -120,32 +131,46 @@ class Allocate(Skill):
         target = target_position(self.ctx.rig.world_model)
         alloc = services.allocate(np.asarray(cand.grasp_point, dtype=float), move / distance,
                                   distance, target)
-        alloc = self._reachable(alloc, plan, cand)
         grasp = services.wire_grasp(plan.nodes, int(cand.grasp_index), push, distance)
         T_post = np.array(grasp.T_world_grasp, dtype=float)
         T_post[:3, 3] += move  # to where the planner predicts the grasp node comes to rest
         if dataclasses.is_dataclass(grasp) and not isinstance(grasp, type):
             grasp = dataclasses.replace(grasp, T_world_postgrasp=T_post)
-        return alloc, grasp, move
+        return self._reachable(alloc, plan, cand, grasp, move), grasp, move
 
-    def _reachable(self, alloc: Any, plan: Any, cand: Any) -> AllocationEntry:
-        """The allocated target arm must have a feasible repository grasp with the wire where
-        the candidate puts it; if only the wire arm has one, the roles swap; if neither, this
-        candidate is no good."""
+    def _reachable(self, alloc: Any, plan: Any, cand: Any, grasp: Any,
+                   move: np.ndarray) -> AllocationEntry:
+        """Check the roles kinematically before anything moves: the wire arm needs a feasible
+        wire-grasp motion and the target arm a feasible repository grasp with the wire where
+        the candidate puts it. The allocated roles first, then swapped; if neither works this
+        candidate is no good. (The tree's grasp retries and arm swap are for grasps that fail
+        when executed; planning failures are deterministic and are settled here.)"""
         motion, q = self.ctx.services.motion, joints(self.ctx)
         moved = np.asarray(cand.final_nodes, dtype=float)
         why: list[str] = []
-        for target_arm, wire_arm in ((alloc.target_arm, alloc.wire_arm),
-                                     (alloc.wire_arm, alloc.target_arm)):
-            try:
-                motion.target_grasp(target_arm, q, 0, plan.scene, moved)
-            except WireclearError as exc:
-                why.append(f"{target_arm}: {str(exc)[:160]}")
+        for wire_arm, target_arm in ((alloc.wire_arm, alloc.target_arm),
+                                     (alloc.target_arm, alloc.wire_arm)):
+            reach, approach, planned = motion.wire_grasp_motion(wire_arm, q, grasp, plan.scene)
+            if not (reach.ok and approach.ok):
+                bad = reach if not reach.ok else approach
+                why.append(f"{wire_arm} cannot grasp the wire: {str(bad.reason)[:120]}")
                 continue
-            reason = str(alloc.reason) if target_arm == alloc.target_arm else (
-                f"swapped ({why[0]})")
+            q_grasp = {**q, wire_arm: np.asarray(approach.q_rad, dtype=float)[-1]}
+            carry = motion.move_wire(wire_arm, q_grasp, with_move(planned, grasp, move),
+                                     plan.scene)
+            if not carry.ok:
+                why.append(f"{wire_arm} cannot move the wire: {str(carry.reason)[:120]}")
+                continue
+            q_moved = {**q, wire_arm: np.asarray(carry.q_rad, dtype=float)[-1]}
+            try:  # with the wire arm where the move leaves it, holding the wire there
+                motion.target_grasp(target_arm, q_moved, 0, plan.scene, moved)
+            except WireclearError as exc:
+                why.append(f"{target_arm} cannot take the target: {str(exc)[:120]}")
+                continue
+            reason = str(alloc.reason) if wire_arm == alloc.wire_arm else (
+                "swapped: " + "; ".join(why))
             return AllocationEntry(wire_arm=wire_arm, target_arm=target_arm, reason=reason)
-        raise StepFailed("the target is out of reach for both arms: " + "; ".join(why))
+        raise StepFailed("no arm assignment works: " + "; ".join(why))
 
     def finish(self) -> None:
         alloc, grasp, move = self.results["allocate"]

@@ -5,13 +5,12 @@ the arm: a move that stops within MissionParams.loaded_tolerance_rad of its goal
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
 from devices.interfaces import Side
+from skills.allocate import with_move
 from skills.arm_ops import arm_state, check_grip, compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
@@ -21,20 +20,10 @@ from skills.blackboard import (
     HELD_WIRE,
     PLAN,
     RELEASED,
-    WireGraspPoses,
     wire_holder,
 )
 from skills.context import SkillContext
 from skills.ops import DoneOp, NearGoalOp
-
-
-def moved_grasp(actual: Any, poses: WireGraspPoses) -> Any:
-    """The grasp as executed, with its post-grasp pose moved by the allocated displacement."""
-    if actual is None or not dataclasses.is_dataclass(actual) or isinstance(actual, type):
-        return poses.grasp
-    T_post = np.array(actual.T_world_grasp, dtype=float)
-    T_post[:3, 3] += poses.move_vector_m
-    return dataclasses.replace(actual, T_world_postgrasp=T_post)
 
 
 class MoveWire(Skill):
@@ -48,7 +37,7 @@ class MoveWire(Skill):
             raise StepFailed("no arm holds the wire")
         holder: Side = side
         poses = self.bb.require(GRASP_POSES)
-        grasp = moved_grasp(self.bb.require(HELD_WIRE).grasp, poses)
+        grasp = with_move(self.bb.require(HELD_WIRE).grasp, poses.grasp, poses.move_vector_m)
         motion, force = self.ctx.services.motion, self.ctx.params.gripper_force_N
         scene = motion_scene(self.ctx, self.bb)
         return [

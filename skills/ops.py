@@ -131,3 +131,23 @@ class NearGoalOp(Op):
 
     def cancel(self) -> None:
         self.inner.cancel()
+
+
+class BestEffortOp(Op):
+    """An op whose failure is reported but does not fail the skill."""
+
+    def __init__(self, start: Callable[[], Op]) -> None:
+        try:
+            self.inner: Op = start()
+        except WireclearError as exc:
+            self.inner = DoneOp(f"skipped: {exc}")
+
+    def poll(self) -> OpResult:
+        result = self.inner.poll()
+        if result.status is OpStatus.FAILURE:
+            return OpResult(OpStatus.SUCCESS, f"skipped: {result.message}", f"skipped: "
+                            f"{result.message}")
+        return result
+
+    def cancel(self) -> None:
+        self.inner.cancel()

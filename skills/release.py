@@ -1,6 +1,7 @@
 """release: open the gripper of the arm holding the wire, then back off along the tool's approach
-axis so the fingers leave the wire without dragging it. `sides` given explicitly (safe abort)
-opens those grippers whatever they hold."""
+axis so the fingers leave the wire without dragging it (best effort: once the fingers are open
+the wire is released; a back-off that cannot be planned or stops short is only reported).
+`sides` given explicitly (safe abort) opens those grippers whatever they hold."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, ru
 from skills.base import Skill, StepFn
 from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, ReleasedWire, wire_holder
 from skills.context import SkillContext
-from skills.ops import AllOp, DoneOp, NearGoalOp
+from skills.ops import AllOp, BestEffortOp, DoneOp, NearGoalOp
 
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
@@ -44,9 +45,10 @@ class Release(Skill):
             for side in self._released:
                 steps += [(f"plan back off {side}", lambda s=side: compute(
                               self.ctx, "plan back off", self._plan_back_off, s)),
-                          (f"back off {side}", lambda s=side: NearGoalOp(run_plan(
-                              self.ctx, s, self.results[f"plan back off {s}"], "back off"),
-                              lambda s=s: self._near(s)))]
+                          (f"back off {side}", lambda s=side: BestEffortOp(lambda: NearGoalOp(
+                              run_plan(self.ctx, s, self.results[f"plan back off {s}"],
+                                       "back off"),
+                              lambda: self._near(s))))]
         return steps
 
     def _near(self, side: Side) -> bool:
@@ -67,4 +69,7 @@ class Release(Skill):
         held = self.bb.get(HELD_WIRE)
         if held is not None and held.side in self._released:
             self.bb.set(RELEASED, ReleasedWire(grasp_id=held.grasp_id))
-        self.feedback_message = f"released {', '.join(self._released) or 'nothing'}"
+        skipped = [str(v) for k, v in self.results.items()
+                   if k.startswith("back off") and isinstance(v, str)]
+        self.feedback_message = (f"released {', '.join(self._released) or 'nothing'}"
+                                 + (f" (back off {'; '.join(skipped)})" if skipped else ""))

@@ -9,9 +9,11 @@
                    or clear it: simulate (n-th best candidate), allocate,
                                 grasp wire (retry, then swap arms),
                                 move wire and verify (re-sense, path clear)
-                                or put back (release, back off) and fail
+                                or put back (release, back off, arm out of the camera's
+                                view so the re-sense sees the whole wire) and fail
           take the target: grasp target (Retry through the grasp repository)
-                           or put the wire back (release, back off) and fail
+                           or put the wire back (release, back off, both arms home) and
+                           fail
         extract target
         release the wire (the target is out of its swing), park the wire arm (best effort);
         the target arm keeps the part
@@ -55,6 +57,8 @@ def clear_path(ctx: SkillContext) -> Sequence:
         ]),
         Sequence("Put back", memory=True, children=[
             timed(ctx, Release(ctx)),
+            FailureIsSuccess("Best effort: out of view", timed(ctx, GoHome(
+                ctx, "wire", name="Wire arm out of the view"))),
             Failure("Try the next candidate"),
         ]),
     ])
@@ -69,6 +73,8 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
         Sequence("Wire in the way", memory=True, children=[
             timed(ctx, Release(ctx, name="Put the wire back")),
+            FailureIsSuccess("Best effort: out of view ", timed(ctx, GoHome(
+                ctx, "both", name="Both arms out of the view"))),
             Failure("Try another candidate"),
         ]),
     ])
