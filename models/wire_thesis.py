@@ -4,14 +4,13 @@ One candidate at a time (``for j = 1..K``), and inside each time step a Python l
 nodes that sums the structural (eq 29), bending (eqs 30-32, natural length 2l per errata 3),
 gravity and applied forces (eq 34), plus the same viscous damping as the batched model
 (``alpha m v`` on each node and a dashpot ``relative_damping_s * k`` along each spring). The
-Newmark-beta step (gamma = 1/2, beta = 1/4) is solved implicitly by Gauss-Seidel fixed-point
-sweeps over the nodes until the largest position change is below ``solver_tol_m``; the
-predictor and the rest test are those of ``simulate_batch``, so the two agree to round-off
-accumulated over the steps (tests: 1e-6 m).
-
-Plain fixed-point sweeps converge while ``dt^2/4 * 4(ks + kb)/m + dt/2 (alpha + 4 beta (ks +
-kb)/m) < 1``-ish, i.e. for wires longer than about 0.4 m at the default parameters; shorter,
-lighter wires need the batched solver's Newton iterations. This is a reference, not a tool.
+Newmark-beta step (gamma = 1/2, beta = 1/4) is solved implicitly by nonlinear Gauss-Seidel
+sweeps over the nodes: each node's residual ``m a1 - F(x1, v1)`` is divided by a scalar bound
+of its own diagonal block (mass 4m/dt^2, damping 2/dt (alpha m + beta sum k), stiffness sum k),
+which makes the sweeps convergent for short, light wires too. Sweeps stop when the largest
+position change is below a tenth of ``solver_tol_m``; the predictor and the rest test are those
+of ``simulate_batch``, so the two agree to the solver tolerance accumulated over the steps
+(tests: 1e-6 m). This is a reference, not a tool.
 """
 
 from __future__ import annotations
@@ -31,6 +30,9 @@ from models.wire_model import (
 )
 
 Vec = list[float]
+
+#: Most Gauss-Seidel sweeps per time step.
+SWEEPS = 200
 
 
 def _node_force(
@@ -82,6 +84,17 @@ def _simulate_one(model: WireModel, fext: list[Vec]) -> tuple[list[Vec], list[Ve
         f, c = _node_force(i, x, v, model, fext)
         a[i] = [(f[q] + c[q]) / m for q in range(3)]
     a_prev = [row[:] for row in a]
+    # Gauss-Seidel scaling per node: mass, damping and an upper bound of the spring stiffness.
+    ksum = [0.0] * n
+    for s_i, s_j, k in zip(model.spring_i, model.spring_j, model.spring_k, strict=True):
+        ksum[int(s_i)] += float(k)
+        ksum[int(s_j)] += float(k)
+    diag = [
+        4.0 * m / (dt * dt)
+        + 2.0 / dt * (model.damping_per_s * m + p.relative_damping_s * ksum[i])
+        + ksum[i]
+        for i in range(n)
+    ]
     if max(m * math.sqrt(sum(q * q for q in a[i])) for i in range(1, n - 1)) < p.rest_force_N:
         return x, v, 0, True
     iteration = 0
@@ -93,17 +106,18 @@ def _simulate_one(model: WireModel, fext: list[Vec]) -> tuple[list[Vec], list[Ve
             for i in range(n)
         ]
         v1 = [[v[i][q] + 2.0 * (x1[i][q] - base[i][q]) / dt for q in range(3)] for i in range(n)]
-        for _sweep in range(p.max_solver_iterations):  # 5-6: forces, then x and v at t+1
+        for _sweep in range(SWEEPS):  # 5-6: forces, then x and v at t+1
             change = 0.0
             for i in range(1, n - 1):
                 f, c = _node_force(i, x1, v1, model, fext)
                 for q in range(3):
-                    a1 = (f[q] + c[q]) / m
-                    new = base[i][q] + 0.25 * dt * dt * (a[i][q] + a1)
-                    change = max(change, abs(new - x1[i][q]))
-                    x1[i][q] = new
-                    v1[i][q] = v[i][q] + 2.0 * (new - base[i][q]) / dt
-            if change < p.solver_tol_m:
+                    # Residual of node i: m a1 - (forces at the iterate), a1 from Newmark.
+                    a1 = 4.0 * (x1[i][q] - base[i][q]) / (dt * dt) - a[i][q]
+                    step = (m * a1 - f[q] - c[q]) / diag[i]
+                    change = max(change, abs(step))
+                    x1[i][q] -= step
+                    v1[i][q] = v[i][q] + 2.0 * (x1[i][q] - base[i][q]) / dt
+            if change < 0.1 * p.solver_tol_m:
                 break
         a_new = [[4.0 * (x1[i][q] - base[i][q]) / (dt * dt) - a[i][q] for q in range(3)]
                  for i in range(n)]
