@@ -17,8 +17,9 @@ stop when the estimated remaining error ``theta / (1 - theta) * |correction|`` i
 simplified Newton; floor 0.05). The predictor extrapolates the acceleration linearly from the
 last two steps, so about 1.2 force evaluations are needed per step. Why chord Newton: each
 iteration costs one matrix product, like a fixed-point iteration, but contracts ~20x per
-iteration and stays convergent for short, light wires, where the fixed-point contraction
-dt^2 k / (4 m) exceeds 1 (wires shorter than about 0.2 m).
+iteration and stays convergent for short, light wires: the plain fixed-point contraction,
+dt^2/4 * 4(ks + kb)/m + dt/2 (alpha + 4 beta (ks + kb)/m), is about 0.62 / (L / 1 m) and
+exceeds 1 for wires shorter than about 0.6 m.
 
 States are stored dof-major, (3N, K) with one column per candidate, so every operator (spring
 vectors, force scatter, A, C, the inverse Jacobian) is one 2-D matrix product for all K.
