@@ -109,3 +109,14 @@ def test_equilibrium_warm_start_reaches_the_same_rest_in_fewer_iterations() -> N
     assert warm.at_rest.all() and cold.at_rest.all()
     np.testing.assert_allclose(warm.positions, cold.positions, atol=1e-6, rtol=0)
     assert warm.iterations.sum() < cold.iterations.sum()
+
+
+def test_thesis_reference_converges_on_a_short_wire() -> None:
+    # L = 0.32 m: plain fixed-point iteration would diverge (contraction ~0.62 / L > 1); the
+    # reference's scaled Gauss-Seidel sweeps and the batched chord Newton both converge.
+    nodes = sagging_wire(span_m=0.3, sag_m=0.05)
+    forces = pushes(k=4)[[0, 3]]
+    ref = simulate_thesis(nodes, [9, 9], forces)
+    bat = simulate_batch(nodes, [9, 9], forces)
+    assert ref.at_rest.all() and bat.at_rest.all()
+    np.testing.assert_allclose(ref.positions, bat.positions, atol=1e-6, rtol=0)
