@@ -7,7 +7,9 @@ numpy Generator. The steps, in order:
    wire pixel's match is only as good as the share of the window the wire fills ("support").
    With probability p_valid = clip((support - SUPPORT_LO) / (SUPPORT_HI - SUPPORT_LO), 0, 1)
    the pixel keeps the wire's depth; otherwise it takes the background's depth (the window's
-   farthest depth) with probability BLEED_SHARE, else it has no depth.
+   farthest depth) with probability BLEED_SHARE, else it has no depth. Background pixels whose
+   window holds wire take the wire's depth with probability FATTEN_P * support (foreground
+   fattening: the wire looks wider in depth than in colour).
 2. Depth edges elsewhere (far minus near in the window > EDGE_JUMP_M; wire pixels are handled
    by step 1): "flying" pixels with probability FLYING_P get a depth mixed between the near and
    far surfaces; HOLE_EDGE_P have no depth.
@@ -28,6 +30,7 @@ WINDOW_PX = 7
 SUPPORT_LO = 0.6
 SUPPORT_HI = 0.9
 BLEED_SHARE = 0.6
+FATTEN_P = 0.5
 EDGE_JUMP_M = 0.03
 FLYING_P = 0.35
 HOLE_EDGE_P = 0.15
@@ -75,8 +78,15 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
         bleed = lost & (u2 < BLEED_SHARE)
         out[bleed] = z_far[bleed]
         hole |= lost & ~bleed
+        # foreground fattening: background pixels next to the wire match the wire's disparity
+        u3 = rng.random((h, w), dtype=np.float32)
+        fat = valid & ~wire_mask & (support > 0) & ((z - z_near) > EDGE_JUMP_M) & \
+            (u3 < FATTEN_P * support)
+        out[fat] = z_near[fat]
+    else:
+        fat = np.zeros_like(wire_mask)
     # 2. depth edges elsewhere: flying pixels and holes
-    edge = valid & ~wire_mask & ((z_far - z_near) > EDGE_JUMP_M)
+    edge = valid & ~wire_mask & ~fat & ((z_far - z_near) > EDGE_JUMP_M)
     n_edge = int(np.count_nonzero(edge))
     if n_edge:
         r = rng.random(n_edge, dtype=np.float32)
