@@ -41,6 +41,7 @@ class SimProcess:
         self.endpoint = endpoint
         self.rig_id = rig_id
         self._output: list[str] = []
+        self._ready = threading.Event()
         self._reader = threading.Thread(target=self._read, name="sim-output", daemon=True)
         self._reader.start()
 
@@ -50,6 +51,8 @@ class SimProcess:
         for line in self.proc.stdout:
             self._output.append(line.rstrip())
             del self._output[:-200]
+            if line.startswith("ready "):  # printed by devices.server once it listens
+                self._ready.set()
 
     def output(self) -> str:
         return "\n".join(self._output[-20:])
@@ -76,8 +79,8 @@ class SimProcess:
         try:
             deadline = time.monotonic() + timeout_s
             while time.monotonic() < deadline:
-                with lock:
-                    if seen >= set(P.DEVICES):
+                with lock:  # tokens alone could be another process's on the same endpoint
+                    if seen >= set(P.DEVICES) and self._ready.is_set() and self.running():
                         return
                 if not self.running():
                     raise LaunchError(f"device process exited with code {self.proc.returncode}:"

@@ -267,3 +267,10 @@ def test_sigterm_is_a_clean_shutdown_and_bad_options_exit_2() -> None:
 def test_start_sim_reports_a_process_that_cannot_start() -> None:
     with pytest.raises(LaunchError, match="exited with code 2"):
         start_sim("seed=1,thickness=3furlongs", timeout_s=60.0)
+
+
+def test_a_second_process_on_a_taken_endpoint_is_reported() -> None:
+    endpoint = free_endpoint()
+    with start_sim(SPEC, endpoint=endpoint, backend="fake", timeout_s=60.0):
+        with pytest.raises(LaunchError, match="exited with code 2.*a free local port"):
+            start_sim(SPEC, endpoint=endpoint, backend="fake", timeout_s=60.0)
