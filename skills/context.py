@@ -90,7 +90,7 @@ class MissionParams:
     motion_timeout_s: float = 60.0  # [s] per motion skill, on the mission clock
     resense_attempts: int = 3  # sense + estimate until the estimate is good
     grasp_retries: int = 2  # attempts with the allocated arm before swapping arms
-    candidate_attempts: int = 3  # candidates tried before the mission gives up
+    candidate_attempts: int = 4  # candidates tried before the mission gives up
     target_grasp_attempts: int = 3  # entries of the grasp repository tried
     home_q: Mapping[Side, npt.NDArray[np.float64]] | None = None  # None: the start pose
 

@@ -68,7 +68,7 @@ class MotionService(Protocol):
 class Services:
     estimate: Callable[[RGBDFrame], Any]  # -> WireEstimate (nodes, length_m, confidence)
     make_scene: Callable[[Mapping[str, Any], Array, float], Any]  # world, nodes, radius -> Scene
-    plan: Callable[[Any], Any]  # Scene -> PlanResult
+    plan: Callable[[Any, int], Any]  # Scene, search level -> PlanResult (None: no such level)
     path_clear: Callable[[Any], bool]  # Scene -> is the target's path already clear?
     allocate: Callable[[Array, Array, float, Array], Any]  # -> Allocation
     wire_grasp: Callable[[Array, int, Array, float], Any]  # nodes, index, push, move -> WireGrasp
@@ -84,6 +84,8 @@ def scalar_confidence(confidence: Any) -> float:
     return float(confidence)
 
 
+# Searches tried in order while no untried candidate clears: the thesis's, then widened, then
+# pushed harder.
 PLAN_LADDER: tuple[dict[str, Any], ...] = (
     {},  # PlannerParams() as the thesis: 1 grasp node x 8 directions, 2 N
     {"grasp_nodes": 3, "directions": 16},
@@ -106,15 +108,11 @@ def default_services(method: str = "robust", motion: MotionService | None = None
     def estimate(frame: RGBDFrame) -> Any:
         return perception_estimate.estimate_wire(frame, method)
 
-    def plan(s: Any) -> Any:
-        """The thesis's search first; widened (3 grasp nodes x 16 directions), then pushed harder,
-        only when nothing clears."""
-        result = None
-        for params in PLAN_LADDER:
-            result = planner.plan_clearing(s, planner.PlannerParams(**params))
-            if any(c.verdict == "clears" for c in result.candidates):
-                return result
-        return result
+    def plan(s: Any, level: int) -> Any:
+        """Search level `level` of PLAN_LADDER, or None past its end."""
+        if level >= len(PLAN_LADDER):
+            return None
+        return planner.plan_clearing(s, planner.PlannerParams(**PLAN_LADDER[level]))
 
     def path_clear(s: Any) -> bool:
         return bool(planner.plan_clearing(s).already_clear)

@@ -1,13 +1,16 @@
 """simulate: plan the clearing action on the latest estimate (plan_clearing on the executor), keep
 every ranked candidate on the blackboard, and choose the candidate to try.
 
-The n-th run in a mission chooses the n-th best clearing candidate of its fresh plan: after a
-failed attempt the tree re-senses, re-plans and takes the next-best action.
+Each run chooses the best clearing candidate of its fresh plan that is unlike every candidate
+already tried in this mission (same grasp node +-1 and push within 25 degrees counts as the
+same), widening the search (services.PLAN_LADDER) while there is none: after a failed attempt
+the tree re-senses, re-plans and takes the next-best action.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -17,12 +20,22 @@ from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, Pl
 from skills.context import SkillContext
 from skills.ops import Op
 
+SAME_DIRECTION_DEG = 25.0  # a candidate this close to a tried one counts as tried
+
+
+def same_action(a: Any, b: tuple[int, np.ndarray]) -> bool:
+    index, push = b
+    if abs(int(a.grasp_index) - index) > 1:
+        return False
+    cos = float(np.clip(np.asarray(a.push_vector, dtype=float) @ push, -1.0, 1.0))
+    return float(np.degrees(np.arccos(cos))) < SAME_DIRECTION_DEG
+
 
 class Simulate(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Simulate pushes") -> None:
         super().__init__(name, ctx)
         self.bb = BB(self, reads=(ESTIMATE,), writes=(PLAN, CANDIDATE))
-        self.attempt = 0  # candidates chosen so far in this mission
+        self.tried: list[tuple[int, np.ndarray]] = []  # (grasp node, push) tried this mission
         self._scene: object = None
         self._estimate_index = -1
         self._nodes = np.zeros((0, 3))
@@ -36,19 +49,36 @@ class Simulate(Skill):
         self._nodes = est.nodes
         self._scene = self.ctx.services.make_scene(self.ctx.rig.world_model, est.nodes,
                                                    self.ctx.params.wire_radius_m)
-        return compute(self.ctx, "plan_clearing", self.ctx.services.plan, self._scene)
+        return compute(self.ctx, "plan_clearing", self._search, self._scene)
+
+    def _search(self, scene: Any) -> tuple[Any, int | None, int]:
+        """The best clearing candidate unlike every one tried, widening the search level by
+        level while there is none: (plan, candidate index or None, levels searched)."""
+        last, level = None, 0
+        while True:
+            result = self.ctx.services.plan(scene, level)
+            if result is None:
+                return last, None, level
+            last, level = result, level + 1
+            for i, c in enumerate(result.candidates):
+                if c.verdict == "clears" and not any(same_action(c, t) for t in self.tried):
+                    return result, i, level
 
     def finish(self) -> None:
-        result = self.results["plan"]
+        result, index, levels = self.results["plan"]
+        if result is None:
+            raise StepFailed("the planner returned no plan")
         self.bb.set(PLAN, PlanEntry(result=result, estimate_index=self._estimate_index,
                                     nodes=self._nodes, scene=self._scene))
-        clearing = [i for i, c in enumerate(result.candidates) if c.verdict == "clears"]
-        if self.attempt >= len(clearing):
-            raise StepFailed(f"no clearing candidate left: {len(clearing)} of "
-                             f"{len(result.candidates)} clear, {self.attempt} tried")
-        index = clearing[self.attempt]
-        self.bb.set(CANDIDATE, CandidateChoice(index=index, attempt=self.attempt,
-                                               candidate=result.candidates[index]))
-        self.feedback_message = (f"attempt {self.attempt}: candidate {index} of "
-                                 f"{len(result.candidates)} ({len(clearing)} clear)")
-        self.attempt += 1
+        clearing = sum(1 for c in result.candidates if c.verdict == "clears")
+        if index is None:
+            raise StepFailed(f"no clearing candidate left: {len(self.tried)} tried, none new "
+                             f"in {levels} search level(s) ({clearing} of "
+                             f"{len(result.candidates)} clear in the last)")
+        cand = result.candidates[index]
+        self.bb.set(CANDIDATE, CandidateChoice(index=index, attempt=len(self.tried),
+                                               candidate=cand))
+        self.feedback_message = (f"attempt {len(self.tried)}: candidate {index} of "
+                                 f"{len(result.candidates)} ({clearing} clear, search level "
+                                 f"{levels - 1})")
+        self.tried.append((int(cand.grasp_index), np.asarray(cand.push_vector, dtype=float)))

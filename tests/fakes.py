@@ -271,8 +271,8 @@ def fake_plan(n_clear: int = 3, n_collide: int = 1) -> FakePlan:
     nodes = hanging_wire()
     cands = []
     for k in range(n_clear + n_collide):
-        push = np.array([0.0, -0.2 - 0.1 * k, 1.0])  # lifting the sag: both spans slacken
-        push /= np.linalg.norm(push)
+        theta = 0.1 + 0.6 * k  # 34 degrees apart, from nearly up toward -y
+        push = np.array([0.0, -np.sin(theta), np.cos(theta)])  # lifting the sag
         final = nodes.copy()
         final[10] += 0.08 * push
         cands.append(FakeCandidate(10, nodes[10].copy(), push, 2.0, final,
@@ -368,7 +368,7 @@ def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool
     services = Services(
         estimate=estimate,
         make_scene=lambda world, nodes, radius: {"world": world, "nodes": nodes},
-        plan=lambda scene: scripts["plan"].next(),
+        plan=lambda scene, level: scripts["plan"].next() if level == 0 else None,
         path_clear=lambda scene: bool(scripts["clear"].next()),
         allocate=allocation.allocate,
         wire_grasp=lambda nodes, index, push, move: wire_grasp.plan_wire_grasp(

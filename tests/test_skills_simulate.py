@@ -1,0 +1,66 @@
+"""simulate: each run takes the best clearing candidate unlike those already tried, widening the
+search only when there is none."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from py_trees.common import Status
+
+from skills import blackboard as keys
+from skills.estimate import Estimate
+from skills.sense_wire import SenseWire
+from skills.simulate import Simulate, same_action
+from tests.fakes import FakeWorld, fake_plan, fake_services
+
+
+@pytest.fixture(autouse=True)
+def fresh_blackboard():
+    keys.reset_mission_keys()
+    yield
+    keys.reset_mission_keys()
+
+
+def run(node, world: FakeWorld) -> Status:  # noqa: ANN001
+    node.tick_once()
+    for _ in range(20):
+        if node.status != Status.RUNNING:
+            break
+        world.step()
+        node.tick_once()
+    return node.status
+
+
+def test_tried_candidates_are_skipped_and_the_search_widens_when_none_is_new():
+    levels: list[int] = []
+
+    def plan(scene, level):  # noqa: ANN001, ANN202
+        levels.append(level)
+        return [fake_plan(n_clear=1), fake_plan(n_clear=3)][level] if level < 2 else None
+
+    services, _ = fake_services()
+    world = FakeWorld(dataclasses.replace(services, plan=plan))
+    sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
+    assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
+    assert run(sim, world) == Status.SUCCESS
+    choice = sim.bb.get(keys.CANDIDATE)
+    assert (choice.index, choice.attempt, levels) == (0, 0, [0])
+    assert run(sim, world) == Status.SUCCESS  # level 0 has only the tried one: widen
+    choice = sim.bb.get(keys.CANDIDATE)
+    assert (choice.index, choice.attempt, levels) == (1, 1, [0, 0, 1])
+    assert "search level 1" in sim.feedback_message
+    assert run(sim, world) == Status.SUCCESS
+    assert sim.bb.get(keys.CANDIDATE).index == 2
+    assert run(sim, world) == Status.FAILURE  # all three tried, no level 2
+    assert "no clearing candidate left: 3 tried" in sim.failure
+
+
+def test_same_action_is_node_and_direction():
+    c = fake_plan().candidates[0]
+    push = np.asarray(c.push_vector)
+    assert same_action(c, (10, push)) and same_action(c, (11, push))
+    assert not same_action(c, (12, push))
+    tilt = np.array([0.0, -np.sin(0.1 + 0.5), np.cos(0.1 + 0.5)])  # 28.6 degrees away
+    assert not same_action(c, (10, tilt))
