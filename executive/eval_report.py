@@ -69,6 +69,16 @@ def stage_section(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
+def causes_section(summary: dict[str, Any]) -> list[str]:
+    causes = summary.get("failure_causes") or {}
+    if not causes:
+        return ["No failures."]
+    lines = ["| cause (failing leaf: message) | vision | planning |", "|---|---|---|"]
+    for cause, n in causes.items():
+        lines.append(f"| {cause.replace('|', '/')} | {n['vision']} | {n['planning']} |")
+    return lines
+
+
 def targets_section(summary: dict[str, Any]) -> list[str]:
     per = summary["thickness"]
     lines = []
@@ -112,6 +122,7 @@ def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -
              f"![successes vs failures]({SUCCESS_PNG})", "",
              f"![failures due to vision vs planning]({FAILURES_PNG})", "",
              "## Targets", "", *targets_section(summary), "",
+             "## Why the failures", "", *causes_section(summary), "",
              "## Vision accuracy (thesis Tables 1-6)", *vision_section(summary), "",
              "## Time per stage", "",
              "Wall time the leaf was running, summed over its runs within a mission; "

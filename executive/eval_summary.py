@@ -10,6 +10,7 @@ the pooled variance of those point errors: mean(var_i + mean_i^2) - mean^2.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -97,6 +98,26 @@ def stage_table(trials: Iterable[dict[str, Any]]) -> dict[str, dict[str, float]]
     return out
 
 
+def reason_key(trial: dict[str, Any]) -> str:
+    """A failure's cause: the failing leaf and its message, numbers replaced by N."""
+    reason = str(trial.get("reason") or "")
+    if not reason:
+        failed = (trial.get("verdict") or {}).get("failed") or []
+        return "mission reported success; sim verdict failed: " + ",".join(failed)
+    text = re.sub(r"\d+(\.\d+)?", "N", reason)  # group by message, not by numbers
+    return text if len(text) <= 90 else text[:87] + "..."
+
+
+def failure_causes(trials: Iterable[dict[str, Any]]) -> dict[str, dict[str, int]]:
+    """Per cause: how many failures, split by class (vision / planning)."""
+    out: dict[str, dict[str, int]] = {}
+    for t in trials:
+        if t.get("outcome") in ("vision", "planning"):
+            row = out.setdefault(reason_key(t), {"vision": 0, "planning": 0})
+            row[t["outcome"]] += 1
+    return dict(sorted(out.items(), key=lambda kv: -sum(kv[1].values())))
+
+
 def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> dict[str, Any]:
     """`trials`: finished trial objects (harness errors are counted apart, not as results)."""
     good = [t for t in trials if "harness_error" not in t]
@@ -124,4 +145,5 @@ def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> di
         }
     return {"method": method, "trials_planned": planned, "trials_done": len(good),
             "harness_errors": len(trials) - len(good), "thickness": per,
-            "vision_tables": vision_tables(good), "stages": stage_table(good)}
+            "vision_tables": vision_tables(good), "stages": stage_table(good),
+            "failure_causes": failure_causes(good)}

@@ -166,3 +166,17 @@ def test_summary_counts_and_tables():
     assert hz["thesis"]["mean_3d_in"] == 0.381
     assert s["stages"]["Estimate"]["n"] == 4
     assert s["stages"]["Estimate"]["median_wall_s"] == pytest.approx(1.0)
+
+
+def test_failure_causes_group_by_message_not_numbers():
+    from executive.eval_summary import failure_causes, reason_key
+
+    a = {"outcome": "planning", "reason": "Simulate pushes: failed: 0 of 48 clear, 1 tried"}
+    b = {"outcome": "vision", "reason": "Simulate pushes: failed: 3 of 48 clear, 2 tried"}
+    c = {"outcome": "planning", "reason": "", "verdict": {"failed": ["strain_ok", "x"]}}
+    ok = {"outcome": "success", "reason": ""}
+    assert reason_key(a) == reason_key(b) == "Simulate pushes: failed: N of N clear, N tried"
+    assert reason_key(c) == "mission reported success; sim verdict failed: strain_ok,x"
+    causes = failure_causes([a, b, c, ok])
+    assert list(causes.values())[0] == {"vision": 1, "planning": 1}
+    assert sum(sum(v.values()) for v in causes.values()) == 3
