@@ -1,5 +1,5 @@
 """Build the rig's MuJoCo model: the scene MJCF (panel, tracks, glands, socket, target, wire,
-cameras, lights) with the robot URDF attached through MjSpec, plus servos and finger drives.
+cameras, lights) with the robot URDF included, plus servos and finger drives.
 
 One URDF feeds placo and MuJoCo: MuJoCo compiles it (`MjSpec.from_file`), its MJCF worldbody
 (both arms on their bases, names unchanged) is included in the scene's worldbody, and
