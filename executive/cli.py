@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
 import sys
 
 import click
@@ -54,6 +55,7 @@ def cli() -> None:
 
 
 def main() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering for the sim
     try:
         rv = cli(standalone_mode=False)
     except click.exceptions.Exit as exc:
