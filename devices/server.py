@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import signal
 import threading
 from collections.abc import Callable
@@ -26,6 +27,7 @@ __all__ = ["CONTROL_DT_S", "DEFAULT_SCENARIO", "FEEDBACK_PERIOD_S", "STATE_PERIO
            "WATCHDOG_S", "DeviceServer", "main", "make_rig", "serve", "setup_logging"]
 
 DEFAULT_SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"
+log = logging.getLogger("wireclear.devices.server")
 
 
 def make_rig(backend: str, scenario_spec: str) -> tuple[Any, Callable[[str], Any]]:
@@ -41,11 +43,15 @@ def make_rig(backend: str, scenario_spec: str) -> tuple[Any, Callable[[str], Any
 
 def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
           realtime: bool = False, backend: str = "sim",
-          ready: Callable[[str], None] | None = None) -> int:
-    """Run the device process until SIGINT or SIGTERM; bad input raises InputError."""
+          ready: Callable[[str], None] | None = None, parent_watch: bool = False) -> int:
+    """Run the device process until SIGINT or SIGTERM (or, with `parent_watch`, until stdin
+    closes: the launching process died); bad input raises InputError."""
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
+    if parent_watch:
+        threading.Thread(target=_stop_at_stdin_eof, args=(stop,), name="parent-watch",
+                         daemon=True).start()
     try:
         P.Keys(rig_id)  # a bad rig id fails before anything is built
         rig, parse = make_rig(backend, scenario_spec)
@@ -68,6 +74,17 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
     return 0
 
 
+def _stop_at_stdin_eof(stop: threading.Event) -> None:
+    """The launcher holds our stdin pipe; EOF means it is gone, so no orphan keeps running."""
+    try:  # os.read on the raw fd: a buffered sys.stdin would abort the interpreter at exit
+        while os.read(0, 4096):
+            pass
+    except (OSError, ValueError):
+        log.warning("stdin unreadable; treating it as the launcher gone")
+    log.warning("launcher gone (stdin closed): shutting down")
+    stop.set()
+
+
 def setup_logging(level: str) -> None:
     """Log wireclear's own messages at `level` to stderr; other libraries stay at WARNING."""
     logger = logging.getLogger("wireclear")
@@ -87,11 +104,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--realtime", action="store_true")
     parser.add_argument("--backend", choices=("sim", "fake"), default="sim")
     parser.add_argument("--log-level", default="INFO")
+    parser.add_argument("--parent-watch", action="store_true",
+                        help="exit when stdin closes (the launcher died)")
     args = parser.parse_args(argv)
     setup_logging(args.log_level)
     try:
         return serve(args.scenario, args.endpoint, args.rig_id, args.realtime, args.backend,
-                     ready=lambda line: print(line, flush=True))
+                     ready=lambda line: print(line, flush=True), parent_watch=args.parent_watch)
     except WireclearError as exc:
         print(f"error: {exc}", flush=True)
         return 2

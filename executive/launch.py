@@ -93,7 +93,10 @@ class SimProcess:
             session.close()
 
     def stop(self) -> int | None:
-        """SIGINT (clean shutdown: tokens undeclared), then SIGKILL after STOP_TIMEOUT_S."""
+        """SIGINT (clean shutdown: tokens undeclared), then SIGKILL after STOP_TIMEOUT_S.
+
+        The process also exits by itself when its stdin pipe closes, i.e. when this (launching)
+        process dies without calling stop()."""
         if self.running():
             self.proc.send_signal(signal.SIGINT)
             try:
@@ -123,13 +126,13 @@ def start_sim(scenario_spec: str, endpoint: str | None = None, realtime: bool = 
     """Start the device process and wait until left, right and camera are alive."""
     endpoint = check_endpoint(endpoint) if endpoint else free_endpoint()
     cmd = [sys.executable, "-m", "devices.server", "--scenario", scenario_spec,
-           "--endpoint", endpoint, "--rig-id", rig_id, "--backend", backend]
+           "--endpoint", endpoint, "--rig-id", rig_id, "--backend", backend, "--parent-watch"]
     if realtime:
         cmd.append("--realtime")
     env = dict(os.environ)
     env.setdefault("MUJOCO_GL", "egl")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=env)
+    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=env)  # stdin: see stop()
     sim = SimProcess(proc, endpoint, rig_id)
     try:
         sim.wait_ready(timeout_s)

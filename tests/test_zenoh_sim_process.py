@@ -274,3 +274,30 @@ def test_a_second_process_on_a_taken_endpoint_is_reported() -> None:
     with start_sim(SPEC, endpoint=endpoint, backend="fake", timeout_s=60.0):
         with pytest.raises(LaunchError, match="exited with code 2.*a free local port"):
             start_sim(SPEC, endpoint=endpoint, backend="fake", timeout_s=60.0)
+
+
+def _gone(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] == "Z"  # a zombie has exited
+    except FileNotFoundError:
+        return True
+
+
+def test_the_device_process_exits_when_its_launcher_is_killed(tmp_path: pathlib.Path) -> None:
+    script = tmp_path / "launcher.py"
+    script.write_text(
+        "import os, signal\n"
+        "from executive.launch import start_sim\n"
+        f"sim = start_sim({SPEC!r}, backend='fake', timeout_s=60.0)\n"
+        "print(sim.pid, flush=True)\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n")
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=90, cwd=pathlib.Path(__file__).resolve().parent.parent)
+    assert run.returncode == -signal.SIGKILL
+    child = int(run.stdout.split()[0])
+    try:
+        assert wait_until(lambda: _gone(child), 10.0)
+    finally:
+        if not _gone(child):
+            os.kill(child, signal.SIGKILL)
