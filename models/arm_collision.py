@@ -191,7 +191,7 @@ class ArmCollisionChecker:
                 c = res.contacts[0]
                 la, lb = self._owner.get(id(c.o1)), self._owner.get(id(c.o2))
                 if la is not None and lb is not None:
-                    found.add(tuple(sorted((la, lb))))  # type: ignore[arg-type]
+                    found.add((la, lb) if la <= lb else (lb, la))
                 else:
                     link = la if la is not None else lb
                     other = c.o2 if la is not None else c.o1
