@@ -50,6 +50,16 @@ class WireEstimateEntry:
     good: bool  # judged against MissionParams.quality when it was made
     quality: str  # the judgement in words
     index: int  # 0, 1, ... in estimate order within the mission
+    completed: bool = False  # nodes completed through the gripper (part hidden by the arm)
+
+
+@dataclass(frozen=True)
+class WireAnchors:
+    """The wire's fixed ends, from the first good estimate with no arm holding the wire."""
+
+    end_a: npt.NDArray[np.float64]  # (3,) world [m]
+    end_b: npt.NDArray[np.float64]  # (3,)
+    estimate_index: int
 
 
 @dataclass(frozen=True)
@@ -110,6 +120,8 @@ FRAME: Key[CapturedFrame] = Key("/wire/frame", CapturedFrame, "SenseWire",
                                 "latest RGB-D capture")
 ESTIMATE: Key[WireEstimateEntry] = Key("/wire/estimate", WireEstimateEntry, "Estimate",
                                        "latest wire estimate from the latest capture")
+ANCHORS: Key[WireAnchors] = Key("/wire/anchors", WireAnchors, "Estimate",
+                                "the wire's fixed ends (first whole estimate)")
 PLAN: Key[PlanEntry] = Key("/plan/result", PlanEntry, "Simulate",
                            "plan_clearing on the latest estimate, all ranked candidates")
 CANDIDATE: Key[CandidateChoice] = Key("/plan/candidate_index", CandidateChoice, "Simulate",
@@ -127,8 +139,8 @@ HELD_TARGET: Key[HeldTarget] = Key("/grasp/target", HeldTarget, "GraspTarget",
 EXTRACTED: Key[HeldTarget] = Key("/grasp/extracted", HeldTarget, "ExtractTarget",
                                  "the target after extraction")
 
-ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, PLAN, CANDIDATE, ALLOCATION, GRASP_POSES,
-                                  HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED)
+ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, ANCHORS, PLAN, CANDIDATE, ALLOCATION,
+                                  GRASP_POSES, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED)
 
 
 def wire_holder(bb: BB) -> Side | None:

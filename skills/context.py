@@ -72,7 +72,8 @@ class MissionParams:
     target_force_N: float = 10.0
     quality: EstimateQuality = EstimateQuality()
     min_confidence: float = 0.5  # estimate_good threshold when the confidence is a number
-    wire_radius_m: float = 0.0047625  # planner's model radius (the 0.375 in wire)
+    wire_radius_m: float = 0.00635  # for planning and collision checks: the thickest rig wire
+                                    # (0.5 in); the thickness is not estimated
     wire_check: GraspCheck = GraspCheck()
     target_check: GraspCheck = GraspCheck(min_opening_m=0.010, max_opening_m=0.110,
                                           min_effort_fraction=0.3)

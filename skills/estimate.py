@@ -8,12 +8,24 @@ from typing import Any
 
 import numpy as np
 
+from devices.interfaces import Side
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
-from skills.blackboard import BB, ESTIMATE, FRAME, WireEstimateEntry
+from skills.blackboard import (
+    ANCHORS,
+    BB,
+    ESTIMATE,
+    FRAME,
+    HELD_WIRE,
+    RELEASED,
+    WireAnchors,
+    WireEstimateEntry,
+    wire_holder,
+)
 from skills.context import MissionParams, SkillContext
 from skills.ops import Op
 from skills.services import scalar_confidence
+from skills.wire_completion import complete
 
 
 def judge(confidence: Any, params: MissionParams) -> tuple[bool, str]:
@@ -41,9 +53,14 @@ def judge(confidence: Any, params: MissionParams) -> tuple[bool, str]:
 
 
 class Estimate(Skill):
+    """Perception on the executor; then, once the wire's anchors are known, the estimate must
+    reach them: while an arm holds the wire a half hidden by the arm is completed through the
+    gripper (skills.wire_completion); an estimate that reaches no anchor is poor."""
+
     def __init__(self, ctx: SkillContext, name: str = "Estimate wire") -> None:
         super().__init__(name, ctx)
-        self.bb = BB(self, reads=(FRAME, ESTIMATE), writes=(ESTIMATE,))
+        self.bb = BB(self, reads=(FRAME, ESTIMATE, ANCHORS, HELD_WIRE, RELEASED),
+                     writes=(ESTIMATE, ANCHORS))
         self._frame_index = -1
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
@@ -52,20 +69,48 @@ class Estimate(Skill):
     def _estimate(self) -> Op:
         captured = self.bb.require(FRAME)
         self._frame_index = captured.index
-        return compute(self.ctx, "estimate", self.ctx.services.estimate, captured.frame)
+        holder = wire_holder(self.bb)
+        q = self.ctx.rig.joint_state() if holder is not None else None
+        return compute(self.ctx, "estimate", self._run, captured.frame, holder, q)
+
+    def _run(self, frame: Any, holder: Side | None,
+             q: dict[Side, np.ndarray] | None) -> tuple[Any, np.ndarray | None]:
+        est = self.ctx.services.estimate(frame)
+        grip = None
+        if holder is not None and q is not None:
+            grip = np.asarray(self.ctx.services.motion.tool_pose(holder, q), dtype=float)[:3, 3]
+        return est, grip
 
     def finish(self) -> None:
-        est = self.results["estimate"]
+        est, grip = self.results["estimate"]
         nodes = np.array(est.nodes, dtype=float)
         if nodes.ndim != 2 or nodes.shape[1] != 3 or nodes.shape[0] < 3:
             raise StepFailed(f"estimate returned nodes of shape {nodes.shape}, need (N>=3, 3)")
         if not np.all(np.isfinite(nodes)):
             raise StepFailed("estimate returned non-finite nodes")
-        nodes.setflags(write=False)
-        previous = self.bb.get(ESTIMATE)
         good, quality = judge(est.confidence, self.ctx.params)
+        anchors = self.bb.get(ANCHORS)
+        holder = wire_holder(self.bb)
+        previous = self.bb.get(ESTIMATE)
+        index = 0 if previous is None else previous.index + 1
+        completed = False
+        if anchors is not None:
+            done = complete(nodes, (anchors.end_a, anchors.end_b),
+                            grip if holder is not None else None)
+            if done is None:
+                good, quality = False, "poor: neither end at the wire's fixtures (occluded?)"
+            elif done.completed and holder is None:
+                good, quality = False, "poor: one end short of its fixture (occluded?)"
+            else:
+                nodes, completed = done.nodes, done.completed
+                if completed:
+                    quality += f"; {done.note}"
+        elif good and holder is None:
+            self.bb.set(ANCHORS, WireAnchors(end_a=nodes[0].copy(), end_b=nodes[-1].copy(),
+                                             estimate_index=index))
+        nodes.setflags(write=False)
         self.bb.set(ESTIMATE, WireEstimateEntry(
             estimate=est, frame_index=self._frame_index, nodes=nodes,
             confidence=scalar_confidence(est.confidence), good=good, quality=quality,
-            index=0 if previous is None else previous.index + 1))
+            index=index, completed=completed))
         self.feedback_message = quality

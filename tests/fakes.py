@@ -353,28 +353,37 @@ class Script:
 
 def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool] = (False, True),
                   plans: Iterable[FakePlan] | None = None,
-                  motion: FakeMotion | None = None) -> tuple[Services, dict[str, Script]]:
+                  motion: FakeMotion | None = None,
+                  nodes: Iterable[np.ndarray] | None = None) -> tuple[Services, dict[str, Script]]:
     """Services answering from scripts: each estimate takes the next depth fraction; each
     path-clear check the next boolean; each plan the next FakePlan. Allocation and the wire grasp
     are the real models (pure functions)."""
     from models import allocation, wire_grasp  # noqa: PLC0415
 
     scripts = {"confidence": Script(confidences), "clear": Script(clear),
-               "plan": Script(plans if plans is not None else [fake_plan()])}
+               "plan": Script(plans if plans is not None else [fake_plan()]),
+               "nodes": Script(nodes if nodes is not None else [hanging_wire()])}
+    seen: list[np.ndarray] = []  # what path_clear was asked about, in order
 
     def estimate(frame: RGBDFrame) -> FakeEstimate:
-        return FakeEstimate(hanging_wire(), 0.45, FakeConfidence(scripts["confidence"].next()))
+        return FakeEstimate(scripts["nodes"].next(), 0.45,
+                            FakeConfidence(scripts["confidence"].next()))
+
+    def path_clear(scene: Any) -> bool:
+        seen.append(np.asarray(scene["nodes"]))
+        return bool(scripts["clear"].next())
 
     services = Services(
         estimate=estimate,
         make_scene=lambda world, nodes, radius: {"world": world, "nodes": nodes},
         plan=lambda scene, level: scripts["plan"].next() if level == 0 else None,
-        path_clear=lambda scene: bool(scripts["clear"].next()),
+        path_clear=path_clear,
         allocate=allocation.allocate,
         wire_grasp=lambda nodes, index, push, move: wire_grasp.plan_wire_grasp(
             nodes, index, push, params=wire_grasp.GraspParams(move_distance_m=move)),
         motion=motion or FakeMotion(),
     )
+    scripts["clear"].seen = seen  # type: ignore[attr-defined]
     return services, scripts
 
 

@@ -6,12 +6,13 @@ from __future__ import annotations
 import json
 import pathlib
 
+import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from executive.mission import MissionResult, run_mission
 from skills import blackboard as keys
-from tests.fakes import FakeWorld, fake_plan, fake_services
+from tests.fakes import FakeWorld, fake_plan, fake_services, hanging_wire
 
 
 class RootGrab:
@@ -352,3 +353,31 @@ def test_move_blocked_far_from_its_goal_puts_the_wire_back(tmp_path):
     assert len(moves) == 1 and "move aborted" in moves[0]
     assert bb(keys.RELEASED).grasp_id == 1 and bb(keys.HELD_WIRE).grasp_id == 1
     assert bb(keys.CANDIDATE).attempt == 1
+
+
+def test_a_wire_half_hidden_by_the_holding_arm_is_completed_through_the_gripper(tmp_path):
+    whole = hanging_wire()
+    half = whole[:11]  # the camera sees end A to the gripper only
+    services, scripts = fake_services(nodes=[whole, half], clear=[False, True])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    est = bb(keys.ESTIMATE)
+    assert est.completed and "completed from the seen end through the gripper" in est.quality
+    judged = scripts["clear"].seen[-1]  # the verify check saw the whole wire, anchored
+    assert judged.shape == (20, 3)
+    assert np.allclose(judged[0], whole[0]) and np.allclose(judged[-1], whole[-1])
+    grip = world.services.motion.tool_pose("right", {})[:3, 3]
+    assert np.linalg.norm(judged - grip, axis=1).min() < 0.05
+
+
+def test_an_estimate_short_of_a_fixture_with_no_arm_holding_is_poor(tmp_path):
+    whole = hanging_wire()
+    services, _ = fake_services(nodes=[whole, whole[:12], whole], clear=[False, False, True])
+    world = FakeWorld(services)
+    for arm in world.arms.values():
+        arm.close_script.extend(["miss"] * 3)  # attempt 1 fails: re-sense with no arm holding
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    poor = leaf_failures(result, "EstimateGood")
+    assert poor == ["poor: one end short of its fixture (occluded?)"]
