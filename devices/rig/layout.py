@@ -80,3 +80,21 @@ def tracks() -> dict[str, Track]:
 def cube_home_center() -> np.ndarray:
     """x of the seated cube's centre: its back face against the panel face."""
     return np.array([PANEL_FACE_X - CUBE_SIZE / 2, 0.0, 0.0])
+
+
+def socket_walls(target_position_m: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """The four socket walls around the cube: (name, centre [m], full size [m]) in world axes.
+    Used by the MJCF builder and by the world model, so the two never disagree."""
+    t = np.asarray(target_position_m, dtype=float)
+    inner = CUBE_SIZE / 2 + SOCKET_CLEARANCE
+    wx, w = SOCKET_DEPTH, SOCKET_WALL
+    cx = PANEL_FACE_X - wx / 2
+    walls = []
+    for name, dy, dz, sy, sz in (
+            ("top", 0.0, inner + w / 2, 2 * (inner + w), w),
+            ("bottom", 0.0, -(inner + w / 2), 2 * (inner + w), w),
+            ("left", inner + w / 2, 0.0, w, 2 * inner),
+            ("right", -(inner + w / 2), 0.0, w, 2 * inner)):
+        walls.append((f"socket_{name}", np.array([cx, t[1] + dy, t[2] + dz]),
+                      np.array([wx, sy, sz])))
+    return walls

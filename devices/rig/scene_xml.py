@@ -79,18 +79,7 @@ def _static_xml(scenario: Scenario) -> str:
 def _target_xml(scenario: Scenario) -> str:
     t = np.array(scenario.target_position_m)
     half = L.CUBE_SIZE / 2
-    inner = half + L.SOCKET_CLEARANCE
-    wx = L.SOCKET_DEPTH
-    cx = L.PANEL_FACE_X - wx / 2
-    w = L.SOCKET_WALL
-    walls = []
-    for name, dy, dz, sy, sz in (
-            ("top", 0.0, inner + w / 2, 2 * (inner + w), w),
-            ("bottom", 0.0, -(inner + w / 2), 2 * (inner + w), w),
-            ("left", inner + w / 2, 0.0, w, 2 * inner),
-            ("right", -(inner + w / 2), 0.0, w, 2 * inner)):
-        walls.append(_box(f"socket_{name}", np.array([cx, t[1] + dy, t[2] + dz]),
-                          np.array([wx, sy, sz]), "socket"))
+    walls = [_box(name, c, size, "socket") for name, c, size in L.socket_walls(t)]
     # Target frame: local +x is the grasp axis (world -x), so rotate 180 deg about z.
     return "\n      ".join(walls) + f"""
       <body name="target" pos="{_v(t)}" quat="0 0 0 1">

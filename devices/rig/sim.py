@@ -292,6 +292,8 @@ def world_model_dict(scenario: Scenario) -> dict[str, Any]:
         c = np.array(end) - e * (L.GLAND_LENGTH / 2 + 0.004)
         size = np.abs(e) * L.GLAND_LENGTH + 2 * L.GLAND_RADIUS * np.sqrt(1 - e * e)
         obstacles.append(box(f"gland_{label}", c, size))
+    for name, c, size in L.socket_walls(np.array(scenario.target_position_m)):
+        obstacles.append(box(name, c, size))
     return {
         "version": 1, "units": "m",
         "panel": {"center": [float(v) for v in L.PANEL_CENTER],
