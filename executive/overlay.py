@@ -16,6 +16,7 @@ MASK = (0, 255, 255)
 NODES = (255, 255, 0)
 PUSH = (0, 255, 0)
 FREE = (255, 128, 0)
+COMPLETED = (255, 255, 255)
 
 
 def project(frame: RGBDFrame, points_world: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -46,8 +47,10 @@ def _pix(uv: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
 
 
 def draw_overlays(frame: RGBDFrame, estimate: Any = None, plan: Any = None,
-                  chosen: Any = None) -> np.ndarray:
-    """`chosen`: the candidate being tried (default: the plan's best action)."""
+                  chosen: Any = None, nodes: Any = None) -> np.ndarray:
+    """`chosen`: the candidate being tried (default: the plan's best action); `nodes`: the
+    wire the tree acts on when it differs from the estimate's (completed through the gripper),
+    drawn in white."""
     image = np.ascontiguousarray(frame.rgb.copy())
     scale = max(1, round(image.shape[1] / 640))
     mask = None if estimate is None else getattr(estimate, "debug", {}).get("mask")
@@ -62,6 +65,13 @@ def draw_overlays(frame: RGBDFrame, estimate: Any = None, plan: Any = None,
             cv2.polylines(image, [_pix(good)], False, NODES, scale)
         for u, v in good:
             cv2.circle(image, (round(u), round(v)), 3 * scale, NODES, -1)
+    if nodes is not None and estimate is not None and (
+            np.shape(nodes) != np.shape(estimate.nodes)
+            or not np.allclose(nodes, estimate.nodes)):
+        uv = project(frame, nodes)
+        good = uv[np.all(np.isfinite(uv), axis=1)]
+        if len(good) > 1:
+            cv2.polylines(image, [_pix(good)], False, COMPLETED, scale)
     action = chosen if chosen is not None else (
         None if plan is None else getattr(plan, "action", None))
     if action is not None:

@@ -166,7 +166,8 @@ class MissionRecord:
         suffix = "" if est is None else ("_estimate" if plan is None else "_plan")
         name = f"frame_{frame.index:03d}{suffix}.png"
         image = draw_overlays(frame.frame, None if est is None else est.estimate,
-                              None if plan is None else plan.result, chosen)
+                              None if plan is None else plan.result, chosen,
+                              None if est is None else est.nodes)
         cv2.imwrite(str(self.dir / name), cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
                     [cv2.IMWRITE_PNG_COMPRESSION, 1])
         self.files.append(name)
