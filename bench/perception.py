@@ -2,8 +2,10 @@
 transfer excluded, for the thesis and the robust methods on the same frames.
 
 Frames come from the in-process simulated rig (every thickness and layout); each is estimated
-`repeats` times per method, interleaved. Reported: median and p95 of the total and of each
-stage, the robust/thesis ratio of medians, and the first (cold-cache) call. Target: median
+`repeats` times per method, interleaved. Reported: median and p95 of the wall-clock total, of
+the process CPU time (less sensitive to other jobs on a shared machine; numpy/OpenCV run
+single-threaded here) and of each stage, the robust/thesis ratio of medians, the first
+(cold-cache) call, and the machine's load average. Target: median
 <= 60 ms per capture. Nothing here asserts on time.
 """
 
@@ -47,11 +49,14 @@ def run(quick: bool = False) -> dict[str, Any]:
     estimate_wire(frames[0][0], "robust", panel=frames[0][1])
     cold_ms = (time.perf_counter() - t0) * 1e3
     totals: dict[str, list[float]] = {"thesis": [], "robust": []}
+    cpu: dict[str, list[float]] = {"thesis": [], "robust": []}
     stages: dict[str, dict[str, list[float]]] = {"thesis": {}, "robust": {}}
     for _ in range(repeats):
         for frame, world in frames:
             for method in ("thesis", "robust"):
+                c0 = time.process_time()
                 est = estimate_wire(frame, method, panel=world)
+                cpu[method].append((time.process_time() - c0) * 1e3)
                 totals[method].append(est.timings_ms["total"])
                 for k, v in est.timings_ms.items():
                     if k != "total":
@@ -61,9 +66,10 @@ def run(quick: bool = False) -> dict[str, Any]:
                            "target_median_ms": TARGET_MS,
                            "cold_first_call_ms": round(cold_ms, 1)}
     for method in ("thesis", "robust"):
-        out[method] = {"total": _stats(totals[method]),
+        out[method] = {"total": _stats(totals[method]), "cpu": _stats(cpu[method]),
                        "stages_median_ms": {k: round(float(np.median(v)), 2)
                                             for k, v in stages[method].items()}}
+    out["load_average_1min"] = round(os.getloadavg()[0], 2)
     out["robust_over_thesis_median"] = round(
         out["robust"]["total"]["median_ms"] / out["thesis"]["total"]["median_ms"], 3)
     return out
