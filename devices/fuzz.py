@@ -276,3 +276,31 @@ def generate(n: int, seed: int, max_bytes: int = DEFAULT_MAX_BYTES, put_share: f
             continue
         cases.append(case)
     return cases
+
+
+def reply_messages(goal_id: str, side: str = "left") -> dict[str, list[Any]]:
+    """Valid device-to-executive messages, per client handler, for fuzzing the clients."""
+    w, h = 8, 6
+    intr = P.Intrinsics(width=w, height=h, fx=5.0, fy=5.0, cx=4.0, cy=3.0)
+    eye = [[float(i == j) for j in range(4)] for i in range(4)]
+    capture = P.CaptureReply(request_id=goal_id, stamp_s=1.0, rgb=memoryview(bytes(w * h * 3)),
+                             rgb_shape=(h, w, 3), depth_mm=memoryview(bytes(w * h * 2)),
+                             depth_shape=(h, w), K_rgb=intr, K_depth=intr, T_rgb_depth=eye,
+                             T_world_rgb=eye)
+    result = {"q_rad": [0.0] * 6, "gripper_opening_m": 0.02, "gripper_effort_N": 1.0}
+    return {
+        "goal_reply": [P.GoalAccepted(goal_id=goal_id, stamp_s=1.0),
+                       P.GoalAccepted(goal_id=goal_id, stamp_s=1.0, preempted="old")],
+        "error_reply": [P.ErrorReply(code="invalid", message="trajectory.t_s: bad",
+                                     goal_id=goal_id),
+                        P.ErrorReply(code="internal", message="boom")],
+        "capture_reply": [capture],
+        "state": [P.ArmStateMsg(side=side, stamp_s=1.0, q_rad=[0.0] * 6, qd_rad_s=[0.0] * 6,
+                                effort_Nm=[0.0] * 6, gripper_opening_m=0.02,
+                                gripper_effort_N=0.0)],
+        "feedback": [P.GoalFeedback(goal_id=goal_id, kind="trajectory", stamp_s=1.0,
+                                    progress=0.5, message="moving")],
+        "result": [P.GoalResult(goal_id=goal_id, kind="gripper", status=s, stamp_s=2.0,
+                                message="done", result=result)
+                   for s in ("succeeded", "aborted", "canceled")],
+    }
