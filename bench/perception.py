@@ -3,8 +3,8 @@ transfer excluded, for the thesis and the robust methods on the same frames.
 
 Frames come from the in-process simulated rig (every thickness and layout); each is estimated
 `repeats` times per method, interleaved. Reported: median and p95 of the wall-clock total, of
-the process CPU time (less sensitive to other jobs on a shared machine; numpy/OpenCV run
-single-threaded here) and of each stage, the robust/thesis ratio of medians, the first
+the process CPU time (all threads; less sensitive than wall time to other jobs on a shared
+machine) and of each stage, the robust/thesis ratio of medians, the first
 (cold-cache) call, and the machine's load average. Target: median
 <= 60 ms per capture. Nothing here asserts on time.
 """
