@@ -24,6 +24,19 @@ from perception.frame import RGBDFrame
 from perception.metrics import marker_truth, wire_errors
 
 CAPTURE_TIMEOUT_S = 30.0
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # where `wireclear sim` listens by default
+
+
+def _listening(endpoint: str, timeout_s: float = 0.2) -> bool:
+    """True if something accepts TCP connections at a tcp/<host>:<port> endpoint."""
+    import socket
+
+    host, _, port = endpoint.removeprefix("tcp/").rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s):
+            return True
+    except OSError:
+        return False
 
 
 class CaptureError(WireclearError):
@@ -101,13 +114,16 @@ def _print_text(r: dict[str, Any]) -> None:
 @click.option("--picture", "picture_path", type=click.Path(dir_okay=False),
               help="Write the RGB overlay and a 3D plot to this PNG.")
 @click.option("--rig", "endpoint", default=None,
-              help="Endpoint of a running rig (tcp/<ip>:<port>); default: start the sim.")
+              help="Endpoint of a running rig (tcp/<ip>:<port>). Default: the rig at "
+                   f"{DEFAULT_ENDPOINT} if one is running, else start the embedded sim.")
+@click.option("--embedded", is_flag=True,
+              help="Always start a fresh embedded sim (ignore a rig on the default endpoint).")
 @click.option("--rig-id", default="sim", show_default=True)
 @click.option("--in-process", is_flag=True,
               help="Evaluation only: capture from an in-process SimRig instead of the device "
                    "process (same capture, no Zenoh).")
 def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bool,
-             picture_path: str | None, endpoint: str | None, rig_id: str,
+             picture_path: str | None, endpoint: str | None, embedded: bool, rig_id: str,
              in_process: bool) -> None:
     """Capture from the rig and estimate the wire (nodes, length, confidence, timings)."""
     config = EstimateConfig(node_mode=node_mode)  # type: ignore[arg-type]
@@ -131,6 +147,8 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
         from executive.launch import connect, start_sim
 
         sim_proc = None
+        if endpoint is None and not embedded and _listening(DEFAULT_ENDPOINT):
+            endpoint = DEFAULT_ENDPOINT
         if endpoint is None:
             from devices.server import DEFAULT_SCENARIO
 

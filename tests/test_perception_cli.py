@@ -25,7 +25,8 @@ def _wireclear(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_perceive_json_on_the_embedded_sim() -> None:
-    result = CliRunner().invoke(perceive, ["--scenario", SPEC, "--json"])
+    # --embedded: never touch a sim another process may run on the default endpoint
+    result = CliRunner().invoke(perceive, ["--embedded", "--scenario", SPEC, "--json"])
     assert result.exit_code == 0, result.output
     r = json.loads(result.output)
     assert r["rig"] == "embedded sim"
@@ -64,3 +65,16 @@ def test_bad_input_and_perception_errors_are_one_line_exit_2() -> None:
     assert dark.returncode == 2
     line = dark.stderr.strip()
     assert len(line.splitlines()) == 1 and "mask" in line and "Traceback" not in line
+
+
+def test_listening_probe() -> None:
+    import socket
+
+    from executive.cmd_perceive import _listening
+
+    with socket.socket() as srv:
+        srv.bind(("127.0.0.1", 0))
+        srv.listen(1)
+        port = srv.getsockname()[1]
+        assert _listening(f"tcp/127.0.0.1:{port}")
+    assert not _listening(f"tcp/127.0.0.1:{port}")
