@@ -86,10 +86,10 @@ def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarra
 def with_move(actual: Any, asked: Any, move: np.ndarray) -> Any:
     """The grasp as motion planned it (maybe shallower than asked), its post-grasp pose moved
     from its grasp pose by `move`."""
-    grasp = actual if actual is not None else asked
+    grasp: Any = actual if actual is not None else asked
     if not dataclasses.is_dataclass(grasp) or isinstance(grasp, type):
         return grasp
-    T_post = np.array(grasp.T_world_grasp, dtype=float)
+    T_post: np.ndarray = np.array(getattr(grasp, "T_world_grasp"), dtype=float)  # noqa: B009
     T_post[:3, 3] += np.asarray(move, dtype=float)
     return dataclasses.replace(grasp, T_world_postgrasp=T_post)
 

@@ -4,6 +4,7 @@ plan sees the other arm where it really is."""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Literal
 
@@ -12,7 +13,7 @@ from skills.arm_ops import compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, ESTIMATE, HELD_TARGET, HELD_WIRE, PLAN, RELEASED, wire_holder
 from skills.context import SkillContext
-from skills.ops import DoneOp
+from skills.ops import DoneOp, Op
 from skills.services import PlannedMotion
 
 Arms = Literal["both", "target", "wire"]
@@ -44,12 +45,16 @@ class GoHome(Skill):
             return [("no such arm", DoneOp)]
         steps: list[tuple[str, StepFn]] = []
         for side in self.sides:
-            steps += [(f"plan {side}", lambda s=side: compute(self.ctx, f"plan {s} home",
-                                                              self._plan, s)),
-                      (f"home {side}", lambda s=side: run_plan(
-                          self.ctx, s, self.results[f"plan {s}"], "home",
-                          self.ctx.params.carry_slowdown if self._carrying() == s else 1.0))]
+            steps += [(f"plan {side}", functools.partial(self._plan_op, side)),
+                      (f"home {side}", functools.partial(self._home_op, side))]
         return steps
+
+    def _plan_op(self, side: Side) -> Op:
+        return compute(self.ctx, f"plan {side} home", self._plan, side)
+
+    def _home_op(self, side: Side) -> Op:
+        slow = self.ctx.params.carry_slowdown if self._carrying() == side else 1.0
+        return run_plan(self.ctx, side, self.results[f"plan {side}"], "home", slow)
 
     def _carrying(self) -> Side | None:
         """The arm that carries the target home (not in a safe abort: the grippers are open)."""

@@ -5,6 +5,7 @@ the wire is released; a back-off that cannot be planned or stops short is only r
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -14,7 +15,7 @@ from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, ru
 from skills.base import Skill, StepFn
 from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, ReleasedWire, wire_holder
 from skills.context import SkillContext
-from skills.ops import AllOp, BestEffortOp, DoneOp, NearGoalOp
+from skills.ops import AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
 
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
@@ -43,13 +44,17 @@ class Release(Skill):
                                     for s in self._released]))]
         if self.back_off:
             for side in self._released:
-                steps += [(f"plan back off {side}", lambda s=side: compute(
-                              self.ctx, "plan back off", self._plan_back_off, s)),
-                          (f"back off {side}", lambda s=side: BestEffortOp(lambda: NearGoalOp(
-                              run_plan(self.ctx, s, self.results[f"plan back off {s}"],
-                                       "back off"),
-                              lambda: self._near(s))))]
+                steps += [(f"plan back off {side}", functools.partial(self._plan_op, side)),
+                          (f"back off {side}", functools.partial(self._back_off_op, side))]
         return steps
+
+    def _plan_op(self, side: Side) -> Op:
+        return compute(self.ctx, "plan back off", self._plan_back_off, side)
+
+    def _back_off_op(self, side: Side) -> Op:
+        return BestEffortOp(lambda: NearGoalOp(
+            run_plan(self.ctx, side, self.results[f"plan back off {side}"], "back off"),
+            lambda: self._near(side)))
 
     def _near(self, side: Side) -> bool:
         """The fingers may drag on the wire as they leave it: a back-off that stops within
