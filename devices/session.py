@@ -9,9 +9,11 @@ closes).
 
 from __future__ import annotations
 
+import atexit
 import json
 import re
 import socket
+import threading
 
 import zenoh
 
@@ -71,8 +73,38 @@ def connect_config(endpoint: str) -> zenoh.Config:
 
 
 def open_listening(endpoint: str) -> zenoh.Session:
-    return zenoh.open(listen_config(endpoint))
+    return _tracked(zenoh.open(listen_config(endpoint)))
 
 
 def open_connecting(endpoint: str) -> zenoh.Session:
-    return zenoh.open(connect_config(endpoint))
+    return _tracked(zenoh.open(connect_config(endpoint)))
+
+
+# A session with Python callbacks runs non-daemon threads: a program that exits without closing
+# it hangs forever at interpreter shutdown. Close whatever is still open at exit. The hook must
+# run before threading joins those threads, which plain `atexit` does not: threading's own
+# (private, stable since 3.9, used by concurrent.futures) exit hook does.
+_open_sessions: list[zenoh.Session] = []
+_lock = threading.Lock()
+
+
+def _close_all() -> None:
+    with _lock:
+        sessions, _open_sessions[:] = list(_open_sessions), []
+    for session in sessions:
+        if not session.is_closed():
+            session.close()
+
+
+def _tracked(session: zenoh.Session) -> zenoh.Session:
+    with _lock:
+        _open_sessions[:] = [s for s in _open_sessions if not s.is_closed()]
+        _open_sessions.append(session)
+    return session
+
+
+_register = getattr(threading, "_register_atexit", None)
+if _register is not None:
+    _register(_close_all)
+else:  # pragma: no cover - older or other Pythons
+    atexit.register(_close_all)

@@ -137,6 +137,29 @@ class ZenohArmClient(GoalClient, ArmClient):
         self.session.put(self.keys.arm(self.side, "cancel"),
                          P.encode(P.CancelGoal(goal_id=handle.goal_id)))
 
+    def refresh(self, handle: GoalHandle) -> None:
+        """Ask the arm for this goal's status (like a ROS action's get_result), for a caller that
+        suspects a missed result publication. Non-blocking: the reply updates the handle."""
+
+        def on_reply(reply: zenoh.Reply) -> None:
+            if reply.ok is None:
+                return  # unknown goal id (too old, or never accepted): leave the handle alone
+            try:
+                msg = P.decode(reply.ok.payload.to_bytes(), (P.GoalResult, P.GoalFeedback))
+            except P.ProtocolError as exc:
+                log.warning("bad status reply for %s: %s", handle.goal_id, exc)
+                return
+            if isinstance(msg, P.GoalFeedback):
+                handle.update(GoalStatus.ACTIVE, msg.message, progress=msg.progress)
+            else:
+                self._forget(msg.goal_id)
+                handle.update(GoalStatus(msg.status), msg.message,
+                              progress=1.0 if msg.status == "succeeded" else None,
+                              result=dict(msg.result, stamp_s=msg.stamp_s))
+
+        self.session.get(self.keys.arm(self.side, "status"), on_reply, timeout=self.goal_timeout_s,
+                         payload=P.encode(P.StatusRequest(goal_id=handle.goal_id)))
+
 
 class ZenohCameraClient(GoalClient, CameraClient):
     refused = GoalStatus.ABORTED  # a capture that failed (dropped frame, fault) is aborted

@@ -64,11 +64,13 @@ class Rig:
         return out
 
     def close(self) -> None:
-        for dev in (*self.arms.values(), self.camera):
-            dev.disconnect()
-        self.session.close()
-        self.server.stop()
-        self.server_session.close()
+        try:
+            for dev in (*self.arms.values(), self.camera):
+                dev.disconnect()
+        finally:
+            self.session.close()
+            self.server.stop()
+            self.server_session.close()
 
 
 @pytest.fixture
@@ -371,3 +373,27 @@ def test_connect_to_nothing_fails_with_a_named_launch_error() -> None:
     endpoint = free_endpoint()
     with pytest.raises(LaunchError, match=f"world model from {endpoint}: no_reply"):
         connect(endpoint, timeout_s=1.0)
+
+
+def test_refresh_recovers_a_missed_result(rig: Rig) -> None:
+    arm = rig.arms["left"]
+    arm._subs.pop(2).undeclare()  # stop listening to results: the publication will be missed
+    handle = arm.send_trajectory(ramp(0.1, 0.2))
+    assert wait_until(lambda: handle.snapshot().status is GoalStatus.ACTIVE)
+    time.sleep(0.3)  # the goal ends on the device meanwhile (0.2 s of sim time)
+    assert handle.snapshot().status is GoalStatus.ACTIVE  # nobody told us
+    arm.refresh(handle)
+    assert wait_done(handle) is GoalStatus.SUCCEEDED
+    np.testing.assert_allclose(handle.snapshot().result["q_rad"], 0.1, atol=1e-12)
+
+
+def test_a_program_that_forgets_to_close_its_sessions_still_exits() -> None:
+    import subprocess
+    import sys
+
+    code = ("from devices.session import free_endpoint, open_connecting, open_listening\n"
+            "ep = free_endpoint(); s = open_listening(ep); c = open_connecting(ep)\n"
+            "sub = c.declare_subscriber('x/**', lambda sample: None)\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=30)
+    assert run.returncode == 0, run.stderr
