@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import cv2
 import numpy as np
@@ -30,12 +30,28 @@ F32 = npt.NDArray[np.float32]
 
 @dataclass(frozen=True)
 class Registered:
-    """Depth samples registered into the RGB image."""
+    """Depth samples registered into the RGB image. The z-buffer is kept only over the
+    bounding box the samples reach (`zbuf_local` at `origin_vu`); `depth_rgb_m` builds the
+    full-size registered depth image on first use."""
 
-    depth_rgb_m: F32  # (H_rgb, W_rgb) z in the RGB frame [m], 0 = hole (only inside roi)
     points_rgb: F32  # (n, 3) kept native samples, RGB-sensor frame [m]
     uv_rgb: F32  # (n, 2) their subpixel RGB coordinates (u, v)
     footprint_px: int  # splat size s
+    zbuf_local: F32  # (bh, bw) z-buffer [m], 0 = hole
+    origin_vu: tuple[int, int]  # top-left (v, u) of zbuf_local in the RGB image
+    shape_rgb: tuple[int, int]  # (H_rgb, W_rgb)
+    roi: npt.NDArray[np.bool_] | None = None
+
+    @cached_property
+    def depth_rgb_m(self) -> F32:
+        """(H_rgb, W_rgb) z in the RGB frame [m], 0 = hole (and outside roi)."""
+        out = np.zeros(self.shape_rgb, dtype=np.float32)
+        v0, u0 = self.origin_vu
+        bh, bw = self.zbuf_local.shape
+        out[v0:v0 + bh, u0:u0 + bw] = self.zbuf_local
+        if self.roi is not None:
+            out[~self.roi] = 0.0
+        return out
 
 
 def check_frame(frame: RGBDFrame) -> None:
@@ -59,15 +75,11 @@ def check_frame(frame: RGBDFrame) -> None:
 
 
 @lru_cache(maxsize=8)
-def _rays(K: Intrinsics, R_key: bytes) -> tuple[F32, F32, F32]:
-    """Per depth pixel, the unit-z ray rotated into the RGB frame: p_rgb = ray * z + t."""
-    R = np.frombuffer(R_key, dtype=np.float64).reshape(3, 3)
-    u = (np.arange(K.width, dtype=np.float64) - K.cx) / K.fx
-    v = (np.arange(K.height, dtype=np.float64) - K.cy) / K.fy
-    xs = np.broadcast_to(u[None, :], (K.height, K.width))
-    ys = np.broadcast_to(v[:, None], (K.height, K.width))
-    out = [(R[i, 0] * xs + R[i, 1] * ys + R[i, 2]).astype(np.float32).ravel() for i in range(3)]
-    return out[0], out[1], out[2]
+def _ray_axes(K: Intrinsics) -> tuple[F32, F32]:
+    """Normalised image coordinates of the depth image's columns and rows."""
+    u = ((np.arange(K.width, dtype=np.float64) - K.cx) / K.fx).astype(np.float32)
+    v = ((np.arange(K.height, dtype=np.float64) - K.cy) / K.fy).astype(np.float32)
+    return u, v
 
 
 BLOCK_PX = 8  # depth-image block size of the ROI preselection
@@ -123,7 +135,7 @@ def register(frame: RGBDFrame, roi: npt.NDArray[np.bool_] | None = None,
     check_frame(frame)
     Kd, Kc = frame.K_depth, frame.K_rgb
     T = np.asarray(frame.T_rgb_depth, dtype=np.float64)
-    rx, ry, rz = _rays(Kd, np.ascontiguousarray(T[:3, :3]).tobytes())
+    xn, yn = _ray_axes(Kd)
     if roi is not None and roi.shape != (Kc.height, Kc.width):
         raise ImageSizeError(f"roi.shape: got {roi.shape}; accepted: ({Kc.height}, {Kc.width})")
     flat = frame.depth_mm.ravel()
@@ -133,9 +145,12 @@ def register(frame: RGBDFrame, roi: npt.NDArray[np.bool_] | None = None,
         idx = np.flatnonzero(flat)
     z = flat[idx].astype(np.float32) * np.float32(depth_scale_m)
     t = T[:3, 3].astype(np.float32)
-    X = rx[idx] * z + t[0]
-    Y = ry[idx] * z + t[1]
-    Z = rz[idx] * z + t[2]
+    R = T[:3, :3].astype(np.float32)
+    a = xn[idx % Kd.width] * z  # depth-frame x, y, z of each sample
+    b = yn[idx // Kd.width] * z
+    X = R[0, 0] * a + R[0, 1] * b + R[0, 2] * z + t[0]
+    Y = R[1, 0] * a + R[1, 1] * b + R[1, 2] * z + t[1]
+    Z = R[2, 0] * a + R[2, 1] * b + R[2, 2] * z + t[2]
     front = Z > 1e-3
     X, Y, Z = X[front], Y[front], Z[front]
     u = np.float32(Kc.fx) * X / Z + np.float32(Kc.cx)
@@ -161,17 +176,18 @@ def register(frame: RGBDFrame, roi: npt.NDArray[np.bool_] | None = None,
     pv = (iv0[:, None] + dv.ravel()[None, :]).ravel()
     pz = np.repeat(Z, s * s)
     ok = (pu >= 0) & (pu < w) & (pv >= 0) & (pv < h)
-    pix = pv[ok] * w + pu[ok]
-    zbuf = np.full(h * w, np.inf, dtype=np.float32)
-    np.minimum.at(zbuf, pix, pz[ok])
+    pu, pv, pz = pu[ok], pv[ok], pz[ok]
+    # the z-buffer only over the bounding box the splats reach
+    u0, v0 = int(pu.min()), int(pv.min())
+    bw, bh = int(pu.max()) - u0 + 1, int(pv.max()) - v0 + 1
+    zbuf = np.full(bh * bw, np.inf, dtype=np.float32)
+    np.minimum.at(zbuf, (pv - v0) * bw + (pu - u0), pz)
     # a sample survives when it is the nearest surface at its own centre pixel (within the
     # depth quantisation and a few mm of surface slope across one footprint)
-    cu = np.clip(np.rint(u).astype(np.int32), 0, w - 1)
-    cv = np.clip(np.rint(v).astype(np.int32), 0, h - 1)
-    keep = Z <= zbuf[cv * w + cu] + np.float32(0.004)
-    depth = np.where(np.isfinite(zbuf), zbuf, np.float32(0.0)).reshape(h, w)
-    if roi is not None:
-        depth = np.where(roi, depth, np.float32(0.0))
+    cu = np.clip(np.rint(u).astype(np.int32), u0, u0 + bw - 1) - u0
+    cv = np.clip(np.rint(v).astype(np.int32), v0, v0 + bh - 1) - v0
+    keep = Z <= zbuf[cv * bw + cu] + np.float32(0.004)
+    zloc = np.where(np.isfinite(zbuf), zbuf, np.float32(0.0)).reshape(bh, bw)
     pts = np.stack([X[keep], Y[keep], Z[keep]], axis=1)
     uv = np.stack([u[keep], v[keep]], axis=1)
-    return Registered(depth, pts, uv, s)
+    return Registered(pts, uv, s, zloc, (v0, u0), (h, w), roi)
