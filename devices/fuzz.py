@@ -113,8 +113,10 @@ def predict(case: Case) -> tuple[str | None, Any]:
             P.check_gripper(msg)
         elif isinstance(msg, P.FaultRequest):
             parse_fault(msg.name, dict(msg.params))
-        elif isinstance(msg, P.ResetRequest) and msg.scenario not in BAD_SPECS:
-            return "skip", msg  # a valid-looking reset: not sent (see the module docstring)
+        elif isinstance(msg, P.ResetRequest):
+            if msg.scenario not in BAD_SPECS:
+                return "skip", msg  # a valid-looking reset: not sent (see the module docstring)
+            return "invalid", msg
     except P.ProtocolError as exc:
         return exc.code, None
     except (InputError, WireclearError):

@@ -40,6 +40,8 @@ class FuzzReport:
     examples: list[dict[str, Any]] = field(default_factory=list)  # the first few anomalies
     health: list[str] = field(default_factory=list)  # failed health checks (empty: all passed)
     server_errors_counted: int = 0  # growth of the server's diagnostics error count
+    internal_kinds: Counter[str] = field(default_factory=Counter)  # exception type -> count
+    puts_invalid: int = 0  # puts that predict() says the server must count as errors
     wall_s: float = 0.0
     healthy_after: bool = False
 
@@ -48,6 +50,8 @@ class FuzzReport:
         self.outcomes[outcome] += 1
         self.by_key.setdefault(f"{case.mode}:{key}", Counter())[outcome] += 1
         self.by_mutation.setdefault(case.mutation, Counter())[outcome] += 1
+        if outcome == "internal":  # "internal: RecursionError: ..." -> RecursionError
+            self.internal_kinds[detail.split(": ")[1] if detail.count(": ") > 1 else detail] += 1
         if outcome not in ("error_replied", "accepted", "put") and len(self.examples) < 40:
             self.examples.append({"key": case.key, "mode": case.mode, "mutation": case.mutation,
                                   "outcome": outcome, "payload_hex": case.payload[:48].hex(),
@@ -69,7 +73,9 @@ class FuzzReport:
                 "by_key": {k: dict(v) for k, v in sorted(self.by_key.items())},
                 "by_mutation": {k: dict(v) for k, v in sorted(self.by_mutation.items())},
                 "server_errors_counted": self.server_errors_counted,
-                "put_errors_counted": self.put_errors_counted, "health": self.health,
+                "put_errors_counted": self.put_errors_counted,
+                "puts_invalid": self.puts_invalid,
+                "internal_kinds": dict(self.internal_kinds), "health": self.health,
                 "healthy_after": self.healthy_after, "wall_s": round(self.wall_s, 1),
                 "failures": self.failures, "examples": self.examples}
 
@@ -178,6 +184,7 @@ def run(endpoint: str, cases: Sequence[Case], process_alive: Callable[[], bool],
                 session.put(f"{keys.root}/{case.key}", case.payload)
                 with lock:
                     report.add(case, "put")
+                    report.puts_invalid += predict(case)[0] is not None
                 slots.release()
             else:
                 _send_query(session, keys, case, report, lock, slots, reply_timeout_s)
