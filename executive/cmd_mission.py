@@ -12,7 +12,7 @@ from typing import Any
 import click
 
 DEFAULT_TREE = "clear_wire"
-DEFAULT_SCENARIO = "seed=1,thickness=0.375in,layout=horizontal"
+DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README demo
 
 
 @click.group("mission")
