@@ -87,9 +87,9 @@ class HSVSegmenter:
             largest = max(contours, key=cv2.contourArea)
             filled = np.zeros_like(dilated)
             cv2.drawContours(filled, [largest], -1, 255, thickness=cv2.FILLED)
-            # keep the dilated pixels inside the largest outer contour (holes of the wire stay
-            # filled, as the thesis's contour mask does)
-            dilated = filled
+            # the dilated pixels of the largest blob: inside its outer contour, and set in the
+            # dilated mask (so the inside of a wire that loops in the image is not filled)
+            dilated = cv2.bitwise_and(filled, dilated)
         out: Mask = np.asarray(cv2.erode(dilated, CROSS_3X3, iterations=self.erode_iterations),
                                dtype=np.uint8)
         if not out.any():

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from models.errors import InputError
 from perception.curve import bezier_nodes, polyline_nodes
 from perception.errors import TooFewPointsError
 from perception.kmeans import kmeans
@@ -145,3 +146,27 @@ def test_skeleton_order_recovers_a_hairpin_the_greedy_chain_gets_wrong() -> None
     rng = np.random.default_rng(0)
     got = sort_along_path(pts[rng.permutation(20)], dense, T, 600, 600, 320, 240)
     np.testing.assert_allclose(got, pts)
+
+
+def test_hsv_segmenter_keeps_the_largest_blob_and_not_the_inside_of_a_loop() -> None:
+    import cv2
+
+    from perception.errors import EmptyMaskError
+    from perception.segmentation import HSVRange, HSVSegmenter
+
+    rgb = np.full((200, 300, 3), (190, 185, 170), np.uint8)
+    cv2.circle(rgb, (150, 100), 60, (255, 100, 170), 6)  # a pink loop, 6 px wide
+    cv2.rectangle(rgb, (10, 10), (16, 16), (255, 100, 170), -1)  # a small pink speck
+    m = HSVSegmenter().mask(rgb)
+    assert m[100, 150] == 0 and m[40, 150] == 255  # loop centre empty, the ring kept
+    assert m[13, 13] == 0  # the speck is not the largest contour
+    ring = np.zeros((200, 300), np.uint8)
+    cv2.circle(ring, (150, 100), 60, 255, 6)
+    assert abs(int((m > 0).sum()) - int((ring > 0).sum())) < 0.05 * (ring > 0).sum()
+    with pytest.raises(EmptyMaskError, match="HSV range"):
+        HSVSegmenter().mask(np.full((50, 50, 3), 128, np.uint8))
+    with pytest.raises(InputError, match="hsv.h_low"):
+        HSVRange(h_low=200)
+    # hue ranges that wrap through 0 (red)
+    red = np.full((20, 20, 3), (220, 30, 30), np.uint8)
+    assert HSVSegmenter(HSVRange(h_low=170, h_high=10)).mask(red).all()
