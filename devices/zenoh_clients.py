@@ -129,6 +129,7 @@ class ZenohArmClient(GoalClient, ArmClient):
         return handle
 
     def _send(self, key: str, payload: bytes, handle: GoalHandle) -> None:
+        self.connect()  # results are only seen by a connected client (no-op when connected)
         self._track(handle)
         self._query(key, payload, handle, self.goal_timeout_s, self._on_accepted)
 
@@ -179,6 +180,7 @@ class ZenohCameraClient(GoalClient, CameraClient):
             self._live = None
 
     def request_capture(self) -> GoalHandle:
+        self.connect()
         handle = GoalHandle(uuid.uuid4().hex)
         self._track(handle)
         handle.update(GoalStatus.ACTIVE, "capturing")
