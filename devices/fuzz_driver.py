@@ -142,6 +142,18 @@ def _diag_errors(session: zenoh.Session, keys: P.Keys, timeout_s: float) -> int 
     return None
 
 
+def _settled_errors(session: zenoh.Session, keys: P.Keys) -> int | None:
+    """The server's error count once it stops growing (puts still in flight land first)."""
+    last = _diag_errors(session, keys, 10.0)
+    for _ in range(20):  # at most ~5 s
+        time.sleep(0.25)
+        now = _diag_errors(session, keys, 10.0)
+        if now == last:
+            return now
+        last = now
+    return last
+
+
 def _ask(session: zenoh.Session, key: str, msg: Any, timeout_s: float) -> bytes | str:
     """Ok payload, or an error text."""
     for reply in session.get(key, payload=P.encode(msg), timeout=timeout_s):
@@ -181,7 +193,8 @@ def run(endpoint: str, cases: Sequence[Case], process_alive: Callable[[], bool],
                 break
             report.sent += 1
             if case.mode == "put":
-                session.put(f"{keys.root}/{case.key}", case.payload)
+                session.put(f"{keys.root}/{case.key}", case.payload,  # BLOCK: never dropped
+                            congestion_control=zenoh.CongestionControl.BLOCK)
                 with lock:
                     report.add(case, "put")
                     report.puts_invalid += predict(case)[0] is not None
@@ -193,7 +206,7 @@ def run(endpoint: str, cases: Sequence[Case], process_alive: Callable[[], bool],
         for _ in range(window):  # drain: every query ends (reply or timeout)
             slots.acquire(timeout=reply_timeout_s + 5.0)
         _health(session, keys, watch, process_alive, report, "at the end")
-        errors1 = _diag_errors(session, keys, 10.0)
+        errors1 = _settled_errors(session, keys)
         report.server_errors_counted = (errors1 or 0) - errors0
         report.healthy_after = _recovers(session, keys, report) and not report.health
     finally:
