@@ -68,6 +68,9 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
         finally:
             server.stop()
             session.close()
+            close = getattr(rig, "close", None)  # SimRig: free the renderers' GL contexts
+            if callable(close):
+                close()
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
