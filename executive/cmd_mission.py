@@ -98,11 +98,12 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             endpoint = sim_proc.endpoint
         else:
             endpoint = rig_endpoint
-        devices = launch.connect(endpoint, sim_control=rig_endpoint is None)
+        devices = launch.connect(endpoint, sim_control=True)
         try:
             result = mission_on(devices, name, scenario_spec if rig_endpoint is None else
                                 endpoint, method=method, runs_root=runs_root,
-                                max_wall_s=max_wall_s, live=live)
+                                max_wall_s=max_wall_s, live=live,
+                                verdict_required=rig_endpoint is None)
         finally:
             devices.close()
     except launch.LaunchError as exc:
@@ -117,8 +118,10 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
 
 
 def mission_on(devices: Any, name: str, scenario: str, *, method: str,
-               runs_root: pathlib.Path, max_wall_s: float, live: bool = False) -> Any:
-    """Run tree `name` on connected launch.Devices; the sim's verdict if it has sim control."""
+               runs_root: pathlib.Path, max_wall_s: float, live: bool = False,
+               verdict_required: bool = True) -> Any:
+    """Run tree `name` on connected launch.Devices; the sim's verdict if it answers (a rig given
+    with --rig may be hardware: no answer there means no verdict)."""
     from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
 
     from executive.mission import run_mission  # noqa: PLC0415
@@ -133,7 +136,7 @@ def mission_on(devices: Any, name: str, scenario: str, *, method: str,
                            executor=pool)
         return run_mission(name, ctx, runs_root=runs_root, scenario=scenario,
                            header={"method": method}, sim=devices.sim, live=live,
-                           max_wall_s=max_wall_s)
+                           max_wall_s=max_wall_s, verdict_required=verdict_required)
 
 
 def wait_for_state(rig: Any, timeout_s: float = 10.0) -> None:

@@ -86,7 +86,8 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                 before_tick: Callable[[], None] | None = None,
                 stall_timeout_s: float | None = 30.0, max_wall_s: float | None = 600.0,
                 max_ticks: int | None = None,
-                observers: Sequence[TickObserver] = ()) -> MissionResult:
+                observers: Sequence[TickObserver] = (),
+                verdict_required: bool = True) -> MissionResult:
     """Build `tree` fresh, tick it to the end, write the record; the sim's verdict is read (by
     this evaluation step only, never by a skill) when `sim` is given."""
     reset_mission_keys()
@@ -111,7 +112,8 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         try:
             verdict = sim.ground_truth().get("verdict")
         except Exception as exc:  # noqa: BLE001 - the rig may be the thing that died
-            verdict = {"error": f"ground truth unavailable: {exc}"}
+            verdict = {"error": f"ground truth unavailable: {exc}"} if verdict_required \
+                else None
     result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                            wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
                            failures=tuple(record.failures), verdict=verdict)

@@ -87,6 +87,7 @@ class MissionParams:
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
     extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth
                              # and clear of where the wire springs back when released
+    extract_short_m: float = 0.12  # the fallback when that line cannot be planned or stops
     capture_timeout_s: float = 10.0  # [s] on the mission clock
     motion_timeout_s: float = 60.0  # [s] per motion skill, on the mission clock
     resense_attempts: int = 3  # sense + estimate until the estimate is good

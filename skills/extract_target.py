@@ -47,8 +47,10 @@ def grasp_axis_world(world: Mapping[str, Any]) -> np.ndarray:
 
 
 class ExtractTarget(Skill):
-    def __init__(self, ctx: SkillContext, name: str = "Extract target") -> None:
+    def __init__(self, ctx: SkillContext, name: str = "Extract target",
+                 distance_m: float | None = None) -> None:
         super().__init__(name, ctx)
+        self.distance_m = distance_m  # None: MissionParams.extract_m
         self.bb = BB(self, reads=(HELD_TARGET, HELD_WIRE, RELEASED, ESTIMATE, PLAN),
                      writes=(EXTRACTED,))
 
@@ -67,7 +69,7 @@ class ExtractTarget(Skill):
         motion = self.ctx.services.motion
         q = joints(self.ctx)
         T = np.array(motion.tool_pose(side, q), dtype=float)
-        T[:3, 3] += self.ctx.params.extract_m * grasp_axis_world(self.ctx.rig.world_model)
+        T[:3, 3] += self._distance() * grasp_axis_world(self.ctx.rig.world_model)
         return motion.line(side, q, T, motion_scene(self.ctx, self.bb),
                            holding_wire=wire_holder(self.bb), grasping_target=side)
 
@@ -75,4 +77,7 @@ class ExtractTarget(Skill):
         held = self.bb.require(HELD_TARGET)
         self.bb.set(EXTRACTED, HeldTarget(side=held.side, grasp_name=held.grasp_name,
                                           extracted=True))
-        self.feedback_message = f"target out by {1e3 * self.ctx.params.extract_m:.0f} mm"
+        self.feedback_message = f"target out by {1e3 * self._distance():.0f} mm more"
+
+    def _distance(self) -> float:
+        return self.ctx.params.extract_m if self.distance_m is None else self.distance_m

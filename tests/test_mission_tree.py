@@ -8,6 +8,7 @@ import pathlib
 
 import numpy as np
 import py_trees
+import pytest
 from py_trees.common import Status
 
 from executive.mission import MissionResult, run_mission
@@ -381,3 +382,13 @@ def test_an_estimate_short_of_a_fixture_with_no_arm_holding_is_poor(tmp_path):
     assert result.success, result.reason
     poor = leaf_failures(result, "EstimateGood")
     assert poor == ["poor: one end short of its fixture (occluded?)"]
+
+
+@pytest.mark.parametrize("tree", ["clear_wire", "survey"])
+def test_every_behaviour_has_a_unique_path(tree):
+    from executive.record import behaviour_path
+    from trees import registry
+
+    root = registry.build(tree, FakeWorld().ctx)
+    paths = [behaviour_path(n) for n in root.iterate()]
+    assert len(paths) == len(set(paths))

@@ -14,7 +14,7 @@
           take the target: grasp target (Retry through the grasp repository)
                            or put the wire back (release, back off, both arms home) and
                            fail
-        extract target
+        extract target (0.22 m, else a shorter line)
         release the wire (the target is out of its swing), park the wire arm (best effort);
         the target arm keeps the part
       safe abort: let go of the wire (open, back off), open both grippers, home both arms,
@@ -88,7 +88,11 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     ])
     mission = Sequence("Mission", memory=True, children=[
         Retry("Next candidate", attempt, p.candidate_attempts),
-        timed(ctx, ExtractTarget(ctx)),
+        Selector("Extract", memory=True, children=[
+            timed(ctx, ExtractTarget(ctx)),
+            timed(ctx, ExtractTarget(ctx, name="Extract a shorter way",
+                                     distance_m=p.extract_short_m)),
+        ]),
         timed(ctx, Release(ctx, name="Release the wire")),
         FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
             ctx, "wire", name="Park the wire arm"))),

@@ -18,7 +18,7 @@ from skills.timeout import ClockTimeout
 def timed(ctx: SkillContext, child: py_trees.behaviour.Behaviour,
           duration_s: float | None = None) -> ClockTimeout:
     budget = ctx.params.motion_timeout_s if duration_s is None else duration_s
-    return ClockTimeout(f"Timeout {budget:g}s", child, budget, ctx.clock)
+    return ClockTimeout(f"Timeout {budget:g}s: {child.name}", child, budget, ctx.clock)
 
 
 def perceive(ctx: SkillContext, name: str = "Perceive") -> py_trees.behaviour.Behaviour:
