@@ -30,14 +30,9 @@ from perception.ordering import chain_is_ambiguous, skeleton_path, sort_along_pa
 from perception.outliers import auto_max_dist, inlier_mask, inlier_mask_thesis
 from perception.pointcloud import masked_cloud
 from perception.registration import check_frame, register
-from perception.robust import (
-    PanelPlane,
-    RobustConfig,
-    estimate_robust,
-    fixture_boxes_from_world_model,
-    panel_from_world_model,
-)
+from perception.robust import RobustConfig, estimate_robust
 from perception.segmentation import HSVSegmenter, MaskProvider
+from perception.world import PanelPlane, fixture_boxes_from_world_model, panel_from_world_model
 
 F64 = npt.NDArray[np.float64]
 Method = Literal["thesis", "robust"]
