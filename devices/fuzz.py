@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -256,14 +257,15 @@ def _oversized(d: dict[str, Any], rng: random.Random, max_bytes: int) -> bytes:
     return out[:max_bytes]  # a cut oversized message is also a truncated one
 
 
-def generate(n: int, seed: int, max_bytes: int = DEFAULT_MAX_BYTES, put_share: float = 0.1,
-             oversized_share: float = 0.01) -> list[Case]:
-    """`n` cases from `seed` (deterministic). Oversized cases are rare (each is megabytes)."""
+def iter_cases(n: int, seed: int, max_bytes: int = DEFAULT_MAX_BYTES, put_share: float = 0.1,
+               oversized_share: float = 0.01) -> Iterator[Case]:
+    """`n` cases from `seed`, made one at a time (deterministic). Oversized cases are rare
+    (each is up to `max_bytes`), so a long run never holds more than one in memory."""
     rng = random.Random(seed)
-    cases: list[Case] = []
+    made = 0
     small = [m for m in MUTATIONS if m != "oversized"]
-    while len(cases) < n:
-        bases = base_messages(f"fz{seed}-{len(cases)}", rng)
+    while made < n:
+        bases = base_messages(f"fz{seed}-{made}", rng)
         key = rng.choice(sorted(bases))
         msg = rng.choice(bases[key])
         others = [m for k, ms in bases.items() if k != key for m in ms]
@@ -276,8 +278,14 @@ def generate(n: int, seed: int, max_bytes: int = DEFAULT_MAX_BYTES, put_share: f
         case = Case(new_key, mode, mutation, payload)
         if predict(case)[0] == "skip":
             continue
-        cases.append(case)
-    return cases
+        made += 1
+        yield case
+
+
+def generate(n: int, seed: int, max_bytes: int = DEFAULT_MAX_BYTES, put_share: float = 0.1,
+             oversized_share: float = 0.01) -> list[Case]:
+    """The first `n` cases of iter_cases, as a list."""
+    return list(iter_cases(n, seed, max_bytes, put_share, oversized_share))
 
 
 def reply_messages(goal_id: str, side: str = "left") -> dict[str, list[Any]]:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -163,7 +163,7 @@ def _ask(session: zenoh.Session, key: str, msg: Any, timeout_s: float) -> bytes 
     return "no reply"
 
 
-def run(endpoint: str, cases: Sequence[Case], process_alive: Callable[[], bool],
+def run(endpoint: str, cases: Iterable[Case], process_alive: Callable[[], bool],
         rig_id: str = P.DEFAULT_RIG_ID, reply_timeout_s: float = 15.0, window: int = 16,
         check_every: int = 500, budget_s: float = 1800.0) -> FuzzReport:
     """Send `cases` (at most `window` queries in flight) and check the device process."""

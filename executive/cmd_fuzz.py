@@ -41,7 +41,7 @@ def fuzz(n_messages: int, n_files: int, seed: int, max_bytes: int, scenario_spec
 
     out: dict[str, Any] = {"seed": seed, "messages": n_messages}
     if n_messages:
-        cases = F.generate(n_messages, seed, max_bytes=max_bytes)
+        cases = F.iter_cases(n_messages, seed, max_bytes=max_bytes)
         with start_sim(scenario_spec, backend=backend) as sim:
             report = D.run(sim.endpoint, cases, sim.running, budget_s=max(600.0, n_messages * 0.2))
             alive_at_end = sim.running()
