@@ -41,6 +41,7 @@ class FuzzReport:
     health: list[str] = field(default_factory=list)  # failed health checks (empty: all passed)
     server_errors_counted: int = 0  # growth of the server's diagnostics error count
     internal_kinds: Counter[str] = field(default_factory=Counter)  # exception type -> count
+    reply_ms: list[float] = field(default_factory=list)  # send -> end of each query
     puts_invalid: int = 0  # puts that predict() says the server must count as errors
     wall_s: float = 0.0
     healthy_after: bool = False
@@ -75,9 +76,19 @@ class FuzzReport:
                 "server_errors_counted": self.server_errors_counted,
                 "put_errors_counted": self.put_errors_counted,
                 "puts_invalid": self.puts_invalid,
-                "internal_kinds": dict(self.internal_kinds), "health": self.health,
+                "internal_kinds": dict(self.internal_kinds),
+                "reply_ms": _percentiles(self.reply_ms), "health": self.health,
                 "healthy_after": self.healthy_after, "wall_s": round(self.wall_s, 1),
                 "failures": self.failures, "examples": self.examples}
+
+
+def _percentiles(samples: list[float]) -> dict[str, float]:
+    if not samples:
+        return {}
+    ordered = sorted(samples)
+    return {"median": round(ordered[len(ordered) // 2], 3),
+            "p95": round(ordered[min(len(ordered) - 1, int(0.95 * len(ordered)))], 3),
+            "max": round(ordered[-1], 3)}
 
 
 def _key_class(key: str) -> str:
@@ -220,6 +231,7 @@ def _send_query(session: zenoh.Session, keys: P.Keys, case: Case, report: FuzzRe
                 lock: threading.Lock, slots: threading.BoundedSemaphore, timeout_s: float,
                 ) -> None:
     got: list[tuple[bytes | None, bytes | None]] = []
+    t_send = time.perf_counter()
 
     def on_reply(reply: zenoh.Reply) -> None:
         if reply.ok is not None:
@@ -237,6 +249,7 @@ def _send_query(session: zenoh.Session, keys: P.Keys, case: Case, report: FuzzRe
                 outcome, detail = classify(case, *got[0])
             with lock:
                 report.add(case, outcome, detail)
+                report.reply_ms.append(1e3 * (time.perf_counter() - t_send))
         finally:
             slots.release()
 
