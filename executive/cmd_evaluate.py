@@ -1,5 +1,5 @@
 """`wireclear evaluate [--trials N] [--thickness LIST] [--layout LIST] [--seed S]
-[--workers W] [--method thesis|robust] [--json] [--out DIR]`."""
+[--workers W] [--method thesis|robust] [--gate auto|mission|none] [--json] [--out DIR]`."""
 
 from __future__ import annotations
 
@@ -25,11 +25,16 @@ from models.errors import WireclearError
               help="Trials run at once (each its own process and sim port).")
 @click.option("--method", type=click.Choice(["thesis", "robust"]), default="robust",
               show_default=True, help="Perception method.")
+@click.option("--gate", type=click.Choice(["auto", "mission", "none"]), default="auto",
+              show_default=True,
+              help="Estimate-quality gate: mission = the mission's (re-sense, give up on a poor "
+                   "estimate); none = act on every estimate, as the thesis did; auto = none "
+                   "for --method thesis, mission for robust.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path),
               default=None, help="Trial files and report [default: out/eval-METHOD].")
 def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, method: str,
-             as_json: bool, out_dir: pathlib.Path | None) -> None:
+             gate: str, as_json: bool, out_dir: pathlib.Path | None) -> None:
     """Run the thesis's experiment in simulation: N missions per wire thickness, failures
     classed as vision or planning, vision accuracy tables, DIR/report.md with charts.
 
@@ -44,12 +49,14 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         out = out_dir or pathlib.Path("out") / f"eval-{method}"
         command = "wireclear evaluate " + shlex.join(
             [f"--trials={trials}", f"--thickness={thickness}", f"--layout={layout}",
-             f"--seed={seed}", f"--workers={workers}", f"--method={method}", f"--out={out}"])
+             f"--seed={seed}", f"--workers={workers}", f"--method={method}", f"--gate={gate}",
+             f"--out={out}"])
         from executive.eval_plan import plan_trials  # noqa: PLC0415
 
         total = len(plan_trials(trials, thicknesses, layouts, seed, method))
         result = run_evaluation(out, trials=trials, thicknesses_in=thicknesses,
                                 layouts=layouts, seed=seed, workers=workers, method=method,
+                                gate=gate,
                                 command=command.strip(), progress=Progress(total))
     except WireclearError as exc:  # bad input: one line, exit 2
         click.echo(f"error: {exc}", err=True)
@@ -58,7 +65,8 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         click.echo(json.dumps(result.summary))
         return
     s = result.summary
-    click.echo(f"evaluate {method}: {s['trials_done']}/{s['trials_planned']} trials "
+    click.echo(f"evaluate {method} (gate {s['gate']}): {s['trials_done']}/"
+               f"{s['trials_planned']} trials "
                f"({result.stats.launched} run now, {result.stats.skipped} already done)")
     for key, v in s["thickness"].items():
         rate = "-" if v["success_rate"] is None else f"{100 * v['success_rate']:.1f} %"

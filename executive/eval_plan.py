@@ -19,6 +19,7 @@ from models.units import INCH_M, parse_length
 
 LAYOUTS = ("horizontal", "vertical")
 METHODS = ("thesis", "robust")
+GATES = ("auto", "mission", "none")  # auto: none for thesis (as the thesis ran), else mission
 THESIS_THICKNESSES_IN = (0.25, 0.375, 0.5)
 
 
@@ -30,6 +31,8 @@ class TrialSpec:
     index: int  # 0.. trials-1 within its thickness
     seed: int  # scenario seed (derived)
     eval_seed: int
+    gate: str = "mission"  # "mission": the mission's estimate-quality gate; "none": act on any
+
 
     @property
     def trial_id(self) -> str:
@@ -42,11 +45,17 @@ class TrialSpec:
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "trial_id": self.trial_id, "scenario": self.scenario_spec}
 
+    def same_trial(self, obj: dict[str, Any]) -> bool:
+        """`obj` (a trial file's spec) ran this very configuration, method and gate."""
+        return (obj.get("scenario") == self.scenario_spec and obj.get("method") == self.method
+                and obj.get("gate", "mission") == self.gate)
+
     @staticmethod
     def from_dict(obj: dict[str, Any]) -> TrialSpec:
         return TrialSpec(method=str(obj["method"]), thickness_in=float(obj["thickness_in"]),
                          layout=str(obj["layout"]), index=int(obj["index"]),
-                         seed=int(obj["seed"]), eval_seed=int(obj["eval_seed"]))
+                         seed=int(obj["seed"]), eval_seed=int(obj["eval_seed"]),
+                         gate=str(obj.get("gate", "mission")))
 
 
 def trial_seed(eval_seed: int, thickness_in: float, layout: str, index: int) -> int:
@@ -82,8 +91,18 @@ def parse_layouts(text: str) -> tuple[str, ...]:
     return tuple(out)
 
 
+def resolve_gate(gate: str, method: str) -> str:
+    """The thesis acted on every estimate it made (no quality gate): `auto` runs the thesis
+    method that way and the robust one with the mission's gate."""
+    if gate not in GATES:
+        raise InputError("gate", gate, " | ".join(GATES))
+    if gate == "auto":
+        return "none" if method == "thesis" else "mission"
+    return gate
+
+
 def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[str],
-                eval_seed: int, method: str) -> list[TrialSpec]:
+                eval_seed: int, method: str, gate: str = "mission") -> list[TrialSpec]:
     """Trials ordered index-major, so an interrupted run has covered every thickness evenly."""
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise InputError("trials", trials, "an integer >= 1")
@@ -97,5 +116,5 @@ def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[
         for t_in in thicknesses_in:
             specs.append(TrialSpec(method=method, thickness_in=float(t_in), layout=layout,
                                    index=i, seed=trial_seed(eval_seed, t_in, layout, i),
-                                   eval_seed=eval_seed))
+                                   eval_seed=eval_seed, gate=resolve_gate(gate, method)))
     return specs

@@ -107,7 +107,10 @@ def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -
     successes_chart(summary, out_dir / SUCCESS_PNG)
     failures_chart(summary, out_dir / FAILURES_PNG)
     done, planned = summary["trials_done"], summary["trials_planned"]
-    lines = [f"# Evaluation: method `{summary['method']}`", "",
+    gate = summary.get("gate", "mission")
+    lines = [f"# Evaluation: method `{summary['method']}`, estimate gate `{gate}`", "",
+             "Gate `mission`: the mission re-senses a poor estimate and gives up after "
+             "3 poor ones; gate `none`: it acts on every estimate, as the thesis did.", "",
              f"Command: `{command}`", "",
              f"Trials finished: {done} of {planned} planned"
              + (f" ({summary['harness_errors']} could not run: the sim did not start; a "

@@ -28,7 +28,7 @@ from executive.eval_report import (
 def method_section(summary: dict[str, Any], charts: dict[str, str]) -> list[str]:
     m = summary["method"]
     run = summary.get("run", {})
-    lines = [f"## Method `{m}`", "",
+    lines = [f"## Method `{m}`, estimate gate `{summary.get('gate', 'mission')}`", "",
              f"Trials finished: **{summary['trials_done']} of {summary['trials_planned']}**"
              + (f" ({summary['harness_errors']} could not run)" if summary["harness_errors"]
                 else "") + f". Command: `{run.get('command', '?')}`.", "",

@@ -1,6 +1,7 @@
 """Run trials in parallel worker subprocesses, skip the ones already done, show progress.
 
-A trial is done when DIR/trials/<trial_id>.json exists and parses with the same spec (it is
+A trial is done when DIR/trials/<trial_id>.json exists and parses with the same scenario,
+method and estimate gate (it is
 written atomically, so a killed run leaves either a whole file or none). A trial whose harness
 failed (the sim did not start) is written too but not counted as done: resuming retries it.
 Each worker is `python -m executive.eval_trial`, one process per trial, whose sim process picks
@@ -49,7 +50,7 @@ def is_done(out_dir: pathlib.Path, spec: TrialSpec) -> bool:
     obj = load_trial(trial_path(out_dir, spec))
     if obj is None or "harness_error" in obj:
         return False
-    return obj.get("spec", {}).get("scenario") == spec.scenario_spec
+    return spec.same_trial(obj.get("spec", {}))
 
 
 class Progress:

@@ -143,16 +143,23 @@ def _mission(devices: Any, spec: TrialSpec, runs_root: pathlib.Path, watcher: Es
     from executive.cmd_mission import wait_for_state  # noqa: PLC0415
     from executive.mission import run_mission  # noqa: PLC0415
     from executive.tick import DeviceClock  # noqa: PLC0415
-    from skills.context import Rig, SkillContext  # noqa: PLC0415
+    from skills.context import EstimateQuality, MissionParams, Rig, SkillContext  # noqa: PLC0415
     from skills.services import default_services  # noqa: PLC0415
 
     rig = Rig(arms=devices.arms, camera=devices.camera, world_model=devices.world_model)
     wait_for_state(rig)
+    params = MissionParams()
+    if spec.gate == "none":  # the thesis acted on every estimate: no quality gate
+        params = MissionParams(quality=EstimateQuality(min_depth_fraction=0.0,
+                                                       max_gap_m=float("inf"),
+                                                       max_residual_m=float("inf")),
+                               min_confidence=0.0)
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
         ctx = SkillContext(rig=rig, services=default_services(spec.method),
-                           clock=DeviceClock(rig), executor=pool)
+                           clock=DeviceClock(rig), executor=pool, params=params)
         return run_mission("clear_wire", ctx, runs_root=runs_root, scenario=spec.scenario_spec,
-                           header={"method": spec.method, "trial": spec.trial_id},
+                           header={"method": spec.method, "trial": spec.trial_id,
+                                   "gate": spec.gate},
                            sim=devices.sim, max_wall_s=max_wall_s, observers=[watcher])
 
 

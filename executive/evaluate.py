@@ -36,18 +36,20 @@ class Evaluation:
 def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
              thicknesses_in: Sequence[float] = (0.25, 0.375, 0.5),
              layouts: Sequence[str] = ("horizontal", "vertical"), seed: int = 0,
-             workers: int = 1, method: str = "robust", command: str = "wireclear evaluate",
+             workers: int = 1, method: str = "robust", gate: str = "auto",
+             command: str = "wireclear evaluate",
              progress: Progress | None = None, launcher: Launcher = launch_trial
              ) -> Evaluation:
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError("workers", workers, "an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("seed", seed, "a non-negative integer")
-    specs = plan_trials(trials, thicknesses_in, layouts, seed, method)
+    specs = plan_trials(trials, thicknesses_in, layouts, seed, method, gate)
     out_dir.mkdir(parents=True, exist_ok=True)
     stats = run_trials(specs, out_dir, workers=workers, progress=progress, launcher=launcher)
     results = [obj for s in specs if (obj := load_trial(trial_path(out_dir, s))) is not None]
     summary = summarize(results, method, planned=len(specs))
+    summary["gate"] = specs[0].gate
     summary["run"] = {"launched": stats.launched, "skipped": stats.skipped,
                       "wall_s": round(stats.wall_s, 1), "workers": workers, "seed": seed,
                       "command": command}

@@ -180,3 +180,17 @@ def test_failure_causes_group_by_message_not_numbers():
     causes = failure_causes([a, b, c, ok])
     assert list(causes.values())[0] == {"vision": 1, "planning": 1}
     assert sum(sum(v.values()) for v in causes.values()) == 3
+
+
+def test_gate_auto_runs_the_thesis_method_as_the_thesis_did():
+    from executive.eval_plan import resolve_gate
+
+    assert resolve_gate("auto", "thesis") == "none"
+    assert resolve_gate("auto", "robust") == "mission"
+    assert resolve_gate("mission", "thesis") == "mission"
+    with pytest.raises(InputError, match="gate"):
+        resolve_gate("off", "robust")
+    spec = plan_trials(1, (0.5,), ("vertical",), 0, "thesis", "auto")[0]
+    assert spec.gate == "none" and spec.same_trial(spec.to_dict())
+    assert not spec.same_trial({**spec.to_dict(), "gate": "mission"})
+    assert not spec.same_trial({**spec.to_dict(), "method": "robust"})
