@@ -19,9 +19,9 @@ import numpy as np
 NAME = "mission"
 TARGET_WALL_S = 60.0
 SCENARIOS = (
-    "seed=4,thickness=0.5in,layout=horizontal",
-    "seed=2,thickness=0.375in,layout=horizontal",
-    "seed=6,thickness=0.25in,layout=vertical",
+    "seed=9,thickness=0.375in,layout=horizontal",
+    "seed=20,thickness=0.5in,layout=horizontal",
+    "seed=25,thickness=0.25in,layout=vertical",
 )
 
 

@@ -155,7 +155,10 @@ def summary(out: dict[str, Any]) -> str:
              f"launch {out.get('launch_s', 0):.1f} s), sim {out['sim_s']:.1f} s, "
              f"{out['ticks']} ticks"]
     verdict = out.get("verdict")
-    if verdict is not None:
-        lines.append(f"  sim verdict: {json.dumps(verdict)}")
+    if isinstance(verdict, dict):
+        failed = verdict.get("failed") or []
+        text = "success" if verdict.get("success") else (
+            f"failure ({', '.join(map(str, failed))})" if failed else json.dumps(verdict))
+        lines.append(f"  sim verdict: {text}")
     lines.append(f"  record: {out['record']}")
     return "\n".join(lines)

@@ -16,10 +16,10 @@ from executive.tick import DeviceClock
 from skills.context import Rig, SkillContext
 from skills.services import default_services
 
-CASES = [
-    "seed=4,thickness=0.5in,layout=horizontal",
-    "seed=2,thickness=0.375in,layout=horizontal",
-    "seed=6,thickness=0.25in,layout=vertical",
+CASES = [  # one per thickness, both layouts
+    "seed=20,thickness=0.5in,layout=horizontal",
+    "seed=9,thickness=0.375in,layout=horizontal",
+    "seed=25,thickness=0.25in,layout=vertical",
 ]
 
 
@@ -43,10 +43,14 @@ def trace(result: MissionResult) -> list[dict]:
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("spec", CASES)
-def test_mission_on_the_sim_agrees_with_the_sim_verdict(spec: str, tmp_path: pathlib.Path):
+def test_mission_on_the_sim_succeeds_by_the_sim_verdict(spec: str, tmp_path: pathlib.Path):
     result, saved = mission(spec, tmp_path)
     verdict = saved["verdict"]
     checks = verdict["checks"]
+    # the sim judges the trial a success: target out, wire never on the target or the
+    # extracting arm, no damage, no arm-arm or arm-panel contact
+    assert verdict["success"] is True, (verdict, saved["reason"])
+    assert result.success, saved["reason"]
     # the executive never claims a success the sim does not see: the target came out
     if result.success:
         assert checks["target_extracted"] is True, verdict
