@@ -28,6 +28,7 @@ import numpy.typing as npt
 from scipy.ndimage import median_filter
 from scipy.spatial import cKDTree
 
+from models.errors import InputError
 from perception.errors import NoValidDepthError, TooFewPointsError
 from perception.frame import Intrinsics
 from perception.ordering import SkeletonPath, refine_centreline, skeleton_path
@@ -49,7 +50,12 @@ class RobustConfig:
     radius_compensation: bool = True
     recover_gaps: bool = True
     trim_end_caps: bool = True
-    end_gaps: str = "trim"  # "trim": drop unbacked bins at the ends; "hold": keep the last depth
+    # unbacked bins at the ends: "linear" extrapolates the depth of the last end_fit_bins backed
+    # bins for up to end_extrapolate_bins (the rest is dropped); "trim" drops them all; "hold"
+    # keeps the last depth
+    end_gaps: str = "trim"
+    end_fit_bins: int = 8
+    end_extrapolate_bins: int = 10
     oblique_compensation: bool = True  # r / sin(angle to the line of sight)
     anchor_ends: bool = True  # end at the world model's fixtures when they are near
     anchor_radius_m: float = 0.10
@@ -109,6 +115,24 @@ def _running_median(values: F64, valid: npt.NDArray[np.bool_], half: int) -> F64
     return out
 
 
+def _extrapolate_ends(z: F64, backed: npt.NDArray[np.bool_], first: int, last: int,
+                      fit_bins: int, max_bins: int) -> F64:
+    """Depth beyond the first / last backed bin continued along a straight-line fit (over bin
+    index) of the nearest `fit_bins` backed bins, for at most `max_bins` bins."""
+    out = z.copy()
+    idx = np.flatnonzero(backed)
+    m = z.size
+    for side in (0, 1):
+        sel = idx[:fit_bins] if side == 0 else idx[-fit_bins:]
+        if sel.size < 3:
+            continue
+        slope, icpt = np.polyfit(sel.astype(np.float64), z[sel], 1)
+        ks = (np.arange(max(first - max_bins, 0), first) if side == 0
+              else np.arange(last + 1, min(last + 1 + max_bins, m)))
+        out[ks] = slope * ks + icpt
+    return out
+
+
 def _bin_median(values: F64, bins: npt.NDArray[np.int64], m: int) -> tuple[F64, F64]:
     """Per-bin median (NaN for empty bins) and counts, vectorised (one lexsort)."""
     order = np.lexsort((values, bins))
@@ -130,6 +154,8 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
                     anchors: npt.ArrayLike | None = None) -> RobustResult:
     """`anchors`: fixture boxes (k, 2, 3) from fixture_boxes_from_world_model."""
     cfg = config
+    if cfg.end_gaps not in ("trim", "hold", "linear"):
+        raise InputError("robust.end_gaps", cfg.end_gaps, "'trim', 'hold' or 'linear'")
     T = np.asarray(T_world_rgb, dtype=np.float64)
     sk = path if path is not None else skeleton_path(mask)
     c_uv = _resample_uv(sk.uv, cfg.step_px, max(1, sk.scale))
@@ -202,9 +228,14 @@ def estimate_robust(mask: npt.NDArray[np.uint8], reg: Registered, K_rgb: Intrins
         if cfg.recover_gaps:
             zfull = np.interp(idx, idx[backed], zk[backed])
             use = np.ones(m, dtype=bool)
+            first, last = int(np.argmax(backed)), int(m - 1 - np.argmax(backed[::-1]))
             if cfg.end_gaps == "trim":  # no depth to hold on to beyond the last backed bin
-                first, last = int(np.argmax(backed)), int(m - 1 - np.argmax(backed[::-1]))
                 use = (idx >= first) & (idx <= last)
+            elif cfg.end_gaps == "linear":
+                zfull = _extrapolate_ends(zfull, backed, first, last, cfg.end_fit_bins,
+                                          cfg.end_extrapolate_bins)
+                use = (idx >= first - cfg.end_extrapolate_bins) & (
+                    idx <= last + cfg.end_extrapolate_bins)
         else:
             zfull = np.where(backed, zk, 0.0)
             use = backed

@@ -53,3 +53,22 @@ def test_robust_meets_the_target_on_rig_captures(rig: SimRig, thickness: str, la
     d_in = float(thickness.removesuffix("in"))
     assert 2 * robust.debug["radius_m"] == pytest.approx(d_in * INCH, rel=0.15)
     assert robust.confidence.acceptable()
+
+
+def test_corrupted_depth_is_rejected_or_flagged(rig: SimRig) -> None:
+    rig.reset(parse_spec("seed=31,thickness=0.375in,layout=horizontal"))
+    rod = np.asarray(rig.ground_truth()["rod_points_m"])
+    world = rig.world_model()
+    # half the pixels saturated garbage (60-65 m): behind the panel, rejected; estimate intact
+    rig.set_fault("depth_corrupt", {"mode": "invalid", "count": 1})
+    frame = rig.capture()
+    robust = estimate_wire(frame, "robust", panel=world)
+    assert wire_errors(robust.nodes, rod).mean_3d_m < 0.10 * INCH
+    assert robust.confidence.acceptable()
+    thesis = estimate_wire(frame, "thesis", panel=world)
+    assert not thesis.confidence.acceptable()  # its cloud is the garbage
+    # stripes of missing depth across the wire: an estimate, flagged as not acceptable
+    rig.set_fault("depth_corrupt", {"mode": "stripes", "count": 1})
+    striped = estimate_wire(rig.capture(), "robust", panel=world)
+    assert not striped.confidence.acceptable()
+    assert striped.confidence.depth_fraction < 0.6
