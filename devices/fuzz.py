@@ -313,4 +313,9 @@ def reply_messages(goal_id: str, side: str = "left") -> dict[str, list[Any]]:
         "result": [P.GoalResult(goal_id=goal_id, kind="gripper", status=s, stamp_s=2.0,
                                 message="done", result=result)
                    for s in ("succeeded", "aborted", "canceled")],
+        "world_reply": [P.WorldReply(world={"version": 1, "units": "m"})],
+        "diagnostics_reply": [P.DiagnosticsReply(errors={"malformed": 2}, handled=5,
+                                                 sim_time_s=1.0, real_time_factor=1.0,
+                                                 realtime=False)],
+        "sim_reply": [P.SimReply(data={"estop": False})],
     }

@@ -23,7 +23,7 @@ from devices import fuzz as F
 from devices import protocol as P
 from devices.interfaces import GoalHandle, GoalStatus
 from devices.session import free_endpoint, open_connecting, open_listening
-from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient
+from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohSimControl
 
 # Open findings (docs/fuzzing.md): excluded here until their owners fix them.
 OPEN_FINDINGS = ("deep_nesting",)
@@ -56,11 +56,30 @@ class FakeSample:
         self.key_expr = "wireclear/sim/arm/left/x"
 
 
+class _Entity:
+    def undeclare(self) -> None:
+        pass
+
+
+class _Liveliness:
+    def declare_subscriber(self, *_args: Any, **_kwargs: Any) -> _Entity:
+        return _Entity()
+
+
 class FakeSession:
     """Records the handler of each get; the test then plays the transport."""
 
     def __init__(self) -> None:
         self.handlers: list[Any] = []
+
+    def declare_subscriber(self, *_args: Any, **_kwargs: Any) -> _Entity:
+        return _Entity()
+
+    def liveliness(self) -> _Liveliness:
+        return _Liveliness()
+
+    def put(self, *_args: Any, **_kwargs: Any) -> None:
+        pass
 
     def get(self, _key: str, handler: Any, payload: bytes | None = None,
             timeout: float | None = None) -> None:
@@ -152,7 +171,13 @@ class RogueDevices:
         self.queryable = session.declare_queryable("wireclear/fz/**", self.on_query)
 
     def on_query(self, query: zenoh.Query) -> None:
-        capture = str(query.key_expr).endswith("camera/capture")
+        key = str(query.key_expr)
+        blocking = {"world": "world_reply", "diagnostics": "diagnostics_reply"}.get(
+            key.rsplit("/", 1)[-1], "sim_reply" if "/sim/" in key else None)
+        if blocking is not None:
+            self.answer_blocking(query, blocking)
+            return
+        capture = key.endswith("camera/capture")
         goal_id = P.decode(query.payload.to_bytes()).goal_id if not capture else \
             P.decode(query.payload.to_bytes()).request_id
         msgs = F.reply_messages(goal_id)
@@ -160,6 +185,21 @@ class RogueDevices:
             base = self.rng.choice(("error_reply", "capture_reply" if capture else "goal_reply"))
             mutation = self.rng.choice(CLIENT_MUTATIONS)
             _k, data = F.mutate("k", self.rng.choice(msgs[base]), mutation, self.rng, 1 << 18,
+                                msgs["feedback"])
+            self.sent.append((base, mutation))
+        if base == "error_reply":
+            query.reply_err(data)
+        else:
+            query.reply(query.key_expr, data)
+        query.drop()
+
+
+    def answer_blocking(self, query: zenoh.Query, base: str) -> None:
+        msgs = F.reply_messages("x")
+        with self.lock:
+            base = self.rng.choice(("error_reply", base))
+            mutation = self.rng.choice(CLIENT_MUTATIONS)
+            _k, data = F.mutate("k", self.rng.choice(msgs[base]), mutation, self.rng, 1 << 16,
                                 msgs["feedback"])
             self.sent.append((base, mutation))
         if base == "error_reply":
@@ -204,3 +244,27 @@ def test_real_zenoh_fuzzed_replies_end_every_handle(rogue: tuple[RogueDevices, z
     for handle, capture in handles[-300:]:
         check_clear(handle, allow_active=not capture)
         assert handle.snapshot().status is not GoalStatus.LOST  # every query was answered
+
+
+def test_real_zenoh_fuzzed_replies_to_blocking_calls_raise_protocol_errors(
+        rogue: tuple[RogueDevices, zenoh.Session]) -> None:
+    """World model, diagnostics and sim control calls (the launcher's, evaluation's): a fuzzed
+    reply either decodes to the right type or raises ProtocolError naming the problem."""
+    devices, session = rogue
+    sim = ZenohSimControl(session, rig_id="fz", timeout_s=3.0)
+    calls = [lambda: sim.world_model(timeout_s=3.0), lambda: sim.diagnostics(timeout_s=3.0),
+             sim.ground_truth, lambda: sim.estop(False), sim.command_log,
+             lambda: sim.inject_fault("clear", {})]
+    outcomes: dict[str, int] = {"ok": 0, "error": 0}
+    for i in range(240):
+        try:
+            out = calls[i % len(calls)]()
+        except P.ProtocolError as exc:
+            assert exc.code and str(exc).strip()
+            if exc.code == "no_reply":
+                assert i < 5  # only while the route comes up
+            outcomes["error"] += 1
+            continue
+        assert isinstance(out, (dict, P.DiagnosticsReply))
+        outcomes["ok"] += 1
+    assert outcomes["ok"] >= 20 and outcomes["error"] >= 100
