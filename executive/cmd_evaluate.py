@@ -39,10 +39,16 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
     classed as vision or planning, vision accuracy tables, DIR/report.md with charts.
 
     Resumable: trials already in DIR are skipped. Exit 0 when done, 2 on bad input."""
+    import signal  # noqa: PLC0415
+
     from executive.eval_plan import parse_layouts, parse_thicknesses  # noqa: PLC0415
     from executive.eval_runner import Progress  # noqa: PLC0415
     from executive.evaluate import evaluate as run_evaluation  # noqa: PLC0415
 
+    def _stop(signum: int, _frame: object) -> None:  # SIGTERM: stop the workers, then exit
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _stop)
     try:
         thicknesses = parse_thicknesses(thickness)
         layouts = parse_layouts(layout)
