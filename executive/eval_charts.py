@@ -30,6 +30,10 @@ def _ours(summary: dict[str, Any], t_in: float) -> dict[str, Any] | None:
     return None
 
 
+def _ours_title(summary: dict[str, Any]) -> str:
+    return f"wireclear sim, method {summary['method']}, gate {summary.get('gate', 'mission')}"
+
+
 def successes_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
     ts = _thicknesses(summary)
     x = np.arange(len(ts))
@@ -64,7 +68,7 @@ def successes_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
              "trials per wire: " + ", ".join(f"{k} {v['trials']}"
                                              for k, v in summary["thickness"].items()))
         ax.set_title(("Thesis (hardware), Fig. 39" if who == "thesis" else
-                      f"wireclear sim, method {summary['method']}") + f"\n{n}", fontsize=10)
+                      _ours_title(summary)) + f"\n{n}", fontsize=10)
         ax.legend(fontsize=8)
         ax.margins(y=0.15)
     fig.suptitle("Successes vs failures per wire thickness")
@@ -112,7 +116,7 @@ def failures_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
         ax.set_xlabel("wire thickness")
         ax.set_ylabel("failures")
         ax.set_title("Thesis (hardware), Fig. 40" if who == "thesis" else
-                     f"wireclear sim, method {summary['method']}", fontsize=10)
+                     _ours_title(summary), fontsize=10)
         ax.legend(fontsize=8)
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     axes[0].set_ylim(0, top)

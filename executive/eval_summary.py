@@ -104,7 +104,7 @@ def reason_key(trial: dict[str, Any]) -> str:
     if not reason:
         failed = (trial.get("verdict") or {}).get("failed") or []
         return "mission reported success; sim verdict failed: " + ",".join(failed)
-    text = re.sub(r"\d+(\.\d+)?", "N", reason)  # group by message, not by numbers
+    text = re.sub(r"-?\d+(\.\d+)?", "N", reason)  # group by message, not by numbers
     return text if len(text) <= 90 else text[:87] + "..."
 
 
