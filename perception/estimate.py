@@ -110,8 +110,8 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
     clock.lap("register")
     debug: dict[str, Any] = {"mask": mask}
     if method == "thesis":
-        cloud = masked_cloud(reg.depth_rgb_m, mask, frame.K_rgb, frame.T_world_rgb,
-                             config.max_points)
+        cloud = masked_cloud(reg.zbuf_local, mask, frame.K_rgb, frame.T_world_rgb,
+                             config.max_points, reg.origin_vu)
         clock.lap("cloud")
         km = kmeans(cloud, config.k_clusters, config.kmeans_attempts, config.seed)
         clock.lap("kmeans")

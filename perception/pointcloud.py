@@ -38,10 +38,13 @@ def transform(T_a_b: npt.ArrayLike, points_b: npt.ArrayLike) -> F64:
 
 def masked_cloud(depth_rgb_m: npt.NDArray[np.floating], mask: npt.NDArray[np.generic],
                  K_rgb: Intrinsics, T_world_rgb: npt.ArrayLike,
-                 max_points: int | None = None) -> F64:
+                 max_points: int | None = None, origin_vu: tuple[int, int] = (0, 0)) -> F64:
     """World points of the mask pixels that carry registered depth. `max_points` keeps an even
-    stride of the pixels (deterministic) when there are more."""
-    sel = (np.asarray(mask) > 0) & (depth_rgb_m > 0)
+    stride of the pixels (deterministic) when there are more. `depth_rgb_m` may be a crop of
+    the registered image whose top-left pixel is `origin_vu` (the mask is cropped to match)."""
+    v0, u0 = origin_vu
+    h, w = depth_rgb_m.shape
+    sel = (np.asarray(mask)[v0:v0 + h, u0:u0 + w] > 0) & (depth_rgb_m > 0)
     v, u = np.nonzero(sel)
     if u.size == 0:
         raise NoValidDepthError("depth: no mask pixel carries valid registered depth; "
@@ -49,5 +52,5 @@ def masked_cloud(depth_rgb_m: npt.NDArray[np.floating], mask: npt.NDArray[np.gen
     if max_points is not None and u.size > max_points:
         keep = np.linspace(0, u.size - 1, max_points).astype(np.int64)
         u, v = u[keep], v[keep]
-    pts = backproject(u, v, depth_rgb_m[v, u], K_rgb)
+    pts = backproject(u + u0, v + v0, depth_rgb_m[v, u], K_rgb)
     return transform(T_world_rgb, pts)
