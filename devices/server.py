@@ -58,7 +58,8 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
         try:
             session = open_listening(endpoint)
         except zenoh.ZError as exc:
-            raise InputError("endpoint", endpoint, f"a free local port ({exc})") from None
+            raise InputError("endpoint", endpoint,
+                             f"a free local port and readable credentials ({exc})") from None
         server = DeviceServer(rig, session, rig_id, realtime, parse, scenario_spec=scenario_spec)
         server.start()
         try:
@@ -102,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m devices.server",
                                      description="The simulated rig's device process.")
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO)
-    parser.add_argument("--endpoint", required=True, help="listen endpoint, tcp/127.0.0.1:PORT")
+    parser.add_argument("--endpoint", required=True,
+                        help="listen endpoint, tcp/127.0.0.1:PORT (tls/...: mutual TLS); the "
+                             "credential directory comes from $WIRECLEAR_CREDENTIALS")
     parser.add_argument("--rig-id", default=P.DEFAULT_RIG_ID)
     parser.add_argument("--realtime", action="store_true")
     parser.add_argument("--backend", choices=("sim", "fake"), default="sim")

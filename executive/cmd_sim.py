@@ -16,7 +16,8 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
                    "layout=vertical.")
 @click.option("--realtime", is_flag=True, help="Pace sim time to the wall clock (demos).")
 @click.option("--endpoint", default=DEFAULT_ENDPOINT, show_default=True,
-              help="Endpoint the device process listens on (tcp/<ip>:<port>).")
+              help="Endpoint the device process listens on (tcp/<ip>:<port>; tls/<ip>:<port> "
+                   "adds mutual TLS). Clients need the local credential: docs/security.md.")
 @click.option("--rig-id", default="sim", show_default=True, help="Key prefix wireclear/<id>.")
 @click.option("--snapshot", "snapshot_path", type=click.Path(dir_okay=False),
               help="Write a picture of the scene (camera view and overview) to this PNG and exit.")

@@ -4,6 +4,10 @@
 and returns once all three devices (left, right, camera) show their liveliness tokens. `connect`
 opens one Zenoh session to an endpoint and returns the client bundle. Neither knows, beyond the
 sim control it may add, whether the devices are simulated.
+
+Both use the local credential (devices/security.py), created on first use: the child gets the
+credential directory in its environment (`WIRECLEAR_CREDENTIALS`), never a secret on its command
+line. A `tls/` endpoint adds mutual TLS with the local CA's certificates. docs/security.md.
 """
 
 from __future__ import annotations
@@ -15,13 +19,15 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import zenoh
 
 from devices import protocol as P
+from devices import security
 from devices.interfaces import SIDES, Side
-from devices.session import check_endpoint, free_endpoint, open_connecting
+from devices.session import check_endpoint, free_endpoint, is_tls, open_connecting
 from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohRigInfo, ZenohSimControl
 from models.errors import WireclearError
 
@@ -36,10 +42,12 @@ class LaunchError(WireclearError):
 class SimProcess:
     """A running device process. Context manager; `.stop()` is SIGINT, then SIGKILL."""
 
-    def __init__(self, proc: subprocess.Popen[str], endpoint: str, rig_id: str) -> None:
+    def __init__(self, proc: subprocess.Popen[str], endpoint: str, rig_id: str,
+                 identity: security.Identity | None = None) -> None:
         self.proc = proc
         self.endpoint = endpoint
         self.rig_id = rig_id
+        self.identity = identity  # the executive identity the device process accepts
         self._output: list[str] = []
         self._ready = threading.Event()
         self._reader = threading.Thread(target=self._read, name="sim-output", daemon=True)
@@ -66,7 +74,7 @@ class SimProcess:
 
     def wait_ready(self, timeout_s: float) -> None:
         keys = P.Keys(self.rig_id)
-        session = open_connecting(self.endpoint)
+        session = open_connecting(self.endpoint, self.identity)
         seen: set[str] = set()
         lock = threading.Lock()
 
@@ -122,18 +130,27 @@ class SimProcess:
 
 def start_sim(scenario_spec: str, endpoint: str | None = None, realtime: bool = False,
               rig_id: str = P.DEFAULT_RIG_ID, backend: str = "sim",
-              timeout_s: float = START_TIMEOUT_S) -> SimProcess:
-    """Start the device process and wait until left, right and camera are alive."""
-    endpoint = check_endpoint(endpoint) if endpoint else free_endpoint()
+              timeout_s: float = START_TIMEOUT_S, tls: bool = False,
+              credentials_dir: Path | None = None) -> SimProcess:
+    """Start the device process and wait until left, right and camera are alive.
+
+    With no endpoint, a free loopback port (tls/ if `tls`). The local credential (in
+    `credentials_dir`, default `security.default_dir()`) is created first if missing, so that
+    this process and the child agree on it; the child finds it through its environment."""
+    endpoint = check_endpoint(endpoint) if endpoint else free_endpoint(
+        scheme="tls" if tls else "tcp")
+    creds = security.local(credentials_dir)
+    identity = creds.executive(is_tls(endpoint))  # creates the certificates if tls and missing
     cmd = [sys.executable, "-m", "devices.server", "--scenario", scenario_spec,
            "--endpoint", endpoint, "--rig-id", rig_id, "--backend", backend, "--parent-watch"]
     if realtime:
         cmd.append("--realtime")
     env = dict(os.environ)
     env.setdefault("MUJOCO_GL", "egl")
+    env[security.ENV_DIR] = str(creds.directory)
     proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, env=env)  # stdin: see stop()
-    sim = SimProcess(proc, endpoint, rig_id)
+    sim = SimProcess(proc, endpoint, rig_id, identity)
     try:
         sim.wait_ready(timeout_s)
     except BaseException:
@@ -171,12 +188,15 @@ class Devices:
 
 
 def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = True,
-            timeout_s: float = 10.0) -> Devices:
+            timeout_s: float = 10.0, identity: security.Identity | None = None) -> Devices:
     """Open a session to `endpoint`, connect the arm and camera clients, fetch the world model.
 
-    Raises LaunchError if the world model does not arrive within `timeout_s`.
+    `identity` defaults to the local executive credential (`SimProcess.identity` is the one
+    a process from `start_sim` accepts). Raises LaunchError if the world model does not arrive
+    within `timeout_s` (which is also what a refused credential looks like: Zenoh gives no
+    reason to the peer it refuses).
     """
-    session = open_connecting(check_endpoint(endpoint))
+    session = open_connecting(check_endpoint(endpoint), identity)
     try:
         arms = {side: ZenohArmClient(session, side, rig_id) for side in SIDES}
         camera = ZenohCameraClient(session, rig_id)
@@ -190,7 +210,9 @@ def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = T
                 break
             except P.ProtocolError as exc:
                 if exc.code != "no_reply" or time.monotonic() > deadline:
-                    raise LaunchError(f"world model from {endpoint}: {exc}") from None
+                    hint = (" (unreachable, or this identity was refused: see docs/security.md)"
+                            if exc.code == "no_reply" else "")
+                    raise LaunchError(f"world model from {endpoint}: {exc}{hint}") from None
                 time.sleep(0.1)
         sim = ZenohSimControl(session, rig_id) if sim_control else None
         return Devices(session, arms, camera, world, info, sim)
