@@ -33,8 +33,7 @@ def _stats_s(values: list[float]) -> dict[str, float]:
 
 def run(quick: bool) -> dict[str, Any]:
     try:
-        from executive.cmd_mission import run_on_rig  # noqa: PLC0415
-        from executive.launch import LaunchError  # noqa: PLC0415
+        from executive.cmd_mission import RigUnavailable, run_on_rig  # noqa: PLC0415
     except ImportError as exc:
         return {"skipped": f"the launcher is not available: {exc}"}
     specs = SCENARIOS[:1] if quick else SCENARIOS
@@ -45,12 +44,8 @@ def run(quick: bool) -> dict[str, Any]:
             try:
                 out = run_on_rig("clear_wire", spec, None, realtime=False, method="robust",
                                  runs_root=pathlib.Path(tmp), max_wall_s=300.0)
-            except LaunchError as exc:
-                return {"skipped": f"the sim did not start: {exc}"}
-            except Exception as exc:  # noqa: BLE001 - click errors from the runner
-                if type(exc).__name__ == "ClickException":
-                    return {"skipped": f"the sim is not available: {exc}"}
-                raise
+            except RigUnavailable as exc:
+                return {"skipped": f"the sim is not available: {exc}"}
             whole.append(time.monotonic() - t0)
             mission.append(float(out["mission_wall_s"]))
             sim.append(float(out["sim_s"]))

@@ -12,6 +12,10 @@ from typing import Any
 import click
 
 DEFAULT_TREE = "clear_wire"
+
+
+class RigUnavailable(Exception):
+    """The rig did not come up or answer: the mission could not run."""
 DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README demo
 
 
@@ -67,9 +71,17 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         raise click.BadParameter(f"{name!r}; accepted: {' | '.join(registry.names())}",
                                  param_hint="NAME")
     t0 = time.monotonic()
-    out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
-                     runs_root=runs_root, max_wall_s=max_wall_s,
-                     live=sys.stdout.isatty() and not as_json)
+    try:
+        out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
+                         runs_root=runs_root, max_wall_s=max_wall_s,
+                         live=sys.stdout.isatty() and not as_json)
+    except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
+        if as_json:
+            click.echo(json.dumps({"success": False, "tree": name, "reason": str(exc),
+                                   "record": None, "wall_s": round(time.monotonic() - t0, 3)}))
+        else:
+            click.echo(f"mission {name}: FAILURE ({exc})", err=True)
+        raise click.exceptions.Exit(1) from None
     out["wall_s"] = round(time.monotonic() - t0, 3)
     if as_json:
         click.echo(json.dumps(out))
@@ -107,7 +119,7 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
         finally:
             devices.close()
     except launch.LaunchError as exc:
-        raise click.ClickException(f"rig: {exc}") from None
+        raise RigUnavailable(f"rig: {exc}") from None
     finally:
         if sim_proc is not None:
             sim_proc.stop()
@@ -144,7 +156,7 @@ def wait_for_state(rig: Any, timeout_s: float = 10.0) -> None:
     deadline = time.monotonic() + timeout_s
     while rig.joint_state() is None:
         if time.monotonic() > deadline:
-            raise click.ClickException(f"no arm state from the rig within {timeout_s:g} s")
+            raise RigUnavailable(f"rig: no arm state within {timeout_s:g} s")
         time.sleep(0.02)
 
 
