@@ -141,7 +141,9 @@ def add_user(directory: Path, user: str, password: str | None = None) -> str:
     """Add (or replace) `user` in the users file; returns its password. Such a user may connect
     and read publications, but the ACL gives commands to the executive's user only."""
     _check_user(user)
-    password = password or secrets.token_urlsafe(24)
+    password = secrets.token_urlsafe(24) if password is None else password
+    if not password or "\n" in password or "\r" in password:
+        raise InputError("password", "<hidden>", "a non-empty single line")
     _ensure_user_line(directory / "users.txt", user, password)
     return password
 
