@@ -21,6 +21,12 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "perceive": ("executive.cmd_perceive", "perceive", "Capture and estimate the wire."),
     "mission": ("executive.cmd_mission", "mission", "Show or run a mission tree."),
     "report": ("executive.cmd_report", "report", "Render a run directory as markdown."),
+    "evaluate": ("executive.cmd_evaluate", "evaluate",
+                 "Reproduce the thesis's experiment: success and vision tables."),
+    "faults": ("executive.cmd_faults", "faults", "Run the fault matrix against the sim."),
+    "fuzz": ("executive.cmd_fuzz", "fuzz", "Fuzz the device protocol and file parsers."),
+    "credentials": ("executive.cmd_credentials", "credentials",
+                    "Create local credentials and TLS certificates."),
 }
 
 
