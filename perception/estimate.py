@@ -12,6 +12,7 @@ spaced along the recovered centreline.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -26,7 +27,13 @@ from perception.curve import NodeMode, bezier_nodes, polyline_nodes
 from perception.errors import TooFewPointsError
 from perception.frame import RGBDFrame
 from perception.kmeans import kmeans
-from perception.ordering import chain_is_ambiguous, skeleton_path, sort_along_path, sort_thesis
+from perception.ordering import (
+    chain_is_ambiguous,
+    skeleton_path,
+    skeleton_path_blobs,
+    sort_along_path,
+    sort_thesis,
+)
 from perception.outliers import auto_max_dist, inlier_mask, inlier_mask_thesis
 from perception.pointcloud import masked_cloud
 from perception.registration import check_frame, register
@@ -101,7 +108,12 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
         raise InputError("config.ordering", config.ordering, "'nearest', 'auto' or 'skeleton'")
     clock = _Clock()
     check_frame(frame)
-    mask = config.segmenter.mask(frame.rgb)
+    segmenter = config.segmenter
+    join = method == "robust" and config.robust.join_blobs
+    if join and isinstance(segmenter, HSVSegmenter):
+        # every blob of wire colour, not only the largest: the wire may be hidden in places
+        segmenter = dataclasses.replace(segmenter, keep_largest=False)
+    mask = segmenter.mask(frame.rgb)
     if mask.shape != frame.rgb.shape[:2]:
         raise InputError("segmenter mask shape", mask.shape, f"{frame.rgb.shape[:2]}")
     clock.lap("segment")
@@ -150,8 +162,9 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
         anchors = fixture_boxes_from_world_model(panel)
     else:
         plane = panel
+    path = skeleton_path_blobs(mask) if join else skeleton_path(mask)
     rr = estimate_robust(mask, reg, frame.K_rgb, frame.K_depth, frame.T_world_rgb, plane,
-                         config.robust, anchors=anchors)
+                         config.robust, path=path, anchors=anchors)
     clock.lap("robust")
     if rr.centreline_world.shape[0] < 2:
         raise TooFewPointsError("centreline", int(rr.centreline_world.shape[0]), 2)

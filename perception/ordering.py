@@ -204,3 +204,54 @@ def sort_along_path(points_world: npt.ArrayLike, path_uv: npt.ArrayLike,
     path = np.asarray(path_uv, dtype=np.float64)
     d = np.linalg.norm(uv[:, None, :] - path[None, :, :], axis=-1)
     return p[np.argsort(np.argmin(d, axis=1), kind="stable")]
+
+
+def skeleton_path_blobs(mask: npt.NDArray[np.uint8], min_fraction: float = 0.05,
+                        min_area_px: int = 150, max_gap_fraction: float = 0.3) -> SkeletonPath:
+    """Ordered medial path through several blobs of one wire (the wire hidden in places, e.g.
+    behind an arm): each blob's own path, chained end to end in the order and orientation that
+    make the total gap shortest; gaps longer than `max_gap_fraction` of the chain's length
+    drop the blobs beyond them (the chain keeps the largest blob). The gaps hold no mask, so
+    the centreline refinement drops the bridged points and the wire is carried straight across
+    in 3D."""
+    from itertools import permutations, product
+
+    m = (np.asarray(mask) > 0).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+    if n <= 1:
+        raise EmptyMaskError("mask: no wire pixel; accepted: a non-empty mask")
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    big = [1 + int(i) for i in np.argsort(-areas)
+           if areas[i] >= max(min_area_px, min_fraction * areas.max())][:5]
+    paths = [skeleton_path((labels == k).astype(np.uint8)) for k in big]
+    if len(paths) == 1:
+        return paths[0]
+    best: tuple[float, list[tuple[int, bool]]] | None = None
+    for order in permutations(range(len(paths))):
+        if order[0] > order[-1]:
+            continue  # a chain and its reverse are the same
+        for flips in product((False, True), repeat=len(paths)):
+            ends = [(paths[i].uv[-1], paths[i].uv[0]) if f else (paths[i].uv[0], paths[i].uv[-1])
+                    for i, f in zip(order, flips, strict=True)]
+            gap = sum(float(np.linalg.norm(ends[j + 1][0] - ends[j][1]))
+                      for j in range(len(ends) - 1))
+            if best is None or gap < best[0]:
+                best = (gap, list(zip(order, flips, strict=True)))
+    if best is None:  # unreachable: there are at least two paths
+        return paths[0]
+    chain = best[1]
+    # cut the chain at gaps that are too long, keep the part with the largest blob (index 0)
+    seg_len = [float(np.linalg.norm(np.diff(p.uv, axis=0), axis=1).sum()) for p in paths]
+    total = sum(seg_len)
+    parts: list[list[tuple[int, bool]]] = [[chain[0]]]
+    for prev, cur in zip(chain[:-1], chain[1:], strict=True):
+        a = paths[prev[0]].uv[0 if prev[1] else -1]
+        b = paths[cur[0]].uv[-1 if cur[1] else 0]
+        if float(np.linalg.norm(b - a)) > max_gap_fraction * total:
+            parts.append([])
+        parts[-1].append(cur)
+    keep = next(p for p in parts if any(i == 0 for i, _ in p))
+    uv = np.vstack([paths[i].uv[::-1] if f else paths[i].uv for i, f in keep])
+    width = np.concatenate([paths[i].width_px[::-1] if f else paths[i].width_px
+                            for i, f in keep])
+    return SkeletonPath(uv, width, max(paths[i].scale for i, _ in keep))

@@ -92,6 +92,9 @@ class HSVSegmenter:
             dilated = cv2.bitwise_and(filled, dilated)
         out: Mask = np.asarray(cv2.erode(dilated, CROSS_3X3, iterations=self.erode_iterations),
                                dtype=np.uint8)
+        if not self.keep_largest and not out.any():
+            raise EmptyMaskError("mask: no pixel of the image lies in the HSV range "
+                                 f"{self.hsv}; accepted: a wire visible in the RGB image")
         if not out.any():
             raise EmptyMaskError("mask: the largest contour vanished after erosion; accepted: a "
                                  "wire at least 3 px wide in the RGB image")

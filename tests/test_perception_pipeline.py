@@ -95,3 +95,29 @@ def test_bad_frames_raise_typed_errors(frames) -> None:  # type: ignore[no-untyp
     assert estimate_wire(wall, "thesis").nodes[:, 0].min() > 1.0
     with pytest.raises(NoValidDepthError, match="rejected"):
         estimate_wire(wall, "robust", panel=panel_world_model())
+
+
+def test_robust_follows_the_wire_behind_an_occluder() -> None:
+    c = wire_curve("horizontal", seed=5)
+    frame = render_frame(c, 0.0047625, seed=5)
+    # a grey bar (an arm) 0.6 m from the camera hides the wire over RGB columns 900..980
+    z_occ = 0.6
+    rgb = frame.rgb.copy()
+    rgb[:, 900:980] = (60, 60, 60)
+    Kd, Kc = frame.K_depth, frame.K_rgb
+    ud = np.arange(Kd.width)
+    u_rgb = Kc.fx * ((ud - Kd.cx) / Kd.fx * z_occ + 0.015) / z_occ + Kc.cx
+    depth = frame.depth_mm.copy()
+    depth[:, (u_rgb >= 900) & (u_rgb < 980)] = int(z_occ * 1000)
+    hidden = dataclasses.replace(frame, rgb=rgb, depth_mm=depth)
+    length = float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum())
+    wm = panel_world_model()
+    joined = estimate_wire(hidden, "robust", panel=wm)
+    e = wire_errors(joined.nodes, c)
+    assert e.mean_3d_m < 0.05 * INCH  # the hidden ~5 cm is bridged straight, nearly right
+    assert joined.length_m == pytest.approx(length, rel=0.02)
+    assert joined.confidence.largest_gap_m > 0.03  # and reported as not backed by depth
+    largest_only = EstimateConfig(robust=dataclasses.replace(RobustConfig(), join_blobs=False))
+    half = estimate_wire(hidden, "robust", largest_only, panel=wm)
+    assert half.length_m < 0.75 * length
+    assert wire_errors(half.nodes, c).mean_3d_m > 10 * e.mean_3d_m
