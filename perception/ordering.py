@@ -216,14 +216,22 @@ def skeleton_path_blobs(mask: npt.NDArray[np.uint8], min_fraction: float = 0.05,
     in 3D."""
     from itertools import permutations, product
 
-    m = (np.asarray(mask) > 0).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
-    if n <= 1:
+    full = (np.asarray(mask) > 0).astype(np.uint8)
+    x0, y0, bw, bh = cv2.boundingRect(full)
+    if bw == 0 or bh == 0:
         raise EmptyMaskError("mask: no wire pixel; accepted: a non-empty mask")
+    m = np.ascontiguousarray(full[y0:y0 + bh, x0:x0 + bw])
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
     areas = stats[1:, cv2.CC_STAT_AREA]
     big = [1 + int(i) for i in np.argsort(-areas)
            if areas[i] >= max(min_area_px, min_fraction * areas.max())][:5]
-    paths = [skeleton_path((labels == k).astype(np.uint8)) for k in big]
+    offset = np.array([x0, y0], dtype=np.float64)
+    paths = []
+    for k in big:
+        cx, cy, cw, ch = (int(v) for v in stats[k, :4])
+        sub = (labels[cy:cy + ch, cx:cx + cw] == k).astype(np.uint8)
+        p = skeleton_path(sub)
+        paths.append(SkeletonPath(p.uv + offset + [cx, cy], p.width_px, p.scale))
     if len(paths) == 1:
         return paths[0]
     best: tuple[float, list[tuple[int, bool]]] | None = None
