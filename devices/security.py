@@ -118,13 +118,17 @@ def default_dir() -> Path:
 def local(directory: Path | None = None) -> LocalCredentials:
     """Load the local executive credential, creating it (and the users file) on first use."""
     d = directory if directory is not None else default_dir()
-    d.mkdir(mode=0o700, parents=True, exist_ok=True)
     cred_file = d / "executive.json"
-    if not cred_file.exists():
-        _publish(cred_file, json.dumps({"user": EXECUTIVE_USER,
-                                        "password": secrets.token_urlsafe(24)}) + "\n",
-                 replace=False)
-    data = _read_private(cred_file)
+    try:
+        d.mkdir(mode=0o700, parents=True, exist_ok=True)
+        if not cred_file.exists():
+            _publish(cred_file, json.dumps({"user": EXECUTIVE_USER,
+                                            "password": secrets.token_urlsafe(24)}) + "\n",
+                     replace=False)
+        data = _read_private(cred_file)
+    except OSError as exc:
+        raise CredentialError(f"credential directory {d}: {exc.strerror or exc} (set "
+                              f"{ENV_DIR} to a writable directory)") from None
     try:
         parsed = json.loads(data)
         user, password = str(parsed["user"]), str(parsed["password"])
@@ -133,7 +137,10 @@ def local(directory: Path | None = None) -> LocalCredentials:
                               "password); delete it to create a new one") from None
     _check_user(user)
     creds = LocalCredentials(d, user, password)
-    _ensure_user_line(creds.users_file, user, password)
+    try:
+        _ensure_user_line(creds.users_file, user, password)
+    except OSError as exc:
+        raise CredentialError(f"{creds.users_file}: {exc.strerror or exc}") from None
     return creds
 
 

@@ -128,3 +128,10 @@ def test_credentials_command_init_add_user_and_show(tmp_path: Path) -> None:
     shown = runner.invoke(credentials, ["show", "--dir", str(tmp_path)])
     assert "wireclear-executive, observer" in shown.output
     assert security.local(tmp_path).password not in shown.output
+
+
+def test_an_unwritable_directory_is_a_named_error(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(security.CredentialError, match="WIRECLEAR_CREDENTIALS"):
+        security.local(blocker / "creds")
