@@ -127,6 +127,8 @@ class _Watch:
 
     def __init__(self, session: zenoh.Session, keys: P.Keys) -> None:
         self.alive: set[str] = set()
+        self.losses: list[str] = []  # "<device> at <s since start>": tokens that vanished
+        self._t0 = time.monotonic()
         self._lock = threading.Lock()
         self._sub = session.liveliness().declare_subscriber(keys.alive_all(), self._on,
                                                             history=True)
@@ -134,7 +136,11 @@ class _Watch:
     def _on(self, sample: zenoh.Sample) -> None:
         device = str(sample.key_expr).rsplit("/", 1)[-1]
         with self._lock:
-            (self.alive.add if sample.kind == zenoh.SampleKind.PUT else self.alive.discard)(device)
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.alive.add(device)
+            else:
+                self.alive.discard(device)
+                self.losses.append(f"{device} at {time.monotonic() - self._t0:.1f} s")
 
     def all_alive(self) -> bool:
         with self._lock:
@@ -220,6 +226,8 @@ def run(endpoint: str, cases: Iterable[Case], process_alive: Callable[[], bool],
         errors1 = _settled_errors(session, keys)
         report.server_errors_counted = (errors1 or 0) - errors0
         report.healthy_after = _recovers(session, keys, report) and not report.health
+        if watch.losses:
+            report.health.append(f"liveliness tokens vanished: {', '.join(watch.losses[:9])}")
     finally:
         watch.close()
         session.close()

@@ -10,6 +10,7 @@ queries with fuzzed bytes.
 
 from __future__ import annotations
 
+import contextlib
 import random
 import threading
 import time
@@ -255,14 +256,16 @@ def test_real_zenoh_fuzzed_replies_to_blocking_calls_raise_protocol_errors(
     calls = [lambda: sim.world_model(timeout_s=3.0), lambda: sim.diagnostics(timeout_s=3.0),
              sim.ground_truth, lambda: sim.estop(False), sim.command_log,
              lambda: sim.inject_fault("clear", {})]
+    deadline = time.monotonic() + 15.0
+    while not devices.sent and time.monotonic() < deadline:  # until the route is up
+        with contextlib.suppress(P.ProtocolError):
+            sim.diagnostics(timeout_s=0.5)
     outcomes: dict[str, int] = {"ok": 0, "error": 0}
     for i in range(240):
         try:
             out = calls[i % len(calls)]()
         except P.ProtocolError as exc:
-            assert exc.code and str(exc).strip()
-            if exc.code == "no_reply":
-                assert i < 5  # only while the route comes up
+            assert exc.code != "no_reply" and str(exc).strip()  # every call was answered
             outcomes["error"] += 1
             continue
         assert isinstance(out, (dict, P.DiagnosticsReply))

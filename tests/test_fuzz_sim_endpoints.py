@@ -36,7 +36,8 @@ def report(sim: SimProcess) -> D.FuzzReport:
 def test_no_crash_no_hang_every_query_answered(sim: SimProcess, report: D.FuzzReport) -> None:
     assert report.sent == 1000
     assert sim.running()
-    assert report.outcomes["crashed"] == 0 and report.outcomes["hung"] == 0
+    assert report.outcomes["crashed"] == 0 and report.outcomes["hung"] == 0, (
+        report.health, report.examples[:5])
     assert report.health == [] and report.healthy_after
     answered = sum(report.outcomes[o] for o in D.OUTCOMES if o != "put")
     assert answered + report.outcomes["put"] == 1000
