@@ -18,8 +18,9 @@ from typing import Any
 import zenoh
 
 from devices import protocol as P
+from devices import security
 from devices.device_server import WATCHDOG_S, DeviceServer
-from devices.session import open_listening
+from devices.session import is_tls, open_listening
 from devices.sim_loop import CONTROL_DT_S, FEEDBACK_PERIOD_S, STATE_PERIOD_S
 from models.errors import InputError, WireclearError
 
@@ -60,6 +61,9 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
         except zenoh.ZError as exc:
             raise InputError("endpoint", endpoint,
                              f"a free local port and readable credentials ({exc})") from None
+        creds = security.local()
+        log.info("access: user/password (%s) and ACL, commands for %s only%s", creds.users_file,
+                 creds.user, "; mutual TLS" if is_tls(endpoint) else "")
         server = DeviceServer(rig, session, rig_id, realtime, parse, scenario_spec=scenario_spec)
         server.start()
         try:
