@@ -37,7 +37,8 @@ BAD_SPECS = ("seed=-1", "seed=nan", "seed=1e400", "thickness=5in", "thickness=na
              .decode("utf-8", "replace"), "seed=0," * 2000 + "layout=x")
 BAD_KEYS = ("arm/middle/goal/trajectory", "arm/LEFT/goal/gripper", "arm/left/goal/laser",
             "arm/left", "arm/left/cancel/x", "lidar/capture", "camera/stream", "sim/teleport",
-            "sim", "diagnostics/extra", "alive/left/x", "arm/left/goal/trajectory/more")
+            "sim", "diagnostics/extra", "alive/left/x", "arm/left/goal/trajectory/more",
+            "arm/*/cancel", "arm/*/goal/trajectory", "sim/*", "**")  # wildcards reach `**` too
 
 
 @dataclass(frozen=True)

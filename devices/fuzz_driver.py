@@ -24,7 +24,7 @@ from devices.fuzz import Case, predict
 from devices.session import open_connecting
 
 OUTCOMES = ("error_replied", "accepted", "internal", "unnamed", "unexpected_accept",
-            "code_mismatch", "hung", "crashed", "put")
+            "code_mismatch", "hung", "crashed", "put", "refused_locally")
 _REPLY_TYPES: dict[str, Any] = {
     "goal/trajectory": P.GoalAccepted, "goal/gripper": P.GoalAccepted, "cancel": P.CancelReply,
     "status": (P.GoalResult, P.GoalFeedback), "camera/capture": P.CaptureReply,
@@ -209,15 +209,20 @@ def run(endpoint: str, cases: Iterable[Case], process_alive: Callable[[], bool],
                 report.health.append(f"no free query slot after case {i} (replies stopped)")
                 break
             report.sent += 1
-            if case.mode == "put":
-                session.put(f"{keys.root}/{case.key}", case.payload,  # BLOCK: never dropped
-                            congestion_control=zenoh.CongestionControl.BLOCK)
+            try:
+                if case.mode == "put":
+                    session.put(f"{keys.root}/{case.key}", case.payload,  # BLOCK: never dropped
+                                congestion_control=zenoh.CongestionControl.BLOCK)
+                    with lock:
+                        report.add(case, "put")
+                        report.puts_invalid += predict(case)[0] is not None
+                    slots.release()
+                else:
+                    _send_query(session, keys, case, report, lock, slots, reply_timeout_s)
+            except zenoh.ZError as exc:  # e.g. a key expression Zenoh itself refuses
                 with lock:
-                    report.add(case, "put")
-                    report.puts_invalid += predict(case)[0] is not None
+                    report.add(case, "refused_locally", str(exc))
                 slots.release()
-            else:
-                _send_query(session, keys, case, report, lock, slots, reply_timeout_s)
             if (i + 1) % check_every == 0:
                 _health(session, keys, watch, process_alive, report, f"after {i + 1} cases")
         for _ in range(window):  # drain: every query ends (reply or timeout)

@@ -175,8 +175,11 @@ def test_schema_mutations_only_raise_protocol_or_input_errors(seed: int) -> None
 def test_mutation_classes_are_all_generated_and_mostly_rejected() -> None:
     cases = F.generate(3000, 5, max_bytes=1 << 16)
     by_mutation: dict[str, list[str | None]] = {}
+    valid: list[str | None] = []  # valid queries (a reset is only ever sent with a bad SPEC)
     for case in cases:
         by_mutation.setdefault(case.mutation, []).append(F.predict(case)[0])
+        if case.mutation == "valid" and case.mode == "query" and case.key != "sim/reset":
+            valid.append(F.predict(case)[0])
     assert set(by_mutation) == set(F.MUTATIONS)
     for mutation in ("garbage", "truncate", "wrong_version", "wrong_type", "unknown_key",
                      "wrong_key"):
@@ -184,8 +187,7 @@ def test_mutation_classes_are_all_generated_and_mostly_rejected() -> None:
         assert sum(c is not None for c in codes) >= 0.9 * len(codes), mutation
     assert {c for c in by_mutation["wrong_version"] if c} <= {"version", "malformed",
                                                               "unknown_device"}
-    valid = by_mutation["valid"]
-    assert sum(c is None for c in valid) >= 0.9 * len(valid)
+    assert len(valid) > 100 and all(c is None for c in valid)
 
 
 def test_generation_is_deterministic_and_oversized_is_capped() -> None:
