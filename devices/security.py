@@ -1,6 +1,7 @@
 """Local credentials for the rig's Zenoh sessions: user/password, ACL rules, optional mutual TLS.
 
-Layout of the credential directory (`$WIRECLEAR_CREDENTIALS`, else `~/.config/wireclear`):
+Layout of the credential directory (`$WIRECLEAR_CREDENTIALS`, else
+`${XDG_CONFIG_HOME:-~/.config}/wireclear`):
 
     executive.json   {"user": "wireclear-executive", "password": "<random>"}      0600
     users.txt        zenoh usrpwd dictionary, one `user:password` a line          0600
@@ -25,7 +26,7 @@ import secrets
 import shutil
 import subprocess
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +61,7 @@ class Identity:
     All fields None is an anonymous peer (tests). `ca_pem` verifies the device's certificate."""
 
     user: str | None = None
-    password: str | None = None
+    password: str | None = field(default=None, repr=False)
     ca_pem: Path | None = None
     cert_pem: Path | None = None
     key_pem: Path | None = None
@@ -82,7 +83,7 @@ class Guard:
 class LocalCredentials:
     directory: Path
     user: str
-    password: str
+    password: str = field(repr=False)
 
     @property
     def users_file(self) -> Path:

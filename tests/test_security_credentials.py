@@ -135,3 +135,9 @@ def test_an_unwritable_directory_is_a_named_error(tmp_path: Path) -> None:
     blocker.write_text("")
     with pytest.raises(security.CredentialError, match="WIRECLEAR_CREDENTIALS"):
         security.local(blocker / "creds")
+
+
+def test_the_password_stays_out_of_reprs(tmp_path: Path) -> None:
+    creds = security.local(tmp_path)
+    assert creds.password not in repr(creds)
+    assert creds.password not in repr(creds.executive(tls=False))
