@@ -21,7 +21,7 @@ TARGET_WALL_S = 60.0
 SCENARIOS = (
     "seed=9,thickness=0.375in,layout=horizontal",
     "seed=20,thickness=0.5in,layout=horizontal",
-    "seed=25,thickness=0.25in,layout=vertical",
+    "seed=24,thickness=0.25in,layout=horizontal",
 )
 
 

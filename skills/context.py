@@ -89,6 +89,7 @@ class MissionParams:
                              # and clear of where the wire springs back when released
     extract_short_m: float = 0.12  # the fallback when that line cannot be planned or stops
     capture_timeout_s: float = 10.0  # [s] on the mission clock
+    settle_s: float = 0.5  # still arms for this long before a capture [s, mission clock]
     motion_timeout_s: float = 60.0  # [s] per motion skill, on the mission clock
     resense_attempts: int = 3  # sense + estimate until the estimate is good
     grasp_retries: int = 2  # attempts with the allocated arm before swapping arms

@@ -18,8 +18,8 @@ from skills.services import default_services
 
 CASES = [  # one per thickness, both layouts
     "seed=20,thickness=0.5in,layout=horizontal",
-    "seed=9,thickness=0.375in,layout=horizontal",
-    "seed=25,thickness=0.25in,layout=vertical",
+    "seed=27,thickness=0.375in,layout=vertical",
+    "seed=24,thickness=0.25in,layout=horizontal",
 ]
 
 

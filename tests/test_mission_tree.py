@@ -240,7 +240,13 @@ def test_liveliness_loss_halts_and_cancels_running_goals(tmp_path):
     def kill_camera(w: FakeWorld) -> None:
         w.camera.die()
         counts.update({s: len(a.sent) for s, a in w.arms.items()})
-    world.hooks.append(_at(5.05, kill_camera))  # while an arm is moving
+    done: list[bool] = []
+
+    def while_moving(w: FakeWorld) -> None:
+        if not done and any(g.kind == "trajectory" for a in w.arms.values() for g in a.goals):
+            done.append(True)
+            kill_camera(w)
+    world.hooks.append(while_moving)
     result = run(world, tmp_path)
     assert not result.success
     assert result.reason == "halted: liveliness lost: camera"

@@ -12,6 +12,7 @@ from skills.estimate import Estimate
 from skills.estimate_good import EstimateGood
 from skills.no_estop import NoEstop
 from skills.sense_wire import SenseWire
+from skills.settle import Settle
 from skills.timeout import ClockTimeout
 
 
@@ -22,8 +23,10 @@ def timed(ctx: SkillContext, child: py_trees.behaviour.Behaviour,
 
 
 def perceive(ctx: SkillContext, name: str = "Perceive") -> py_trees.behaviour.Behaviour:
-    """Sense, estimate, and re-sense while the estimate is poor (up to resense_attempts)."""
+    """Let the wire settle, sense, estimate, and re-sense while the estimate is poor (up to
+    resense_attempts)."""
     once = Sequence(f"{name}: sense and estimate", memory=True, children=[
+        timed(ctx, Settle(ctx), ctx.params.motion_timeout_s),
         timed(ctx, SenseWire(ctx), ctx.params.capture_timeout_s),
         Estimate(ctx),
         EstimateGood(ctx),
