@@ -60,8 +60,12 @@ def show(name: str, out_dir: pathlib.Path, as_ascii: bool) -> None:
               default=pathlib.Path("runs"), show_default=True, help="Where records go.")
 @click.option("--max-wall", "max_wall_s", type=click.FloatRange(min=1.0), default=600.0,
               show_default=True, help="Halt the mission after this many wall seconds.")
+@click.option("--fault", "fault_specs", multiple=True, metavar="NAME[:k=v,...]",
+              help="Inject a fault (repeatable; see docs/faults.md), e.g. "
+                   "gripper_slip:at=MoveWire or estop:delay_s=0.3.")
 def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, realtime: bool,
-        method: str, runs_root: pathlib.Path, max_wall_s: float) -> None:
+        method: str, runs_root: pathlib.Path, max_wall_s: float,
+        fault_specs: tuple[str, ...] = ()) -> None:
     """Run mission NAME on the embedded sim (started and stopped here) or on --rig ENDPOINT.
 
     Exit code 0 on success, 1 on mission failure, 2 on bad input."""
@@ -70,11 +74,14 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
     if name not in registry.names():
         raise click.BadParameter(f"{name!r}; accepted: {' | '.join(registry.names())}",
                                  param_hint="NAME")
+    from executive.faults import parse_fault_spec  # noqa: PLC0415
+
+    faults = [parse_fault_spec(s) for s in fault_specs]  # bad input: exit 2 naming the field
     t0 = time.monotonic()
     try:
         out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
                          runs_root=runs_root, max_wall_s=max_wall_s,
-                         live=sys.stdout.isatty() and not as_json)
+                         live=sys.stdout.isatty() and not as_json, faults=faults)
     except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
         if as_json:
             click.echo(json.dumps({"success": False, "tree": name, "reason": str(exc),
@@ -92,7 +99,7 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
 
 def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realtime: bool,
                method: str, runs_root: pathlib.Path, max_wall_s: float,
-               live: bool = False) -> dict[str, Any]:
+               live: bool = False, faults: Any = ()) -> dict[str, Any]:
     """Start the sim when no rig is given, connect, run, stop; returns the --json object."""
     from executive import launch  # noqa: PLC0415
 
@@ -115,7 +122,7 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             result = mission_on(devices, name, scenario_spec if rig_endpoint is None else
                                 endpoint, method=method, runs_root=runs_root,
                                 max_wall_s=max_wall_s, live=live,
-                                verdict_required=rig_endpoint is None)
+                                verdict_required=rig_endpoint is None, faults=faults)
         finally:
             devices.close()
     except launch.LaunchError as exc:
@@ -131,7 +138,7 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
 
 def mission_on(devices: Any, name: str, scenario: str, *, method: str,
                runs_root: pathlib.Path, max_wall_s: float, live: bool = False,
-               verdict_required: bool = True) -> Any:
+               verdict_required: bool = True, faults: Any = ()) -> Any:
     """Run tree `name` on connected launch.Devices; the sim's verdict if it answers (a rig given
     with --rig may be hardware: no answer there means no verdict)."""
     from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
@@ -143,12 +150,27 @@ def mission_on(devices: Any, name: str, scenario: str, *, method: str,
 
     rig = Rig(arms=devices.arms, camera=devices.camera, world_model=devices.world_model)
     wait_for_state(rig)
+    services, observers, header = default_services(method), [], {"method": method}
+    schedule = None
+    if faults:  # fault injection: wrappers and a schedule, see executive/fault_wrappers.py
+        from executive.fault_wrappers import inject  # noqa: PLC0415
+
+        rig, services, schedule = inject(rig, services, devices.sim, list(faults))
+        observers.append(schedule)
+        header["faults"] = [f.text() for f in faults]
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
-        ctx = SkillContext(rig=rig, services=default_services(method), clock=DeviceClock(rig),
-                           executor=pool)
-        return run_mission(name, ctx, runs_root=runs_root, scenario=scenario,
-                           header={"method": method}, sim=devices.sim, live=live,
-                           max_wall_s=max_wall_s, verdict_required=verdict_required)
+        ctx = SkillContext(rig=rig, services=services, clock=DeviceClock(rig), executor=pool)
+        result = run_mission(name, ctx, runs_root=runs_root, scenario=scenario,
+                             header=header, sim=devices.sim, live=live, observers=observers,
+                             max_wall_s=max_wall_s, verdict_required=verdict_required)
+    if schedule is not None:
+        from executive.record import write_json_atomic  # noqa: PLC0415
+
+        result.extra["faults"] = schedule.report()
+        path = result.record / "result.json"
+        saved = json.loads(path.read_text()) if path.exists() else {}
+        write_json_atomic(path, {**saved, "faults": result.extra["faults"]})
+    return result
 
 
 def wait_for_state(rig: Any, timeout_s: float = 10.0) -> None:
