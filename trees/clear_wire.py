@@ -26,20 +26,24 @@ from __future__ import annotations
 import py_trees
 from py_trees.behaviours import Failure
 from py_trees.composites import Selector, Sequence
-from py_trees.decorators import FailureIsSuccess, Retry
+from py_trees.decorators import FailureIsRunning, FailureIsSuccess, Retry
 
 from skills.allocate import Allocate
 from skills.context import SkillContext
+from skills.device_alive import DeviceAlive
 from skills.extract_target import ExtractTarget
 from skills.go_home import GoHome
 from skills.grasp_target import GraspTarget
 from skills.grasp_wire import GraspWire
 from skills.move_wire import MoveWire
+from skills.no_estop import NoEstop
 from skills.path_clear import PathClear
 from skills.release import Release
 from skills.simulate import Simulate
+from skills.was_halted import WasHalted
 from trees.common import guarded, perceive, timed, with_safe_abort
 
+HALT_WAIT_S = 10.0  # [s] mission clock: how long a halted mission waits for its devices
 DOC = "the mission: perceive, clear the wire, extract the target, with retries and safe abort"
 
 
@@ -97,7 +101,26 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
             ctx, "wire", name="Park the wire arm"))),
     ])
-    abort = Sequence("Safe abort", memory=True, children=[
+    body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission, safe_abort(ctx)))
+    # After the guard halted it (a device gone, an e-stop): once every device is back and the
+    # e-stop released (10 s on the mission clock at most), the safe abort still runs, so a
+    # restarted arm does not keep holding the wire. Nothing waits when both arms are gone.
+    back = Sequence("Devices back and e-stop released", memory=False, children=[
+        DeviceAlive(ctx, name="All devices back?"), NoEstop(ctx, name="E-stop released?")])
+    after_halt = Sequence("After a halt", memory=True, children=[
+        WasHalted(body.children[:2]),
+        Selector("Either arm answering?", memory=False, children=[
+            DeviceAlive(ctx, ("left",), name="Left arm alive?"),
+            DeviceAlive(ctx, ("right",), name="Right arm alive?")]),
+        timed(ctx, FailureIsRunning("Wait for the devices", back), HALT_WAIT_S),
+        guarded(ctx, "Safe abort after a halt", safe_abort(ctx)),
+    ])
+    return Selector("clear_wire", memory=True, children=[body, after_halt])
+
+
+def safe_abort(ctx: SkillContext) -> Sequence:
+    """Release first, then home: the wire is never left pulled taut."""
+    return Sequence("Safe abort", memory=True, children=[
         FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, name="Let go of the wire"))),
         FailureIsSuccess("Best effort: grippers", timed(ctx, Release(
             ctx, sides=("left", "right"), back_off=False, name="Open both grippers"))),
@@ -105,4 +128,3 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
                                                                 name="Home both arms"))),
         Failure("Mission aborted"),
     ])
-    return guarded(ctx, "clear_wire", with_safe_abort(ctx, mission, abort))
