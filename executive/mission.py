@@ -20,7 +20,7 @@ from skills.context import SkillContext
 from trees import registry
 
 GUARD_LEAVES = ("DeviceAlive", "NoEstop")
-MARKERS = ("Failure", "Success")  # py_trees leaves that only steer the tree
+MARKERS = ("Failure", "Success", "WasHalted")  # leaves that only steer the tree
 
 
 @dataclass(frozen=True)
