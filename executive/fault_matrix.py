@@ -41,17 +41,18 @@ ROWS: tuple[Row, ...] = (
     Row("rgb_blackout", ("rgb_blackout:count=1",), "no wire found; re-sense"),
     Row("gripper_slip", ("gripper_slip:at=MoveWire",),
         "slip detected after the move; put back; next candidate or safe abort"),
-    Row("missed_grasp", ("missed_grasp:offset_mm=20",),
+    Row("missed_grasp", ("missed_grasp:offset_mm=50",),
         "grasp check fails (opening/effort); back off; re-grasp"),
     Row("goal_rejected", ("goal_rejected:count=1",), "skill fails; retried"),
-    Row("arm_hung", ("arm_hung:at=MoveWire",), "motion timeout; safe abort"),
+    Row("arm_hung", ("arm_hung:at=MoveWire", "clear:at=MoveWire,delay_s=70"),
+        "the move times out (60 s); put back once the driver is back (70 s); next candidate"),
     Row("arm_restart", ("arm_restart:at=MoveWire,down_s=1",),
-        "liveliness lost: guard halts, goals cancelled"),
+        "liveliness lost: guard halts, goals cancelled; once back, safe abort"),
     Row("ik_infeasible", ("ik_infeasible",), "no feasible target grasp; safe abort"),
-    Row("estimate_off", ("estimate_off:offset_mm=80",),
-        "grasp misses / plan fails; re-sense, next candidate"),
+    Row("estimate_off", ("estimate_off:offset_mm=80,skip=1",),
+        "the estimate misses the wire's anchors: poor, re-sense"),
     Row("estop", ("estop:at=MoveWire,delay_s=0.3",),
-        "guard halts at once; goals aborted; nothing more sent"),
+        "guard halts at once; goals aborted; nothing more sent while it is engaged"),
 )
 
 
@@ -139,8 +140,10 @@ def run_row(row: Row, scenario: str, runs_root: pathlib.Path,
                 continue
     except subprocess.TimeoutExpired:
         timed_out = True
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
+    finally:  # a hang, or this process interrupted: the mission and its sim go too
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
     outcome, why = classify(rc, out, timed_out)
     return {"fault": row.name, "specs": list(row.specs), "expect": row.expect,
             "outcome": outcome, "why": why, "wall_s": round(time.monotonic() - t0, 1),

@@ -113,6 +113,7 @@ class ServiceFaults:
     estimate_offset_m: float = 0.0
     estimate_rot_deg: float = 0.0
     estimate_left: int = 0
+    estimate_skip: int = 0
 
 
 def faulty_services(services: Services, faults: ServiceFaults) -> Services:
@@ -137,6 +138,9 @@ def faulty_services(services: Services, faults: ServiceFaults) -> Services:
     def estimate(frame: Any) -> Any:
         est = services.estimate(frame)
         if faults.estimate_left == 0 or not hasattr(est, "nodes"):
+            return est
+        if faults.estimate_skip > 0:
+            faults.estimate_skip -= 1
             return est
         faults.estimate_left -= 1
         nodes = np.asarray(est.nodes, dtype=float)
@@ -198,6 +202,7 @@ class Injector:
             self.services.estimate_offset_m = p["offset_mm"] / 1e3
             self.services.estimate_rot_deg = p["rot_deg"]
             self.services.estimate_left = p["count"]
+            self.services.estimate_skip = p["skip"]
         elif name == "goal_rejected":
             for side in self.sides(spec, active):
                 self.arms[side].reject_left = p["count"]

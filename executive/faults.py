@@ -28,15 +28,16 @@ from py_trees.common import Status
 from models.errors import InputError
 
 RIG_FAULTS = ("camera_drop", "depth_corrupt", "rgb_blackout", "gripper_slip", "arm_hung",
-              "estop")
+              "estop", "clear")  # clear: every rig fault gone (a hung driver came back)
 EXEC_FAULTS = ("missed_grasp", "estimate_off", "ik_infeasible", "goal_rejected", "arm_restart")
 FAULTS = RIG_FAULTS + EXEC_FAULTS
 TRIGGER = ("at", "delay_s")
 PARAMS: dict[str, tuple[str, ...]] = {
     "camera_drop": ("count",), "depth_corrupt": ("mode", "count"), "rgb_blackout": ("count",),
     "gripper_slip": ("side", "force_scale", "friction_scale"), "arm_hung": ("side",),
-    "estop": (),
-    "missed_grasp": ("offset_mm", "count"), "estimate_off": ("offset_mm", "rot_deg", "count"),
+    "estop": (), "clear": (),
+    "missed_grasp": ("offset_mm", "count"),
+    "estimate_off": ("offset_mm", "rot_deg", "count", "skip"),
     "ik_infeasible": ("offset_m",), "goal_rejected": ("side", "count"),
     "arm_restart": ("side", "down_s"),
 }
@@ -122,6 +123,11 @@ def _check_params(name: str, raw: dict[str, Any]) -> dict[str, Any]:
     f = f"fault {name}"
     if "count" in PARAMS[name]:
         out["count"] = _count(f"{f}.count", raw.get("count", 1))
+    if "skip" in PARAMS[name]:  # estimates left alone first (the anchors come from the first)
+        skip = raw.get("skip", 1)
+        if isinstance(skip, bool) or not isinstance(skip, int) or skip < 0:
+            raise InputError(f"{f}.skip", skip, "a non-negative integer")
+        out["skip"] = skip
     if "side" in PARAMS[name]:
         side = raw.get("side", "active" if name != "goal_rejected" else "both")
         if side not in SIDES_OR:
