@@ -140,7 +140,7 @@ def _check_params(name: str, raw: dict[str, Any]) -> dict[str, Any]:
         out["mode"] = mode
     for key, lo, hi, default in (("force_scale", 0.0, 1.0, 0.05),
                                  ("friction_scale", 0.0, 1.0, 0.05),
-                                 ("offset_mm", -500.0, 500.0, 20.0 if name == "missed_grasp"
+                                 ("offset_mm", -500.0, 500.0, 50.0 if name == "missed_grasp"
                                   else 80.0),
                                  ("rot_deg", -180.0, 180.0, 0.0),
                                  ("offset_m", 0.1, 100.0, 1.5), ("down_s", 0.0, 600.0, 1.0)):

@@ -1,0 +1,105 @@
+"""Every fault row against the real sim over Zenoh: each mission is `wireclear mission run
+--fault ...` as its own process with a fresh sim (executive.fault_matrix.run_row), on a
+scenario where the clean mission succeeds. Rows that do not interfere share a mission. Each
+test asserts the fault fired, the trace shows it was detected the way docs/faults.md says, and
+the outcome is recovered or safely aborted (never crashed). About 4-5 minutes on a loaded
+machine."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+from executive.fault_matrix import SCENARIO, Row, read_trace, run_row, safe_abort_ran
+
+WALL_LIMIT_S = 200.0
+
+
+def leaf_failures(record: str, kind: str | None = None) -> list[str]:
+    lines, bad = read_trace(pathlib.Path(record) / "trace.jsonl")
+    assert not bad, bad
+    return [ln["message"] for ln in lines if ln.get("to") == "FAILURE" and ln.get("leaf")
+            and (kind is None or ln.get("kind") == kind)]
+
+
+def run(tmp_path: pathlib.Path, *specs: str) -> dict:
+    res = run_row(Row("test", specs, ""), SCENARIO, tmp_path, WALL_LIMIT_S)
+    if "liveliness lost" in res["why"] and not any(s.startswith("arm_restart") for s in specs):
+        # not injected: the rig's 1 s Zenoh lease ran out on an overloaded machine (the guard
+        # halted and the safe abort ran, as it should); the row's own fault never got its
+        # chance, so run it once more (docs/faults.md, "Spurious liveliness loss")
+        res = run_row(Row("test", specs, ""), SCENARIO, tmp_path / "again", WALL_LIMIT_S)
+    assert res["outcome"] in ("recovered", "safely aborted"), res
+    fired = res["fired"] or []
+    assert all(f.get("fired", True) for f in fired), fired  # every scheduled fault fired
+    return res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_camera_drop_stripes_and_rejected_goal(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "camera_drop", "depth_corrupt:mode=stripes", "goal_rejected:at=GraspTarget")
+    msgs = leaf_failures(res["record"])
+    assert any("injected fault camera_drop" in m for m in msgs)  # re-sensed after the drop
+    assert any(m.startswith("poor") for m in leaf_failures(res["record"], "EstimateGood"))
+    assert any("injected fault goal_rejected" in m for m in msgs)  # retried
+    assert res["outcome"] == "recovered", res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_rgb_blackout_and_invalid_depth(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "rgb_blackout", "depth_corrupt:mode=invalid,at=capture2")
+    sense = leaf_failures(res["record"], "Estimate") + \
+        leaf_failures(res["record"], "EstimateGood")
+    assert len(sense) >= 2, sense  # both bad frames were caught before anything acted on them
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_missed_grasp_is_detected_from_opening_and_effort(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "missed_grasp:offset_mm=50")
+    grasp = leaf_failures(res["record"], "GraspWire")
+    assert any("nothing between them" in m or "did not close" in m or "squeeze" in m
+               for m in grasp), grasp
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_slip_during_the_move_is_detected(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "gripper_slip")
+    move = leaf_failures(res["record"], "MoveWire")
+    assert any("slip?" in m for m in move), move
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_estop_mid_motion_halts(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "estop")
+    assert res["outcome"] == "safely aborted" and "halted: e-stop engaged" in res["why"], res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_arm_process_restart_halts_then_aborts_safely(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "arm_restart")
+    assert "halted: liveliness lost" in res["why"], res
+    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    assert safe_abort_ran(lines)  # released and homed once the arm was back
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_ik_infeasible_target_aborts_safely(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "ik_infeasible")
+    assert res["outcome"] == "safely aborted", res
+    assert "target" in res["why"], res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_far_off_estimate_is_judged_poor(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "estimate_off:offset_mm=80,skip=1")
+    poor = leaf_failures(res["record"], "EstimateGood")
+    assert any("fixtures" in m or "poor" in m for m in poor), poor
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_hung_arm_times_out(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "arm_hung", "clear:at=MoveWire,delay_s=70")
+    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    assert any(ln.get("kind") == "ClockTimeout" and "Move wire" in ln.get("path", "")
+               and ln.get("to") == "FAILURE" for ln in lines)
