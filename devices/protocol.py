@@ -299,6 +299,8 @@ def decode(data: bytes | bytearray | memoryview, expect: type | tuple[type, ...]
         head = _header_decoder.decode(data)
     except msgspec.DecodeError as exc:
         raise ProtocolError("malformed", f"not a wireclear message ({exc})") from None
+    except RecursionError:  # msgspec recurses per nesting level (fuzzing: 1,000+ deep)
+        raise ProtocolError("malformed", "not a wireclear message (nested too deeply)") from None
     if head.version != PROTOCOL_VERSION:
         raise ProtocolError("version", f"message version {head.version!r}; accepted: "
                             f"{PROTOCOL_VERSION}")
@@ -317,6 +319,8 @@ def decode(data: bytes | bytearray | memoryview, expect: type | tuple[type, ...]
         raise ProtocolError("malformed", f"{head.type}: {exc}") from None
     except msgspec.DecodeError as exc:
         raise ProtocolError("malformed", f"{head.type}: {exc}") from None
+    except RecursionError:
+        raise ProtocolError("malformed", f"{head.type}: nested too deeply") from None
 
 
 # --- validation of commands --------------------------------------------------------------------
@@ -381,7 +385,10 @@ def check_gripper(goal: GripperGoal) -> None:
 
 
 def matrix4(rows: list[list[float]], field: str) -> np.ndarray:
-    T = np.asarray(rows, dtype=np.float64)
+    try:
+        T = np.asarray(rows, dtype=np.float64)
+    except (ValueError, TypeError):  # ragged rows
+        raise ProtocolError("invalid", f"{field}: ragged rows; accepted a finite 4x4") from None
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise ProtocolError("invalid", f"{field}: shape {T.shape}; accepted a finite 4x4")
     return T

@@ -26,10 +26,7 @@ from devices.interfaces import GoalHandle, GoalStatus
 from devices.session import free_endpoint, open_connecting, open_listening
 from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohSimControl
 
-# Open findings (docs/fuzzing.md): excluded here until their owners fix them.
-OPEN_FINDINGS = ("deep_nesting",)
-CLIENT_MUTATIONS = tuple(m for m in F.MUTATIONS
-                         if m not in ("unknown_key", "wrong_key", *OPEN_FINDINGS))
+CLIENT_MUTATIONS = tuple(m for m in F.MUTATIONS if m not in ("unknown_key", "wrong_key"))
 
 
 class _Payload:

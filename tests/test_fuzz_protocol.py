@@ -164,9 +164,9 @@ def test_arm_state_shapes(q: list[float], qd: list[float]) -> None:
 @settings(max_examples=50, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_schema_mutations_only_raise_protocol_or_input_errors(seed: int) -> None:
-    """Every mutation class of devices/fuzz.py except deep nesting (an open finding in
-    docs/fuzzing.md) decodes and validates with only the protocol's own errors."""
-    cases = [c for c in F.generate(60, seed, max_bytes=1 << 16) if c.mutation != "deep_nesting"]
+    """Every mutation class of devices/fuzz.py decodes and validates with only the protocol's
+    own errors."""
+    cases = F.generate(60, seed, max_bytes=1 << 16)
     for case in cases:
         code, _msg = F.predict(case)
         assert code != "internal", (case.key, case.mutation, case.payload[:64].hex())
@@ -201,10 +201,13 @@ def test_generation_is_deterministic_and_oversized_is_capped() -> None:
     assert all(len(x) <= 1 << 20 for x in big) and max(len(x) for x in big) > 1 << 19
 
 
-@pytest.mark.parametrize("depth", [100, 500])
-def test_moderate_nesting_decodes_or_is_malformed(depth: int) -> None:
+@pytest.mark.parametrize("depth", [100, 500, 5_000, 300_000])
+def test_nesting_decodes_or_is_malformed(depth: int) -> None:
     head = b"\x83" + msgspec.msgpack.encode("type") + msgspec.msgpack.encode("world_request")
     data = head + msgspec.msgpack.encode("version") + b"\x01" + msgspec.msgpack.encode("x") + \
         b"\x91" * depth + b"\xc0"
     out = decode_or_error(data, P.WorldRequest)
-    assert isinstance(out, P.WorldRequest)
+    if depth <= 500:
+        assert isinstance(out, P.WorldRequest)
+    else:
+        assert isinstance(out, P.ProtocolError) and out.code == "malformed"
