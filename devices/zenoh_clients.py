@@ -93,6 +93,8 @@ class ZenohArmClient(GoalClient, ArmClient):
         try:
             msg = P.decode(sample.payload.to_bytes(), P.GoalResult)
             status = GoalStatus(msg.status)
+            if not status.done:  # a result must end the goal; "active" would strand it
+                raise ValueError(f"status {msg.status!r} is not terminal")
         except (P.ProtocolError, ValueError) as exc:
             self.bad_messages += 1
             log.warning("bad result on %s: %s", sample.key_expr, exc)
