@@ -123,12 +123,16 @@ def load_scene(path: pathlib.Path | str) -> Scene:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError("scene", str(path), f"a readable JSON file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError("scene", str(path), f"a UTF-8 JSON file (byte {exc.start})") from None
     try:
         obj = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(
             "scene", str(path), f"valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
         ) from None
+    except RecursionError:
+        raise InputError("scene", str(path), "JSON nested less deeply") from None
     return parse_scene(obj)
 
 
