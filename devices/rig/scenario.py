@@ -62,7 +62,10 @@ class ScenarioError(WireclearError):
 
 
 def _vec(value: Any, field: str, n: int = 3) -> tuple[float, ...]:
-    arr = np.asarray(value, dtype=float) if isinstance(value, list) else None
+    try:
+        arr = np.asarray(value, dtype=float) if isinstance(value, list) else None
+    except (ValueError, TypeError):  # non-numbers or ragged rows
+        arr = None
     if arr is None or arr.shape != (n,) or not np.all(np.isfinite(arr)):
         raise InputError(field, value, f"a list of {n} finite numbers")
     return tuple(float(v) for v in arr)
@@ -85,7 +88,7 @@ def _layout(value: Any) -> Layout:
 def _seed(value: Any) -> int:
     try:
         seed = int(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError("scenario.seed", value, "a non-negative integer") from None
     if seed < 0 or (isinstance(value, float) and not value.is_integer()):
         raise InputError("scenario.seed", value, "a non-negative integer")
@@ -97,14 +100,17 @@ def parse_spec(spec: str) -> Scenario:
     if not isinstance(spec, str):
         raise InputError("scenario", spec, "a JSON file path or 'seed=7,thickness=0.25in,...'")
     path = Path(spec)
-    if spec.endswith(".json") or (path.is_file() and "=" not in spec):
-        if not path.is_file():
+    if spec.endswith(".json") or ("=" not in spec and _is_file(path)):
+        if not _is_file(path):
             raise InputError("scenario", spec, "an existing JSON scenario file")
         try:
-            obj = json.loads(path.read_text())
+            obj = json.loads(path.read_text(encoding="utf-8"))
         except json.JSONDecodeError as exc:
             raise InputError("scenario", spec, f"valid JSON ({exc.msg}, line {exc.lineno})") \
                 from None
+        except (UnicodeDecodeError, RecursionError, OSError) as exc:
+            raise InputError("scenario", spec, f"a readable UTF-8 JSON file, not nested too "
+                             f"deeply ({type(exc).__name__})") from None
         return scenario_from_dict(obj)
     fields: dict[str, str] = {}
     for item in filter(None, (s.strip() for s in spec.split(","))):
@@ -116,6 +122,20 @@ def parse_spec(spec: str) -> Scenario:
             raise InputError(f"scenario.{key}", value, "keys: " + ", ".join(SPEC_KEYS))
         fields[key] = value.strip()
     return scenario_from_dict(fields)
+
+
+def _is_file(path: Path) -> bool:
+    """False for paths the OS refuses (e.g. a SPEC longer than a file name), not OSError."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
+def _attempts(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError("scenario.attempts", value, "a positive integer")
+    return value
 
 
 def scenario_from_dict(obj: Any) -> Scenario:
@@ -150,7 +170,7 @@ def scenario_from_dict(obj: Any) -> Scenario:
                     _vec(obj["target_position_m"],  # type: ignore[arg-type]
                          "scenario.target_position_m"),
                     exit_a_dir=exits[0], exit_b_dir=exits[1],  # type: ignore[arg-type]
-                    attempts=int(obj.get("attempts", 1)))
+                    attempts=_attempts(obj.get("attempts", 1)))
 
 
 def _unit(value: Any, field: str) -> tuple[float, ...]:
