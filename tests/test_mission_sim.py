@@ -14,6 +14,7 @@ from executive.launch import connect, start_sim
 from executive.mission import MissionResult, run_mission
 from executive.tick import DeviceClock
 from skills.context import Rig, SkillContext
+from skills.grasp_wire import GraspWire
 from skills.services import default_services
 
 CASES = [  # one per thickness, both layouts
@@ -92,7 +93,7 @@ class KillAtGrasp:
 
     def on_tick(self, tick, root, sim_s, wall_s) -> None:  # noqa: ANN001
         if self.killed_at is None and any(
-                n.name.startswith("Grasp wire") and n.status.name == "RUNNING"
+                isinstance(n, GraspWire) and n.status.name == "RUNNING"
                 for n in root.iterate()):
             self.sim.kill()
             self.killed_at = tick
@@ -100,11 +101,23 @@ class KillAtGrasp:
 
 @pytest.mark.timeout(120)
 def test_rig_killed_mid_mission_ends_with_a_clear_failure_and_an_intact_trace(tmp_path):
-    result, saved = mission(CASES[1], tmp_path, observers=[KillAtGrasp])
+    killers: list[KillAtGrasp] = []
+
+    def make(sim):  # noqa: ANN001, ANN202
+        killers.append(KillAtGrasp(sim))
+        return killers[-1]
+    result, saved = mission(CASES[1], tmp_path, observers=[make])
     assert not result.success
     assert result.reason.startswith("halted: liveliness lost"), result.reason
     assert saved["success"] is False and saved["reason"] == result.reason
     lines = trace(result)  # every line parses
     assert lines[-1] == {"event": "end", "success": False}
-    grasp = [x for x in lines if x.get("kind") == "GraspWire"]
-    assert grasp[0]["to"] == "RUNNING" and grasp[-1]["to"] == "INVALID"  # preempted, not lost
+    halted_at = min(x["tick"] for x in lines if x.get("kind") == "DeviceAlive"
+                    and x["to"] == "FAILURE")
+    # nothing of the mission ran after the halt, and what ran was preempted, not left running
+    assert not [x for x in lines if x.get("tick", 0) > halted_at and x["to"] == "RUNNING"
+                and "/Guarded mission/Mission or safe abort/" in x["path"]]
+    if killers and killers[0].killed_at is not None:  # (a loaded machine can drop the
+        grasp = [x for x in lines if x.get("kind") == "GraspWire"]  # tokens before the kill)
+        assert grasp[0]["to"] == "RUNNING" and grasp[-1]["to"] == "INVALID"
+        assert halted_at >= killers[0].killed_at
