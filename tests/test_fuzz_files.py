@@ -3,10 +3,7 @@ files (devices/rig/scenario.py). Every bad input raises InputError naming the fi
 raises another exception.
 
 `generate` (the MuJoCo settle behind a valid scenario SPEC) is replaced by a stub in these
-tests: they test the parser, not the draw. Inputs behind open findings (docs/fuzzing.md: non
-UTF-8 files, JSON nested deeper than Python's recursion limit, non-numeric `attempts`, infinite
-`seed`, vectors holding non-numbers in a
-scenario file) are left out until the owners fix them.
+tests: they test the parser, not the draw.
 """
 
 from __future__ import annotations
@@ -97,13 +94,16 @@ def test_mutated_scene_raises_input_error_naming_the_field(path: tuple[Any, ...]
 @given(st.data())
 def test_mutated_scene_file_bytes(tmp_path: pathlib.Path, data: st.DataObject) -> None:
     text = bytearray((EXAMPLES / "vertical_blocking.json").read_bytes())
-    kind = data.draw(st.sampled_from(("truncate", "flip", "nan", "huge", "insert")))
+    kind = data.draw(st.sampled_from(("truncate", "flip", "nan", "huge", "insert", "nest")))
     if kind == "truncate":
         text = text[:data.draw(st.integers(0, len(text) - 1))]
-    elif kind == "flip":  # 7-bit flips keep the file UTF-8 (non UTF-8: an open finding)
+    elif kind == "flip":
         for _ in range(data.draw(st.integers(1, 6))):
             i = data.draw(st.integers(0, len(text) - 1))
-            text[i] = (text[i] ^ (1 << data.draw(st.integers(0, 6)))) & 0x7F
+            text[i] ^= 1 << data.draw(st.integers(0, 7))
+    elif kind == "nest":
+        depth = data.draw(st.sampled_from((10, 10_000, 100_000)))
+        text = bytearray(b"[" * depth + b"]" * depth)
     else:
         numbers = [m.span() for m in re.finditer(rb"-?\d+\.?\d*(e-?\d+)?", bytes(text))]
         start, end = data.draw(st.sampled_from(numbers))
@@ -165,15 +165,6 @@ EXPLICIT = S.scenario_to_dict(S.Scenario(
     (0.5, 0.0, 0.4)))
 
 
-VECTOR_KEYS = ("end_a_m", "end_b_m", "bulge_dir", "target_position_m", "exit_a_dir",
-               "exit_b_dir")
-
-
-def _vector_of_non_numbers(key: str, value: Any) -> bool:
-    return key in VECTOR_KEYS and isinstance(value, list) and any(
-        isinstance(v, (str, list, dict)) or v is None for v in value)
-
-
 @OVERFLOW_OK
 @FAST
 @given(st.sampled_from(sorted(EXPLICIT)), st.sampled_from(("replace", "delete")), json_like,
@@ -185,10 +176,6 @@ def test_scenario_files(tmp_path: pathlib.Path, no_settle: list[tuple[Any, ...]]
     if action == "delete":
         obj.pop(key, None)
     else:
-        assume(key != "attempts")  # open finding: int() of anything
-        assume(not (key == "seed" and isinstance(value, float)
-                    and value in (float("inf"), float("-inf"))))  # open finding: OverflowError
-        assume(not _vector_of_non_numbers(key, value))  # open finding: float() of anything
         obj[key] = value
     path = tmp_path / "scenario.json"
     path.write_text(json.dumps(obj))

@@ -15,9 +15,6 @@ from devices import fuzz_driver as D
 from executive.launch import SimProcess, start_sim
 
 SPEC = "seed=0,thickness=0.375in,layout=horizontal"
-# Open findings (docs/fuzzing.md) answered "internal: <exception>" instead of a named error:
-# deep nesting (RecursionError in decode), a scenario spec longer than a file name (OSError).
-OPEN_FINDINGS = {"RecursionError", "OSError"}
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +44,7 @@ def test_every_error_reply_is_named_and_predicted(report: D.FuzzReport) -> None:
     assert report.outcomes["unnamed"] == 0, report.examples
     assert report.outcomes["code_mismatch"] == 0, report.examples
     assert report.outcomes["unexpected_accept"] == 0, report.examples
-    assert set(report.internal_kinds) <= OPEN_FINDINGS, report.internal_kinds
+    assert report.outcomes["internal"] == 0, report.internal_kinds
     assert report.outcomes["error_replied"] >= 600  # most fuzzed messages are bad
     assert report.outcomes["accepted"] >= 50  # and the valid ones still work
 
