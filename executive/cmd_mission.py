@@ -174,11 +174,17 @@ def mission_on(devices: Any, name: str, scenario: str, *, method: str,
 
 
 def wait_for_state(rig: Any, timeout_s: float = 10.0) -> None:
-    """Before the first tick (not inside one): both arms have published a state."""
+    """Before the first tick (not inside one): both arms have published a state and every
+    device's liveliness token has been seen (else the guard's first tick would read "not yet
+    seen" as "lost": a race under load)."""
     deadline = time.monotonic() + timeout_s
-    while rig.joint_state() is None:
+    while rig.joint_state() is None or not all(d.alive() for d in rig.devices().values()):
         if time.monotonic() > deadline:
-            raise RigUnavailable(f"rig: no arm state within {timeout_s:g} s")
+            dead = [n for n, d in rig.devices().items() if not d.alive()]
+            raise RigUnavailable(f"rig: no arm state within {timeout_s:g} s"
+                                 if rig.joint_state() is None else
+                                 f"rig: no liveliness from {', '.join(dead)} within "
+                                 f"{timeout_s:g} s")
         time.sleep(0.02)
 
 
