@@ -150,7 +150,8 @@ def mission_on(devices: Any, name: str, scenario: str, *, method: str,
 
     rig = Rig(arms=devices.arms, camera=devices.camera, world_model=devices.world_model)
     wait_for_state(rig)
-    services, observers, header = default_services(method), [], {"method": method}
+    services, observers, header = default_services(
+        method, world_model=devices.world_model), [], {"method": method}
     schedule = None
     if faults:  # fault injection: wrappers and a schedule, see executive/fault_wrappers.py
         from executive.fault_wrappers import inject  # noqa: PLC0415

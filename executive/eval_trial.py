@@ -155,7 +155,8 @@ def _mission(devices: Any, spec: TrialSpec, runs_root: pathlib.Path, watcher: Es
                                                        max_residual_m=float("inf")),
                                min_confidence=0.0)
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
-        ctx = SkillContext(rig=rig, services=default_services(spec.method),
+        ctx = SkillContext(rig=rig, services=default_services(spec.method,
+                                                             world_model=rig.world_model),
                            clock=DeviceClock(rig), executor=pool, params=params)
         return run_mission("clear_wire", ctx, runs_root=runs_root, scenario=spec.scenario_spec,
                            header={"method": spec.method, "trial": spec.trial_id,

@@ -93,8 +93,10 @@ PLAN_LADDER: tuple[dict[str, Any], ...] = (
 )
 
 
-def default_services(method: str = "robust", motion: MotionService | None = None) -> Services:
-    """Bind the real perception, planner and motion modules (imported here, lazily)."""
+def default_services(method: str = "robust", motion: MotionService | None = None,
+                     world_model: Mapping[str, Any] | None = None) -> Services:
+    """Bind the real perception, planner and motion modules (imported here, lazily).
+    `world_model` gives perception the known panel plane and the wire's end fixtures."""
     from models import allocation, planner, scene, wire_grasp  # noqa: PLC0415
     from perception import estimate as perception_estimate  # noqa: PLC0415
 
@@ -106,7 +108,8 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         return scene.parse_scene(obj)
 
     def estimate(frame: RGBDFrame) -> Any:
-        return perception_estimate.estimate_wire(frame, method)
+        panel = dict(world_model) if world_model is not None else None
+        return perception_estimate.estimate_wire(frame, method, panel=panel)
 
     def plan(s: Any, level: int) -> Any:
         """Search level `level` of PLAN_LADDER, or None past its end."""
