@@ -94,7 +94,9 @@ def targets_section(summary: dict[str, Any]) -> list[str]:
     else:
         vis = [(v["thickness_in"], v["failures"]["vision"]) for v in per.values()]
         vis.sort(reverse=True)
-        trend = all(a[1] <= b[1] for a, b in zip(vis, vis[1:], strict=False))
+        # thickest first: never fewer vision failures on a thinner wire, and more in the end
+        trend = (len(vis) > 1 and vis[-1][1] > vis[0][1]
+                 and all(a[1] <= b[1] for a, b in zip(vis, vis[1:], strict=False)))
         lines.append("- thinner wires bring more vision failures: "
                      + ", ".join(f"{t:g} in: {n}" for t, n in vis)
                      + f" -> {'reproduced' if trend else 'NOT reproduced'}")

@@ -50,3 +50,12 @@ def test_report_and_results(tmp_path: pathlib.Path):
     assert "Trials finished: **5 of 6**" in text
     assert f"](results/thesis_{SUCCESS_PNG})" in text
     assert (md.parent / "results" / f"thesis_{FAILURES_PNG}").is_file()
+
+
+def test_a_flat_vision_failure_count_is_no_trend():
+    from executive.eval_report import targets_section
+
+    flat = summarize([_trial(0.5, "vertical", "vision", 0.8),
+                      _trial(0.25, "vertical", "vision", 0.8)], "thesis", planned=2)
+    assert targets_section(flat) == [
+        "- thinner wires bring more vision failures: 0.5 in: 1, 0.25 in: 1 -> NOT reproduced"]
