@@ -37,10 +37,11 @@ class Row:
 ROWS: tuple[Row, ...] = (
     Row("camera_drop", ("camera_drop:count=1",), "capture fails; re-sense"),
     Row("depth_corrupt", ("depth_corrupt:mode=stripes,count=1",), "poor estimate; re-sense"),
-    Row("depth_invalid", ("depth_corrupt:mode=invalid,count=1",), "poor estimate; re-sense"),
+    Row("depth_invalid", ("depth_corrupt:mode=invalid,count=1",),
+        "poor estimate, re-sense; or tolerated (the remaining depth backs the wire)"),
     Row("rgb_blackout", ("rgb_blackout:count=1",), "no wire found; re-sense"),
     Row("gripper_slip", ("gripper_slip:at=MoveWire",),
-        "slip detected after the move; put back; next candidate or safe abort"),
+        "slip detected during the move; put back; next candidate or safe abort"),
     Row("missed_grasp", ("missed_grasp:offset_mm=50",),
         "grasp check fails (opening/effort); back off; re-grasp"),
     Row("goal_rejected", ("goal_rejected:count=1",), "skill fails; retried"),
