@@ -36,7 +36,9 @@ class Row:
 
 ROWS: tuple[Row, ...] = (
     Row("camera_drop", ("camera_drop:count=1",), "capture fails; re-sense"),
-    Row("depth_corrupt", ("depth_corrupt:mode=stripes,count=1",), "poor estimate; re-sense"),
+    Row("depth_zeros", ("depth_corrupt:mode=zeros,count=1",), "no depth: estimate fails; re-sense"),
+    Row("depth_stripes", ("depth_corrupt:mode=stripes,count=1",),
+        "poor estimate, re-sense; or tolerated (the remaining depth backs the wire)"),
     Row("depth_invalid", ("depth_corrupt:mode=invalid,count=1",),
         "poor estimate, re-sense; or tolerated (the remaining depth backs the wire)"),
     Row("rgb_blackout", ("rgb_blackout:count=1",), "no wire found; re-sense"),
