@@ -107,12 +107,14 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     # restarted arm does not keep holding the wire. Nothing waits when both arms are gone.
     back = Sequence("Devices back and e-stop released", memory=False, children=[
         DeviceAlive(ctx, name="All devices back?"), NoEstop(ctx, name="E-stop released?")])
+    either_arm = Selector("Either arm answering?", memory=False, children=[
+        DeviceAlive(ctx, ("left",), name="Left arm alive?"),
+        DeviceAlive(ctx, ("right",), name="Right arm alive?")])
+    wait = Sequence("While an arm answers", memory=False, children=[  # re-checked every tick
+        either_arm, FailureIsRunning("Until back", back)])
     after_halt = Sequence("After a halt", memory=True, children=[
         WasHalted(body.children[:2]),
-        Selector("Either arm answering?", memory=False, children=[
-            DeviceAlive(ctx, ("left",), name="Left arm alive?"),
-            DeviceAlive(ctx, ("right",), name="Right arm alive?")]),
-        timed(ctx, FailureIsRunning("Wait for the devices", back), HALT_WAIT_S),
+        timed(ctx, wait, HALT_WAIT_S),
         guarded(ctx, "Safe abort after a halt", safe_abort(ctx)),
     ])
     return Selector("clear_wire", memory=True, children=[body, after_halt])
