@@ -60,7 +60,7 @@ def test_a_held_estop_gets_nothing_sent_after_the_halt(tmp_path: pathlib.Path) -
     result = run(world, tmp_path)
     assert result.reason == "halted: e-stop engaged on right"
     assert {s: len(a.sent) for s, a in world.arms.items()} == counts
-    assert any(f["kind"] == "ClockTimeout" and "Wait for the devices" in f["path"]
+    assert any(f["kind"] == "ClockTimeout" and "While an arm answers" in f["path"]
                for f in result.failures)  # waited 10 s, then gave up
 
 
@@ -96,3 +96,19 @@ def test_slip_watch_needs_a_lasting_problem_and_cancels_the_move() -> None:
     assert inner.canceled
     done = SlipWatchOp(DoneOp("ok"), lambda: "anything", lambda: 0.0)
     assert done.poll().status is OpStatus.SUCCESS  # a finished move is judged by its check
+
+
+def test_a_rig_that_dies_arm_by_arm_ends_without_waiting(tmp_path: pathlib.Path) -> None:
+    world = FakeWorld()
+    t_die: list[float] = []
+
+    def die(w: FakeWorld) -> None:
+        if not t_die and w.clock.t_s >= 5.0:
+            t_die.append(w.clock.t_s)
+            w.arms["left"].die()
+        elif t_die and w.clock.t_s >= t_die[0] + 0.5 and w.arms["right"].alive():
+            w.arms["right"].die()  # its token goes half a second later
+    world.hooks.append(die)
+    result = run(world, tmp_path)
+    assert result.reason.startswith("halted: liveliness lost"), result.reason
+    assert result.sim_s < t_die[0] + 2.0  # did not wait out the 10 s for devices to return
