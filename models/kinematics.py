@@ -93,6 +93,17 @@ def _pose(field: str, value: object) -> npt.NDArray[np.float64]:
     return T
 
 
+def wrist_flipped(q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """The other wrist branch of q (ARM_JOINTS order): forearm_roll and wrist_rotate turned by
+    pi the other way, wrist_angle negated. Exactly the same tool pose (the wrist axes meet);
+    it may lie outside the joint limits."""
+    out = np.array(q, dtype=np.float64)
+    for i in (3, 5):
+        out[i] = out[i] - math.pi if out[i] > 0.0 else out[i] + math.pi
+    out[4] = -out[4]
+    return out
+
+
 class DualArmKinematics:
     def __init__(self, urdf_path: str | os.PathLike[str] | None = None,
                  params: IKParams | None = None) -> None:
@@ -172,6 +183,11 @@ class DualArmKinematics:
         if q is not None:
             self.set_configuration(q)
         return min((float(d.min_distance) for d in self.robot.distances()), default=math.inf)
+
+    def within_limits(self, side: Side, q: npt.ArrayLike) -> bool:
+        s = check_side(side)
+        arr = np.asarray(q, dtype=np.float64)
+        return bool(np.all(arr >= self.lower[s]) and np.all(arr <= self.upper[s]))
 
     # ---- IK ----------------------------------------------------------------------------
     def _mask(self, names: set[str]) -> None:

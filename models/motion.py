@@ -9,9 +9,12 @@ known) and the other arm, with no arm point moving more than 1 cm between checks
   (models/path_planner.py), timed by ruckig (stop-and-go at waypoints).
 - `cartesian_line`: a straight tool line (models/cartesian.py).
 - `plan_wire_grasp_motion`: joint move to the wire pre-grasp, then the straight approach along
-  the tool's x axis to the grasp (the gripper may touch the wire on that line only).
-- `plan_move_wire`: the grasp -> post-grasp line along the push vector (the wire travels with
-  the gripper, so it is not an obstacle on that line).
+  the tool's x axis to the grasp (the gripper may touch the wire on that line only). A grasp
+  with `wrist_flip` reaches the pre-grasp on the other wrist branch (same tool pose): the
+  wrist's roll joints then start away from their limits for a move that turns the tool.
+- `plan_move_wire`: the grasp -> post-grasp line along the push vector, turning the tool as the
+  post-grasp is turned from the grasp (the wire travels with the gripper, so it is not an
+  obstacle on that line).
 - `plan_target_grasp`: predefined grasps (models/target_grasp.py) tried in order until one has
   IK solutions and collision-free approach, grasp and extraction with the wire in its moved
   position and the other arm holding it.
@@ -19,6 +22,7 @@ known) and the other arm, with no arm point moving more than 1 cm between checks
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,7 +35,7 @@ from models.arm_side import SIDES, Side, check_side, other_side
 from models.cartesian import CartesianLimits, cartesian_line
 from models.collision import environment_from_scene
 from models.errors import InputError
-from models.kinematics import DualArmKinematics
+from models.kinematics import DualArmKinematics, wrist_flipped
 from models.path_planner import JointPathPlanner, PlannerParams
 from models.scene import Scene
 from models.target_grasp import grasp_candidates
@@ -164,6 +168,13 @@ class MotionPlanner:
                 if not ik.success:
                     tried.append((label, f"pre-grasp IK: {ik.reason}"))
                     continue
+                if grasp.wrist_flip:
+                    flipped = self._flip(s, ik.q)
+                    if flipped is None:
+                        tried.append((label, "pre-grasp: the other wrist branch is out of "
+                                             "limits or in collision"))
+                        continue
+                    ik = dataclasses.replace(ik, q=flipped)
                 # the cheap straight approach first, the (maybe sampling) reach last
                 line = self.cartesian_line(s, {s: ik.q[s], o: q0[o]}, g.T_world_grasp,
                                            holding_wire=s)
@@ -181,14 +192,32 @@ class MotionPlanner:
         why = "wire grasp infeasible: " + "; ".join(f"{n}: {r}" for n, r in tried)
         return GraspMotion((("reach", _fail(s, q0[s], why)),), False, why, "", tuple(tried), ms)
 
+    def _flip(self, side: Side, q: Mapping[Side, npt.NDArray[np.float64]]
+              ) -> dict[Side, npt.NDArray[np.float64]] | None:
+        """q with `side` on its other wrist branch (same tool pose), None when that is out of
+        the joint limits or the arms collide there."""
+        qf = wrist_flipped(q[side])
+        if not self.kin.within_limits(side, qf):
+            return None
+        out = {**q, side: qf}
+        if self.kin.min_distance(out) < 0.0:
+            return None
+        return out
+
     def plan_move_wire(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                        grasp: WireGrasp) -> TrajectoryPlan:
         """The wire-moving line: from the tool's current pose (the grasp, possibly the shallower
-        one `plan_wire_grasp_motion` chose) by the grasp's grasp -> post-grasp displacement."""
+        one `plan_wire_grasp_motion` chose) by the grasp's grasp -> post-grasp displacement and
+        rotation (the rotation in the tool's frame; none when the post-grasp keeps the grasp's
+        orientation, the thesis's move)."""
         s = check_side(side)
         q = self._q(q_start)
         T_goal = self.kin.fk(s, q[s])
         T_goal[:3, 3] += grasp.T_world_postgrasp[:3, 3] - grasp.T_world_grasp[:3, 3]
+        # a post-grasp turned from the grasp (a swing about the wire, see skills/allocate.py)
+        # turns the tool the same way, in its own frame
+        R_rel = grasp.T_world_grasp[:3, :3].T @ grasp.T_world_postgrasp[:3, :3]
+        T_goal[:3, :3] = T_goal[:3, :3] @ R_rel
         saved = self.checker.wire_nodes
         self.set_wire(None)  # the wire moves with the gripper
         try:

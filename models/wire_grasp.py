@@ -98,6 +98,7 @@ class WireGrasp:
     method: str
     gripper: GripperCommand
     pinch_offset_m: float = 0.0  # tool point short of the wire along the approach [m]
+    wrist_flip: bool = False  # reach the pre-grasp on the other wrist branch (motion planning)
 
 
 def _unit(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:

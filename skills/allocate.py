@@ -83,14 +83,61 @@ def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarra
     return np.asarray(m + h * v / nv, dtype=float)
 
 
+# Swings tried, in order, when the wire arm's straight move leaves no arm assignment: the tool
+# turned about the wire (its z axis, along the wire's tangent at the grasp) during the move, so
+# its wrist and forearm swing out of the target arm's way while the fingers keep the wire.
+SWINGS_DEG = (0.0, 30.0, -30.0, 55.0, -55.0)
+
+
+def _variants(grasp: Any) -> list[tuple[bool, float]]:
+    """(wrist flip, swing [deg]) in the order tried: the plain straight move first (the
+    thesis's), then swung, then the same on the other wrist branch (a turning move can run the
+    wrist's roll joints into their limits on one branch and not on the other). Grasps that
+    cannot flip (no `wrist_flip` field) get the swings only."""
+    flips = (False, True) if (dataclasses.is_dataclass(grasp) and not isinstance(grasp, type)
+                              and "wrist_flip" in {f.name for f in dataclasses.fields(grasp)}) \
+        else (False,)
+    return [(f, sw) for f in flips for sw in SWINGS_DEG]
+
+
+def _rot_z(angle_rad: float) -> np.ndarray:
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def swung(grasp: Any, swing_rad: float) -> Any:
+    """`grasp` with its post-grasp pose turned by `swing_rad` about the tool's z axis (the
+    wire), from the grasp's orientation; its position unchanged."""
+    if not dataclasses.is_dataclass(grasp) or isinstance(grasp, type):
+        return grasp
+    T_post = np.array(getattr(grasp, "T_world_postgrasp"), dtype=float)  # noqa: B009
+    R_grasp = np.asarray(getattr(grasp, "T_world_grasp"), dtype=float)[:3, :3]  # noqa: B009
+    T_post[:3, :3] = R_grasp @ _rot_z(swing_rad)
+    return dataclasses.replace(grasp, T_world_postgrasp=T_post)
+
+
+def _relative_rotation(grasp: Any) -> np.ndarray:
+    """The post-grasp orientation in the grasp's tool frame (identity: no swing)."""
+    try:
+        T_g = np.asarray(getattr(grasp, "T_world_grasp"), dtype=float)  # noqa: B009
+        T_p = np.asarray(getattr(grasp, "T_world_postgrasp"), dtype=float)  # noqa: B009
+    except AttributeError:
+        return np.eye(3)
+    if T_g.shape != (4, 4) or T_p.shape != (4, 4):
+        return np.eye(3)
+    return np.asarray(T_g[:3, :3].T @ T_p[:3, :3], dtype=float)
+
+
 def with_move(actual: Any, asked: Any, move: np.ndarray) -> Any:
     """The grasp as motion planned it (maybe shallower than asked), its post-grasp pose moved
-    from its grasp pose by `move`."""
+    from its grasp pose by `move` and turned as `asked`'s post-grasp is turned from its grasp
+    (a swing chosen by Allocate; none by default)."""
     grasp: Any = actual if actual is not None else asked
     if not dataclasses.is_dataclass(grasp) or isinstance(grasp, type):
         return grasp
     T_post: np.ndarray = np.array(getattr(grasp, "T_world_grasp"), dtype=float)  # noqa: B009
     T_post[:3, 3] += np.asarray(move, dtype=float)
+    T_post[:3, :3] = T_post[:3, :3] @ _relative_rotation(asked)
     return dataclasses.replace(grasp, T_world_postgrasp=T_post)
 
 
@@ -136,10 +183,25 @@ class Allocate(Skill):
         T_post[:3, 3] += move  # to where the planner predicts the grasp node comes to rest
         if dataclasses.is_dataclass(grasp) and not isinstance(grasp, type):
             grasp = dataclasses.replace(grasp, T_world_postgrasp=T_post)
-        return self._reachable(alloc, plan, cand, grasp, move), grasp, move
+        why: list[str] = []
+        for flip, swing_deg in _variants(grasp):
+            g = swung(grasp, float(np.radians(swing_deg)))
+            if flip:
+                g = dataclasses.replace(g, wrist_flip=True)
+            tried = len(why)
+            entry = self._reachable(alloc, plan, cand, g, move, why)
+            if entry is not None:
+                if flip or swing_deg != 0.0:
+                    entry = dataclasses.replace(
+                        entry, reason=f"{entry.reason} (tool swung {swing_deg:+.0f} deg about "
+                                      f"the wire during the move{', wrist flipped' * flip})")
+                return entry, g, move
+            if swing_deg == 0.0 and all("cannot grasp the wire" in w for w in why[tried:]):
+                break  # the wire grasp itself fails: no swing of the move helps
+        raise StepFailed("no arm assignment works: " + "; ".join(dict.fromkeys(why)))
 
     def _reachable(self, alloc: Any, plan: Any, cand: Any, grasp: Any,
-                   move: np.ndarray) -> AllocationEntry:
+                   move: np.ndarray, why: list[str]) -> AllocationEntry | None:
         """Check the roles kinematically before anything moves: the wire arm needs a feasible
         wire-grasp motion and the target arm a feasible repository grasp with the wire where
         the candidate puts it. The allocated roles first, then swapped; if neither works this
@@ -147,7 +209,6 @@ class Allocate(Skill):
         when executed; planning failures are deterministic and are settled here.)"""
         motion, q = self.ctx.services.motion, joints(self.ctx)
         moved = np.asarray(cand.final_nodes, dtype=float)
-        why: list[str] = []
         for wire_arm, target_arm in ((alloc.wire_arm, alloc.target_arm),
                                      (alloc.target_arm, alloc.wire_arm)):
             reach, approach, planned = motion.wire_grasp_motion(wire_arm, q, grasp, plan.scene)
@@ -170,7 +231,7 @@ class Allocate(Skill):
             reason = str(alloc.reason) if wire_arm == alloc.wire_arm else (
                 "swapped: " + "; ".join(why))
             return AllocationEntry(wire_arm=wire_arm, target_arm=target_arm, reason=reason)
-        raise StepFailed("no arm assignment works: " + "; ".join(why))
+        return None
 
     def finish(self) -> None:
         alloc, grasp, move = self.results["allocate"]
