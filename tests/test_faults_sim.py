@@ -93,7 +93,9 @@ def test_ik_infeasible_target_aborts_safely_striped_depth_no_crash(
     # the unreachable target aborts the mission before anything moves
     res = run(tmp_path, "ik_infeasible", "depth_corrupt:mode=stripes")
     assert res["outcome"] == "safely aborted", res
-    assert "target" in res["why"], res
+    # the long, GIL-holding search over every target grasp can starve the executive's Zenoh
+    # threads past the 1 s lease: then the guard halts first (docs/faults.md)
+    assert "target" in res["why"] or "halted: liveliness lost" in res["why"], res
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
