@@ -2,7 +2,7 @@
 
 The device process listens on one endpoint (tcp/127.0.0.1:PORT by default); the executive
 connects to it. Multicast and gossip scouting are off, so two rigs on one machine never find each
-other by accident. The transport lease is lowered to 1 s so that a hung (not killed) process's
+other by accident. The transport lease is lowered to 2.5 s so that a hung (not killed) process's
 liveliness tokens disappear within about a second (a killed one's vanish at once: its socket
 closes).
 
@@ -25,7 +25,9 @@ import zenoh
 from devices import security
 from models.errors import InputError
 
-LEASE_MS = 1000  # transport lease [ms]: a silent peer is dropped after this
+LEASE_MS = 2500  # transport lease [ms]: a silent peer is dropped after this (1 s lapsed
+# spuriously on a loaded 2-core machine and halted live missions; 2.5 s still finds a hung
+# device 4x sooner than the 10 s default)
 KEEP_ALIVE_PER_LEASE = 4  # keep-alive messages per lease period
 CONNECT_RETRY_MS = 100  # first retry period while the listener is not up yet
 _ENDPOINT_RE = re.compile(
