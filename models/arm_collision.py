@@ -80,11 +80,18 @@ def link_shapes(urdf_path: str) -> list[LinkShape]:
     return out
 
 
+# The arms keep this far apart [m]: the checked shapes are the rig's own, and the servos track
+# within a few mm (rig tests: tool point within 3 mm), so touching-but-not-penetrating plans
+# became arm-arm contacts on the rig.
+ARM_ARM_CLEARANCE_M = 0.01
+
+
 @dataclass(frozen=True)
 class CollisionResult:
     ok: bool
     hits: tuple[tuple[str, str], ...]  # (link, object) pairs in contact, sorted
     min_pair_distance_m: float  # placo collision pairs (arm-arm and arm-self)
+    min_arm_arm_distance_m: float = math.inf  # the pairs that join the two arms
 
 
 class ArmCollisionChecker:
@@ -228,7 +235,9 @@ class ArmCollisionChecker:
                 hits |= self._collide(cm, self._wire.manager(), self._wire)
             hits |= self._collide(cm, self._mgr["right" if cs == "left" else "left"], None)
         d = self.kin.min_distance()
-        return CollisionResult(not hits and d >= 0.0, tuple(sorted(hits)), d)
+        d_arms = self.kin.min_arm_arm_distance()
+        ok = not hits and d >= 0.0 and d_arms >= ARM_ARM_CLEARANCE_M
+        return CollisionResult(ok, tuple(sorted(hits)), d, d_arms)
 
     def check_path(self, side: Side, q_path: npt.NDArray[np.float64],
                    q_other: npt.NDArray[np.float64], holding_wire: Side | None = None,

@@ -184,6 +184,15 @@ class DualArmKinematics:
             self.set_configuration(q)
         return min((float(d.min_distance) for d in self.robot.distances()), default=math.inf)
 
+    def min_arm_arm_distance(self, q: dict[Side, npt.NDArray[np.float64]] | None = None) -> float:
+        """Smallest distance [m] among the collisions.json pairs that join the two arms."""
+        if q is not None:
+            self.set_configuration(q)
+        geoms = self.robot.collision_model.geometryObjects
+        return min((float(d.min_distance) for d in self.robot.distances()
+                    if geoms[d.objA].name.split("_", 1)[0] != geoms[d.objB].name.split("_", 1)[0]),
+                   default=math.inf)
+
     def within_limits(self, side: Side, q: npt.ArrayLike) -> bool:
         s = check_side(side)
         arr = np.asarray(q, dtype=np.float64)

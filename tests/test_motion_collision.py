@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models.arm_collision import ArmCollisionChecker
+from models.arm_collision import ARM_ARM_CLEARANCE_M, ArmCollisionChecker
 from models.collision import CollisionGroup
 from models.errors import InputError
 from models.kinematics import DualArmKinematics
@@ -77,8 +77,9 @@ def test_other_arm_in_the_way_is_found(kin: DualArmKinematics) -> None:
     assert chk.check({"right": q1, "left": q_left}).ok
     ok, _, res = chk.check_path("right", np.stack([q0, q1]), q_left)
     assert not ok and res is not None
+    # stopped by the other arm: in contact, or nearer than the arm-arm clearance
     assert any(a.startswith("left_") and b.startswith("right_") for a, b in res.hits) or \
-        res.min_pair_distance_m < 0.0
+        res.min_arm_arm_distance_m < ARM_ARM_CLEARANCE_M
 
 
 def test_wire_spheres_and_allowed_holding(kin: DualArmKinematics) -> None:
@@ -154,3 +155,32 @@ def test_several_wire_chains(kin: DualArmKinematics) -> None:
     assert not res.ok and any(o.startswith("wire1_") for _l, o in res.hits)
     with pytest.raises(InputError, match="wire nodes"):
         chk.set_wire([np.zeros((1, 3))], 0.005)
+
+
+def test_arms_closer_than_the_clearance_are_rejected(kin: DualArmKinematics) -> None:
+    """Both arms stretched forward, the right waist turned toward the left arm: bisect for the
+    angle where the arm-arm distance is half the clearance. There nothing touches (no FCL hit,
+    placo distance > 0), yet the check refuses, because servos track within a few mm."""
+    chk = ArmCollisionChecker(kin, _env(None))
+    left = np.array([0.0, 0.2, 0.0, 0.0, 0.4, 0.0])
+
+    def right(waist: float) -> np.ndarray:
+        return np.array([waist, 0.2, 0.0, 0.0, 0.4, 0.0])
+
+    def gap(waist: float) -> float:
+        return kin.min_arm_arm_distance({"left": left, "right": right(waist)})
+
+    lo, hi = 0.0, 1.2  # arms parallel (far apart) .. turned across (overlapping)
+    assert gap(lo) > 0.1 and gap(hi) < 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if gap(mid) > 0.5 * ARM_ARM_CLEARANCE_M:
+            lo = mid
+        else:
+            hi = mid
+    res = chk.check({"left": left, "right": right(lo)})
+    assert 0.0 < res.min_arm_arm_distance_m < ARM_ARM_CLEARANCE_M
+    assert res.hits == ()  # not in contact
+    assert not res.ok
+    far = chk.check({"left": left, "right": right(0.0)})
+    assert far.ok and far.min_arm_arm_distance_m > ARM_ARM_CLEARANCE_M
