@@ -3,35 +3,23 @@ that none of it reached the device process."""
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import zenoh
 
 from devices import protocol as P
-from devices.interfaces import GoalHandle, GoalStatus, JointTrajectory
+from devices.interfaces import GoalStatus, JointTrajectory
 from devices.security import Identity
 from devices.session import open_connecting
 from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohSimControl
 from executive.launch import Devices
+from tests.waiting import waiters
 
 WAIT_S = 10.0
 
 
-def wait_until(pred: Callable[[], bool], timeout_s: float = WAIT_S) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
-
-
-def wait_done(handle: GoalHandle, timeout_s: float = WAIT_S) -> GoalStatus:
-    wait_until(lambda: handle.snapshot().status.done, timeout_s)
-    return handle.snapshot().status
+wait_until, wait_done = waiters(WAIT_S, poll_s=0.01)
 
 
 def linked(session: zenoh.Session, timeout_s: float = 2.0) -> bool:

@@ -4,7 +4,7 @@ kinematic FakeRig as backend: action semantics, the preempt policy, bad input, s
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any, cast
 
 import msgspec
@@ -13,26 +13,16 @@ import pytest
 
 from devices import protocol as P
 from devices.fake_rig import GRIPPER_CLOSED_M, FakeRig
-from devices.interfaces import GoalHandle, GoalStatus, JointTrajectory, Side
+from devices.interfaces import GoalStatus, JointTrajectory, Side
 from devices.server import FEEDBACK_PERIOD_S, DeviceServer
 from devices.session import free_endpoint, open_connecting, open_listening
 from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohSimControl
+from tests.waiting import waiters
 
 TIMEOUT_S = 5.0
 
 
-def wait_until(pred: Callable[[], bool], timeout_s: float = TIMEOUT_S) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.005)
-    return pred()
-
-
-def wait_done(handle: GoalHandle, timeout_s: float = TIMEOUT_S) -> GoalStatus:
-    wait_until(lambda: handle.snapshot().status.done, timeout_s)
-    return handle.snapshot().status
+wait_until, wait_done = waiters(TIMEOUT_S)
 
 
 class Rig:

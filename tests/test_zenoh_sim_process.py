@@ -8,38 +8,27 @@ import pathlib
 import signal
 import subprocess
 import sys
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import cv2
 import numpy as np
 import pytest
 
 from devices import protocol as P
-from devices.interfaces import GoalHandle, GoalStatus, JointTrajectory
+from devices.interfaces import GoalStatus, JointTrajectory
 from devices.replay import replay
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS, camera_poses_world
 from devices.rig.scenario import parse_spec
 from devices.rig.sim import world_model_dict
 from devices.session import free_endpoint
 from executive.launch import Devices, LaunchError, SimProcess, connect, start_sim
+from tests.waiting import waiters
 
 SPEC = "seed=11,thickness=0.25in,layout=vertical"
 TIMEOUT_S = 20.0
 
 
-def wait_until(pred: Callable[[], bool], timeout_s: float = TIMEOUT_S) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.005)
-    return pred()
-
-
-def wait_done(handle: GoalHandle, timeout_s: float = TIMEOUT_S) -> GoalStatus:
-    wait_until(lambda: handle.snapshot().status.done, timeout_s)
-    return handle.snapshot().status
+wait_until, wait_done = waiters(TIMEOUT_S)
 
 
 @pytest.fixture(scope="module")
