@@ -26,7 +26,7 @@ def leaf_failures(record: str, kind: str | None = None) -> list[str]:
 def run(tmp_path: pathlib.Path, *specs: str) -> dict:
     res = run_row(Row("test", specs, ""), SCENARIO, tmp_path, WALL_LIMIT_S)
     if "liveliness lost" in res["why"] and not any(s.startswith("arm_restart") for s in specs):
-        # not injected: the rig's 1 s Zenoh lease ran out on an overloaded machine (the guard
+        # not injected: the rig's Zenoh lease ran out on an overloaded machine (the guard
         # halted and the safe abort ran, as it should); the row's own fault never got its
         # chance, so run it once more (docs/faults.md, "Spurious liveliness loss")
         res = run_row(Row("test", specs, ""), SCENARIO, tmp_path / "again", WALL_LIMIT_S)
