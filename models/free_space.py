@@ -31,6 +31,7 @@ from models.scene import EndEffector, Target
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 AREA_REL_TOL = 1e-6
+GRID_M = 1e-9  # overlay precision [m]: far below any length the planner resolves
 
 
 @dataclass(frozen=True)
@@ -112,7 +113,10 @@ class PathCheck:
 
 def contains_by_area(free: NDArray, part: Polygon) -> BoolArray:
     """The thesis's test: area(free & part) equals area(part), to AREA_REL_TOL."""
-    inter = shapely.area(shapely.intersection(free, part))
+    # GEOS overlay on raw doubles can fail to node nearly-touching edges (TopologyException,
+    # found by hypothesis with subnormal coordinates); on a 1 nm grid it cannot.
+    inter = shapely.area(shapely.intersection(shapely.set_precision(free, GRID_M),
+                                              shapely.set_precision(part, GRID_M)))
     return np.asarray(inter >= part.area * (1 - AREA_REL_TOL), dtype=bool)
 
 

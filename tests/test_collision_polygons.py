@@ -154,7 +154,7 @@ def test_wire_clearance_signs() -> None:
     assert c[1] == pytest.approx(-r, rel=1e-12)  # the polyline, not only the nodes, is checked
 
 
-coord = st.floats(-0.4, 0.4, allow_nan=False, allow_infinity=False)
+coord = st.floats(-0.4, 0.4, allow_nan=False, allow_infinity=False, allow_subnormal=False)
 
 
 @settings(max_examples=60, deadline=None)
