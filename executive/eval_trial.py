@@ -150,10 +150,9 @@ def _mission(devices: Any, spec: TrialSpec, runs_root: pathlib.Path, watcher: Es
     wait_for_state(rig)
     params = MissionParams()
     if spec.gate == "none":  # the thesis acted on every estimate: no quality gate
-        params = MissionParams(quality=EstimateQuality(min_depth_fraction=0.0,
-                                                       max_gap_m=float("inf"),
-                                                       max_residual_m=float("inf")),
-                               min_confidence=0.0)
+        anything = EstimateQuality(min_depth_fraction=0.0, max_gap_m=float("inf"),
+                                   max_residual_m=float("inf"))
+        params = MissionParams(quality=anything, held_quality=anything, min_confidence=0.0)
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
         ctx = SkillContext(rig=rig, services=default_services(spec.method,
                                                              world_model=rig.world_model),

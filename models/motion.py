@@ -74,6 +74,10 @@ class GraspMotion:
 WIRE_MARGIN_M = 0.01  # clearance kept from the wire estimate (3D error ~1 cm, thesis Table 1-6)
 PINCH_OFFSETS_M = (0.0, 0.010, 0.016)  # wire grasps retried shallower (fingertips)
 SHORT_PREGRASPS_M = (0.05, 0.03)  # then with a shorter approach
+# the wire-moving line only has to carry the wire near the planned rest: a few mm off the line
+# (IK residual near the arm's limits) do not matter there, unlike on a grasp approach
+WIRE_MOVE_DEVIATION_M = 0.006
+WIRE_MOVE_LIFTS_M = (0.04, 0.07)  # a wire move whose fingers collide is retried out and back
 
 
 def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "") -> TrajectoryPlan:
@@ -220,10 +224,47 @@ class MotionPlanner:
         T_goal[:3, :3] = T_goal[:3, :3] @ R_rel
         saved = self.checker.wire_nodes
         self.set_wire(None)  # the wire moves with the gripper
+        limits = dataclasses.replace(self.line_limits, max_deviation_m=max(
+            self.line_limits.max_deviation_m, WIRE_MOVE_DEVIATION_M))
         try:
-            return self.cartesian_line(s, q, T_goal)
+            direct = self.cartesian_line(s, q, T_goal, limits=limits)
+            if direct.ok or "collides" not in direct.reason:
+                return direct
+            for lift in WIRE_MOVE_LIFTS_M:  # the fingers hit something (the target) on the way
+                lifted = self._lifted_move(s, q, T_goal, lift, limits)
+                if lifted.ok:
+                    return lifted
+            return direct
         finally:
             self.set_wire(saved)
+
+    def _lifted_move(self, side: Side, q: dict[Side, npt.NDArray[np.float64]],
+                     T_goal: npt.NDArray[np.float64], lift_m: float,
+                     limits: CartesianLimits) -> TrajectoryPlan:
+        """The wire move in three straight lines, stopping between them: out along the tool's
+        approach axis by `lift_m` (the fingertips leave the target's depth), across to above
+        the goal, and in to the goal, so the wire ends where the straight move would put it."""
+        T0 = self.kin.fk(side, q[side])
+        out0, out1 = T0.copy(), T_goal.copy()
+        out0[:3, 3] -= lift_m * T0[:3, 0]
+        out1[:3, 3] -= lift_m * T_goal[:3, 0]
+        parts: list[TrajectoryPlan] = []
+        qs = dict(q)
+        for T in (out0, out1, T_goal):
+            part = self.cartesian_line(side, qs, T, limits=limits)
+            if not part.ok:
+                return _fail(side, q[side], f"lifted by {lift_m * 1e3:.0f} mm: {part.reason}",
+                             "lifted")
+            parts.append(part)
+            qs = {**qs, side: part.q_end}
+        t_s, q_rad, t_end = [parts[0].t_s], [parts[0].q_rad], float(parts[0].t_s[-1])
+        for part in parts[1:]:
+            t_s.append(part.t_s[1:] + t_end)
+            q_rad.append(part.q_rad[1:])
+            t_end += float(part.t_s[-1])
+        return TrajectoryPlan(np.concatenate(t_s), np.concatenate(q_rad), True, "", side,
+                              f"lifted {lift_m * 1e3:.0f} mm",
+                              sum(p.compute_ms for p in parts))
 
     def plan_target_grasp(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                           moved_wire_nodes: WireNodes | None = None,

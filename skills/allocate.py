@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from models.errors import InputError, WireclearError
+from models.wire_strain import strain_limited
 from skills.arm_ops import compute, joints
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
@@ -175,6 +176,8 @@ class Allocate(Skill):
         if distance < p.min_move_m:
             raise StepFailed(f"candidate {cand.grasp_index}: the wire can move only "
                              f"{1e3 * distance:.0f} mm before it is taut")
+        move = self._within_strain(plan, cand, move)
+        distance = float(np.linalg.norm(move))
         target = target_position(self.ctx.rig.world_model)
         alloc = services.allocate(np.asarray(cand.grasp_point, dtype=float), move / distance,
                                   distance, target)
@@ -199,6 +202,28 @@ class Allocate(Skill):
             if swing_deg == 0.0 and all("cannot grasp the wire" in w for w in why[tried:]):
                 break  # the wire grasp itself fails: no swing of the move helps
         raise StepFailed("no arm assignment works: " + "; ".join(dict.fromkeys(why)))
+
+    def _within_strain(self, plan: Any, cand: Any, move: np.ndarray) -> np.ndarray:
+        """The move cut to the bending budget at the glands and fingers (models.wire_strain);
+        a cut move must still clear the target's path, judged on the candidate's predicted
+        shape scaled down with it."""
+        p, i = self.ctx.params, int(cand.grasp_index)
+        limited = strain_limited(plan.nodes, i, move, p.wire_radius_m, p.move_strain_budget)
+        full, cut = float(np.linalg.norm(move)), float(np.linalg.norm(limited))
+        if cut >= 0.98 * full:
+            return move
+        if cut < p.min_move_m:
+            raise StepFailed(f"candidate {i}: within the bending budget the wire can move only "
+                             f"{1e3 * cut:.0f} mm (of {1e3 * full:.0f} mm)")
+        nodes = np.asarray(plan.nodes, dtype=float)
+        predicted = nodes + (np.asarray(cand.final_nodes, dtype=float) - nodes) * (cut / full)
+        services = self.ctx.services
+        scene = services.make_scene(self.ctx.rig.world_model, predicted, p.wire_radius_m)
+        if not services.path_clear(scene):
+            raise StepFailed(f"candidate {i}: the move cut to {1e3 * cut:.0f} mm (of "
+                             f"{1e3 * full:.0f} mm) to stay within the bending budget no "
+                             f"longer clears the path")
+        return limited
 
     def _reachable(self, alloc: Any, plan: Any, cand: Any, grasp: Any,
                    move: np.ndarray, why: list[str]) -> AllocationEntry | None:

@@ -71,6 +71,10 @@ class MissionParams:
     gripper_force_N: float = 5.0  # wire grasp force limit (thickness unknown beforehand)
     target_force_N: float = 10.0
     quality: EstimateQuality = EstimateQuality()
+    # while an arm holds the wire its arm hides a stretch of it: a gap of up to 0.2 m and 40 %
+    # depth coverage are expected there (measured: such estimates are within 0.1-0.2 in)
+    held_quality: EstimateQuality = EstimateQuality(min_depth_fraction=0.4, max_gap_m=0.20,
+                                                    max_residual_m=0.01)
     min_confidence: float = 0.5  # estimate_good threshold when the confidence is a number
     wire_radius_m: float = 0.00635  # for planning and collision checks: the thickest rig wire
                                     # (0.5 in); the thickness is not estimated
@@ -80,6 +84,9 @@ class MissionParams:
     min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
+    move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move
+    # (with the 0.5 in radius) at most this: the rig measured 1.5-1.7x less than predicted,
+    # so ~0.10 real against the 0.125 damage limit (docs/mission.md, "Strain budget")
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)
@@ -94,6 +101,8 @@ class MissionParams:
     resense_attempts: int = 3  # sense + estimate until the estimate is good
     grasp_retries: int = 2  # attempts with the allocated arm before swapping arms
     candidate_attempts: int = 4  # candidates tried before the mission gives up
+    plan_attempts: int = 6  # per attempt: candidates allocated (no re-sense) until one has a
+                            # feasible arm assignment
     target_grasp_attempts: int = 3  # entries of the grasp repository tried
     home_q: Mapping[Side, npt.NDArray[np.float64]] | None = None  # None: the start pose
 

@@ -28,11 +28,12 @@ from skills.services import scalar_confidence
 from skills.wire_completion import complete
 
 
-def judge(confidence: Any, params: MissionParams) -> tuple[bool, str]:
+def judge(confidence: Any, params: MissionParams, held: bool = False) -> tuple[bool, str]:
     """Is an estimate good enough to act on? perception's Confidence (depth fraction, largest
-    gap, residual) is judged field by field; a bare number against min_confidence."""
+    gap, residual) is judged field by field (`params.held_quality` while an arm holds the wire
+    and hides part of it); a bare number against min_confidence."""
     if all(hasattr(confidence, f) for f in ("depth_fraction", "largest_gap_m", "residual_m")):
-        q = params.quality
+        q = params.held_quality if held else params.quality
         problems = []
         if confidence.depth_fraction < q.min_depth_fraction:
             problems.append(f"depth covers {confidence.depth_fraction:.0%} "
@@ -88,9 +89,9 @@ class Estimate(Skill):
             raise StepFailed(f"estimate returned nodes of shape {nodes.shape}, need (N>=3, 3)")
         if not np.all(np.isfinite(nodes)):
             raise StepFailed("estimate returned non-finite nodes")
-        good, quality = judge(est.confidence, self.ctx.params)
         anchors = self.bb.get(ANCHORS)
         holder = wire_holder(self.bb)
+        good, quality = judge(est.confidence, self.ctx.params, held=holder is not None)
         previous = self.bb.get(ESTIMATE)
         index = 0 if previous is None else previous.index + 1
         completed = False

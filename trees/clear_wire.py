@@ -6,7 +6,8 @@
         next candidate (Retry)
           attempt: perceive (re-sense on poor estimate)
                    path clear already? -> skip clearing
-                   or clear it: simulate (n-th best candidate), allocate,
+                   or clear it: simulate (best untried candidate) and allocate, retried on
+                                the same estimate until a candidate has an arm assignment,
                                 grasp wire (retry, then swap arms),
                                 move wire and verify (re-sense, path clear)
                                 or put back (release, back off, arm out of the camera's
@@ -66,9 +67,12 @@ def clear_path(ctx: SkillContext) -> Sequence:
             Failure("Try the next candidate"),
         ]),
     ])
-    return Sequence("Clear the path", memory=True, children=[
-        Simulate(ctx), Allocate(ctx), grasp, move,
-    ])
+    # Planning is deterministic: a candidate no arm assignment can execute is passed over at
+    # once, without re-sensing (Simulate never offers a tried candidate again).
+    choose = Retry("Next feasible candidate", Sequence("Simulate and allocate", memory=True,
+                                                       children=[Simulate(ctx), Allocate(ctx)]),
+                   p.plan_attempts)
+    return Sequence("Clear the path", memory=True, children=[choose, grasp, move])
 
 
 def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:

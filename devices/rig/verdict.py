@@ -70,6 +70,7 @@ class VerdictTracker:
         self.max_tension_N = 0.0
         self.max_axial_strain = 0.0
         self.max_bend_strain = 0.0
+        self.worst: dict[str, dict[str, float] | None] = {"bend": None, "tension": None}
         self.max_extraction_m = 0.0
         self.extracting = False
         self.extracting_arm: str | None = None
@@ -96,11 +97,19 @@ class VerdictTracker:
             if len(rows):
                 # negative force = tension (the edge pulls its ends together); an arch's
                 # compression (positive) is no damage
-                self.max_tension_N = max(self.max_tension_N, float(-data.efc_force[rows].min()))
+                tension = float(-data.efc_force[rows].min())
+                if tension > self.max_tension_N:
+                    self.max_tension_N = tension
+                    self.worst["tension"] = {"t_s": t, "value": tension}
             strain = edge_strain(rod, self.rest_lengths)
             self.max_axial_strain = max(self.max_axial_strain, float(np.abs(strain).max()))
-            self.max_bend_strain = max(self.max_bend_strain,
-                                       float(bend_strain(rod, self.radius_m).max()))
+            bend = bend_strain(rod, self.radius_m)
+            k = int(np.argmax(bend))
+            if float(bend[k]) > self.max_bend_strain:
+                self.max_bend_strain = float(bend[k])
+                # where: the interior vertex (1 .. n-2) as a fraction of the rod from its first end
+                self.worst["bend"] = {"t_s": t, "value": float(bend[k]),
+                                      "at_fraction": (k + 1) / (len(rod) - 1)}
         n = data.ncon
         self._wire_touch = {"left": False, "right": False}
         if n == 0:
@@ -153,7 +162,8 @@ class VerdictTracker:
                 "max_tension_N": self.max_tension_N,
                 "tension_limit_N": TENSION_LIMIT_N, "bend_strain_limit": BEND_STRAIN_LIMIT,
                 "extracting_arm": self.extracting_arm,
-                "events": dict(self.events)}
+                "events": dict(self.events),
+                "worst": {k: (dict(v) if v is not None else None) for k, v in self.worst.items()}}
 
 
 def _has_joint(model: mujoco.MjModel, name: str) -> bool:
