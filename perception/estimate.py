@@ -1,9 +1,9 @@
 """The perception facade: one RGB-D frame in, a 20-node wire estimate out.
 
 method="thesis" (3.2-3.3): HSV mask -> depth registered to RGB -> masked cloud (world) ->
-K-means (20, restarts) -> Algorithm 1 (errata 7) -> ends from the y/z spread -> nearest-
-neighbour chain -> 100-point Bezier -> 20 nodes (every fifth sample by default, as the thesis;
-`node_mode="arc_length"` for errata 9).
+K-means (20, random data points as initial means, restarts) -> Algorithm 1 (errata 7) -> ends
+from the y/z spread -> nearest-neighbour chain -> 100-point Bezier -> 20 nodes (every fifth
+sample by default, as the thesis; `node_mode="arc_length"` for errata 9).
 
 method="robust": the same mask and registration, then perception.robust (skeleton order,
 panel-plane and local-median rejection, radius compensation, gap recovery) and nodes equally
@@ -26,7 +26,7 @@ from perception.confidence import Confidence, confidence, confidence_from_backin
 from perception.curve import NodeMode, bezier_nodes, polyline_nodes
 from perception.errors import TooFewPointsError
 from perception.frame import RGBDFrame
-from perception.kmeans import kmeans
+from perception.kmeans import KMeansInit, kmeans
 from perception.ordering import (
     chain_is_ambiguous,
     skeleton_path,
@@ -52,6 +52,7 @@ class EstimateConfig:
     n_nodes: int = 20
     k_clusters: int = 20
     kmeans_attempts: int = 5
+    kmeans_init: KMeansInit = "random"  # the thesis's (2.1.3); "pp": k-means++ (cv2)
     seed: int = 0
     max_points: int = 1500  # thesis cloud: an even stride of mask pixels beyond this
     outlier_max_dist_m: float | None = None  # None: 3 x the median centre spacing
@@ -125,7 +126,8 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
         cloud = masked_cloud(reg.zbuf_local, mask, frame.K_rgb, frame.T_world_rgb,
                              config.max_points, reg.origin_vu)
         clock.lap("cloud")
-        km = kmeans(cloud, config.k_clusters, config.kmeans_attempts, config.seed)
+        km = kmeans(cloud, config.k_clusters, config.kmeans_attempts, config.seed,
+                    init=config.kmeans_init)
         clock.lap("kmeans")
         centers = km.centers[km.counts > 0]
         d_max = (config.outlier_max_dist_m if config.outlier_max_dist_m is not None

@@ -49,6 +49,35 @@ def test_kmeans_is_deterministic_for_a_seed_and_restarts_do_not_hurt() -> None:
         kmeans(cloud[:5], 20)
 
 
+@pytest.mark.parametrize("init", ["random", "pp"])
+def test_kmeans_converges_to_lloyd_fixed_points(init: str) -> None:
+    """Both seedings end at a Lloyd fixed point: every point is labelled with its nearest
+    centre and every centre is the centroid of its points (thesis 2.1.3, Figure 4)."""
+    cloud = _wire_cloud(5)
+    km = kmeans(cloud, 20, attempts=3, seed=2, init=init)  # type: ignore[arg-type]
+    d = np.linalg.norm(cloud[:, None, :] - km.centers[None, :, :], axis=2)
+    tol = 1e-9 if init == "random" else 1e-5  # cv2 works in float32
+    nearest = d[np.arange(len(cloud)), km.labels] <= d.min(axis=1) + tol
+    assert nearest.mean() > (1.0 if init == "random" else 0.99) - 1e-12
+    for j in np.flatnonzero(km.counts):
+        np.testing.assert_allclose(km.centers[j], cloud[km.labels == j].mean(axis=0),
+                                   atol=tol if init == "random" else 1e-4)
+
+
+def test_thesis_seeding_starts_from_k_distinct_data_points() -> None:
+    """Thesis 2.1.3 step 1: "randomly select k points from the set of n data points"; with no
+    iteration the means are exactly such points, distinct, and differ between seeds."""
+    cloud = _wire_cloud(4)
+    starts = []
+    for seed in (0, 1):
+        km = kmeans(cloud, 20, attempts=1, seed=seed, init="random", max_iter=0)
+        d = np.linalg.norm(km.centers[:, None, :] - cloud[None, :, :], axis=2)
+        assert np.all(d.min(axis=1) == 0.0)  # each mean is a data point
+        assert len({int(i) for i in d.argmin(axis=1)}) == 20  # 20 different ones
+        starts.append(km.centers)
+    assert not np.array_equal(starts[0], starts[1])
+
+
 def test_algorithm1_removes_planted_outliers_and_the_literal_one_does_not() -> None:
     t = np.linspace(0, 1, 18)
     chain = np.stack([0.5 + 0 * t, 0.3 - 0.6 * t, 0.4 + 0.05 * np.sin(3 * t)], axis=1)
@@ -170,3 +199,41 @@ def test_hsv_segmenter_keeps_the_largest_blob_and_not_the_inside_of_a_loop() -> 
     # hue ranges that wrap through 0 (red)
     red = np.full((20, 20, 3), (220, 30, 30), np.uint8)
     assert HSVSegmenter(HSVRange(h_low=170, h_high=10)).mask(red).all()
+
+
+def test_thesis_chain_on_a_straight_wire_is_the_segment() -> None:
+    """The thesis's 3.3 chain (K-means from random data points, Algorithm 1, ends from the
+    y/z spread, nearest-neighbour sort, order-19 Bezier, every fifth sample) on a straight
+    wire's cloud: collinear control points give a Bezier on the segment, the ends are the
+    end clusters' means (half a cluster, L/40, inside the ends) and the nodes run end to end
+    in order. A stray clump 10 cm behind takes a centre of its own, which Algorithm 1 removes
+    (no neighbour within 3 x the chain spacing), so the curve is unchanged."""
+    rng = np.random.default_rng(7)
+    a, b = np.array([0.45, 0.25, 0.40]), np.array([0.45, -0.25, 0.45])
+    s = np.sort(rng.random(800))
+    cloud = a + s[:, None] * (b - a) + rng.normal(0.0, 0.0005, (800, 3))
+    length = float(np.linalg.norm(b - a))
+
+    def chain(points: np.ndarray) -> np.ndarray:
+        km = kmeans(points, 20, attempts=5, seed=0, init="random")
+        c = km.centers[km.counts > 0]
+        return sort_thesis(c[inlier_mask(c, auto_max_dist(c))])
+
+    ordered = chain(cloud)
+    fit = bezier_nodes(ordered, 20, "thesis", 100)
+    u = (b - a) / length
+    off_line = np.linalg.norm(np.cross(fit.samples - a, u), axis=1)
+    assert off_line.max() < 0.001
+    t = (fit.nodes - a) @ u / length  # position along the segment, 0..1
+    assert np.all(np.diff(t) > 0) or np.all(np.diff(t) < 0)
+    first, last = sorted([t[0], float((fit.samples[-1] - a) @ u / length)])
+    assert first == pytest.approx(1 / 40, abs=0.015)
+    assert last == pytest.approx(1 - 1 / 40, abs=0.015)
+    assert wire_errors(fit.nodes, np.array([a, b])).mean_3d_m < 0.01
+    # a clump of panel depth behind the middle of the wire: its own centre, then removed
+    clump = np.array([0.55, 0.0, 0.425]) + rng.normal(0.0, 0.003, (12, 3))
+    both = np.vstack([cloud, clump])
+    km = kmeans(both, 20, attempts=5, seed=0, init="random")
+    assert (np.linalg.norm(km.centers - clump.mean(axis=0), axis=1) < 0.01).sum() == 1
+    with_clump = bezier_nodes(chain(both), 20, "thesis", 100)
+    assert np.linalg.norm(np.cross(with_clump.samples - a, u), axis=1).max() < 0.001

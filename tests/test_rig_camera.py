@@ -14,7 +14,7 @@ import pytest
 
 from devices.rig import layout as L
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS, camera_poses_world, project
-from devices.rig.d435_noise import sigma_z
+from devices.rig.d435_noise import DepthNoiseParams, apply_depth_noise, sigma_z, stereo_occluded
 from devices.rig.faults import CameraFault
 from devices.rig.scenario import generate
 from devices.rig.sim import SimRig
@@ -155,6 +155,51 @@ def test_thin_wire_loses_more_valid_depth_than_thick() -> None:
     assert thick > 0.6
     assert thin < thick - 0.25
     assert thin > 0.0
+
+
+def _stripes(widths: dict[int, int], z_fg: float = 0.78, z_bg: float = 0.864) -> tuple[
+        np.ndarray, np.ndarray]:
+    """A panel at z_bg with vertical stripes (left column: width px) at z_fg in front of it."""
+    z = np.full((120, 400), z_bg, np.float32)
+    fg = np.zeros(z.shape, bool)
+    for u0, w in widths.items():
+        fg[:, u0:u0 + w] = True
+    z[fg] = z_fg
+    return z, fg
+
+
+def test_stereo_occlusion_band_left_of_a_near_object() -> None:
+    """The right imager (50 mm along +x) cannot see a band of the panel just left of a near
+    object, f b (1/z_near - 1/z_far) px wide; a stereo camera has no depth there."""
+    f = DEPTH_INTRINSICS.fx
+    z, fg = _stripes({200: 30})
+    occ = stereo_occluded(z, f)
+    band = f * 0.05 * (1 / 0.78 - 1 / 0.864)  # 4.13 px
+    cols = np.flatnonzero(occ.any(axis=0))
+    # hidden by more than the half-pixel tolerance: 3 columns
+    assert cols.max() == 199 and abs(cols.size - (band - 0.5)) <= 1.0
+    assert np.all(occ[:, cols] == occ[:1, cols])  # every row alike
+    assert not stereo_occluded(np.full((10, 50), 0.8, np.float32), f).any()  # flat: none
+    depth = apply_depth_noise(z, np.zeros_like(fg), DepthNoiseParams(f_px=f),
+                              np.random.default_rng(0))
+    assert np.all(depth[:, cols] == 0)
+
+
+def test_only_a_wire_thinner_than_the_window_takes_the_panel_depth() -> None:
+    """A 10 px wire (0.5 in at 0.86 m) fills the 7 x 7 window: its edge pixels lose depth
+    (holes) but never take the panel's; a 5 px wire (0.25 in) does (thesis 4.3.1)."""
+    z, wire = _stripes({100: 10, 250: 5})
+    params = DepthNoiseParams(f_px=DEPTH_INTRINSICS.fx)
+    bled = {100: 0, 250: 0}
+    holes = {100: 0, 250: 0}
+    for seed in range(3):
+        depth = apply_depth_noise(z, wire, params, np.random.default_rng(seed))
+        for u0, w in ((100, 10), (250, 5)):
+            d = depth[10:-10, u0:u0 + w].astype(float) / 1000.0
+            bled[u0] += int(np.count_nonzero((d > 0) & (d > 0.78 + 0.04)))
+            holes[u0] += int(np.count_nonzero(d == 0))
+    assert bled[100] == 0 and holes[100] > 0
+    assert bled[250] > 0.2 * 3 * 100 * 5
 
 
 def test_camera_faults(rig: SimRig) -> None:

@@ -7,14 +7,21 @@ numpy Generator. The steps, in order:
    wire pixel's match is only as good as the share of the window the wire fills ("support").
    With probability p_valid = clip((support - SUPPORT_LO) / (SUPPORT_HI - SUPPORT_LO), 0, 1)
    the pixel keeps the wire's depth; otherwise it takes the background's depth (the window's
-   farthest depth) with probability BLEED_SHARE, else it has no depth. Background pixels whose
-   window holds wire take the wire's depth with probability FATTEN_P * support (foreground
-   fattening: the wire looks wider in depth than in colour).
+   farthest depth) with probability BLEED_SHARE, else it has no depth. The background can only
+   capture the match of a wire that is thinner than the window: where the wire's core support
+   (the largest support within the window) reaches SUPPORT_HI, the wire fills the window and a
+   lost pixel (its edge) has no depth instead. Background pixels whose window holds wire take
+   the wire's depth with probability FATTEN_P * support (foreground fattening: the wire looks
+   wider in depth than in colour).
 2. Depth edges elsewhere (far minus near in the window > EDGE_JUMP_M; wire pixels are handled
    by step 1): "flying" pixels with probability FLYING_P get a depth mixed between the near and
    far surfaces; HOLE_EDGE_P have no depth.
 3. Axial noise: Gaussian with sigma_z = z^2 * SUBPIXEL_PX / (f_px * BASELINE_M) (rig.md).
 4. Random dropout (DROPOUT_P), range limits (MIN_RANGE_M .. MAX_RANGE_M), rounding to mm.
+5. Stereo occlusion: a pixel of the left imager (the depth origin) whose point the right imager,
+   BASELINE_M along the camera's +x, cannot see (a nearer surface hides it there) has no depth:
+   the matcher has nothing to match it with. On the left of every near object (the wire in
+   front of the panel) this is a band f b (1/z_near - 1/z_far) pixels wide.
 """
 
 from __future__ import annotations
@@ -54,6 +61,22 @@ def sigma_z(z_m: np.ndarray | float, f_px: float, subpixel_px: float = SUBPIXEL_
     return np.asarray(z * z * subpixel_px / (f_px * baseline_m))
 
 
+def stereo_occluded(z_m: np.ndarray, f_px: float, baseline_m: float = BASELINE_M,
+                    tol_px: float = 0.5) -> np.ndarray:
+    """(H, W) bool: pixels of the left image hidden from the right imager (baseline along +x).
+    A pixel at column u lands at u - f b / z in the right image; it is hidden when a pixel to its
+    right lands more than `tol_px` further left there (a nearer surface in front of it). Pixels
+    without a valid depth (z <= 0) count as infinitely far."""
+    z = np.asarray(z_m, dtype=np.float32)
+    disp = np.where(z > 0, np.float32(f_px * baseline_m) / np.maximum(z, np.float32(1e-6)),
+                    np.float32(0.0))
+    xr = np.arange(z.shape[1], dtype=np.float32)[None, :] - disp
+    # smallest right-image column of any pixel strictly to the right (reverse running minimum)
+    run = np.minimum.accumulate(xr[:, ::-1], axis=1)[:, ::-1]
+    right = np.concatenate([run[:, 1:], np.full((z.shape[0], 1), np.inf, np.float32)], axis=1)
+    return np.asarray(right < xr - np.float32(tol_px))
+
+
 def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: DepthNoiseParams,
                       rng: np.random.Generator) -> np.ndarray:
     """(H, W) float z-depth [m] + (H, W) bool wire mask -> (H, W) uint16 mm."""
@@ -75,7 +98,11 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
         p_valid = np.clip((support - SUPPORT_LO) / (SUPPORT_HI - SUPPORT_LO), 0.0, 1.0)
         lost = wire_mask & (u >= p_valid)
         u2 = rng.random((h, w), dtype=np.float32)
-        bleed = lost & (u2 < BLEED_SHARE)
+        # only a wire thinner than the window loses its match to the background: where the
+        # wire's core fills the window, a lost (edge) pixel is a depth edge's hole, as the
+        # background pixel beside it shows (it takes the wire's depth: fattening, below)
+        core = cv2.dilate(np.where(wire_mask, support, 0.0).astype(np.float32), kernel)
+        bleed = lost & (u2 < BLEED_SHARE) & (core < SUPPORT_HI)
         out[bleed] = z_far[bleed]
         hole |= lost & ~bleed
         # foreground fattening: background pixels next to the wire match the wire's disparity
@@ -103,6 +130,8 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
     # 4. dropout and range limits
     hole |= u < DROPOUT_P * (1.0 - wire_mask)
     hole |= (out < MIN_RANGE_M) | (out > MAX_RANGE_M)
+    # 5. stereo occlusion: what the right imager cannot see has no depth
+    hole |= stereo_occluded(np.where(valid, z, 0.0), params.f_px, params.baseline_m)
     mm = np.round(out * 1000.0)
     mm[hole] = 0
     return mm.astype(np.uint16)
