@@ -68,13 +68,15 @@ def stereo_occluded(z_m: np.ndarray, f_px: float, baseline_m: float = BASELINE_M
     right lands more than `tol_px` further left there (a nearer surface in front of it). Pixels
     without a valid depth (z <= 0) count as infinitely far."""
     z = np.asarray(z_m, dtype=np.float32)
-    disp = np.where(z > 0, np.float32(f_px * baseline_m) / np.maximum(z, np.float32(1e-6)),
-                    np.float32(0.0))
-    xr = np.arange(z.shape[1], dtype=np.float32)[None, :] - disp
-    # smallest right-image column of any pixel strictly to the right (reverse running minimum)
-    run = np.minimum.accumulate(xr[:, ::-1], axis=1)[:, ::-1]
-    right = np.concatenate([run[:, 1:], np.full((z.shape[0], 1), np.inf, np.float32)], axis=1)
-    return np.asarray(right < xr - np.float32(tol_px))
+    disp = np.zeros_like(z)
+    np.divide(np.float32(f_px * baseline_m), z, out=disp, where=z > 0)
+    # columns as rows, right to left, so the running minimum (the smallest right-image column
+    # of any pixel to the right) runs down axis 0, vectorised over the image rows
+    xr = np.ascontiguousarray((np.arange(z.shape[1], dtype=np.float32)[None, :] - disp).T[::-1])
+    run = np.minimum.accumulate(xr, axis=0)
+    hidden = np.zeros(xr.shape, dtype=bool)
+    np.less(run[:-1], xr[1:] - np.float32(tol_px), out=hidden[1:])
+    return np.ascontiguousarray(hidden[::-1].T)
 
 
 def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: DepthNoiseParams,
