@@ -8,7 +8,8 @@ divided by the path's length (a rotation counts as ROT_LENGTH_M metres per radia
 sample period), the other arm held. The result is checked: the tool's distance from its
 target point on the line (the path deviation) must stay within `max_deviation_m` (2 mm), and
 the joint speeds (finite differences) within pi rad/s; when they are not, the line is retimed
-slower, up to `max_retime` times.
+slower, up to `max_retime` times (a deviation, the IK lagging the line near a singularity, is
+retried at half the speed).
 """
 
 from __future__ import annotations
@@ -103,7 +104,7 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
                              T0[None].copy())
     scale = 1.0
     reason = ""
-    for _ in range(lim.max_retime + 1):
+    for attempt in range(lim.max_retime + 1):
         prof = path_profile(1.0, scale * lim.vel_m_s / length, scale * lim.acc_m_s2 / length,
                             scale * lim.jerk_m_s3 / length, rate_hz)
         t = prof.t_s
@@ -126,6 +127,10 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
             if r.min_distance_m < 0.0:
                 failed = f"self-collision at s={prof.q_rad[i, 0]:.3f}"
                 break
+        if failed and failed.startswith("deviation") and attempt < lim.max_retime:
+            reason = failed  # the IK lags the line (near a singularity): try it slower
+            scale *= 0.5
+            continue
         if failed:
             return CartesianPath(t[: i + 1], qs[: i + 1], False, failed, dev, rot,
                                  targets[: i + 1])

@@ -5,7 +5,8 @@ Pipeline, all K candidates at once:
 1. Project the wire on the target plane (eqs 35-36). If the wire (with its radius) already keeps
    out of the swept area (target | end-effector polygons), nothing needs doing: `already_clear`.
 2. Grasp node: the interior node whose projection is closest to the target origin; with
-   `grasp_nodes > 1`, the next closest too, at least two node indices apart from each other.
+   `grasp_nodes > 1`, the next closest too, at least `grasp_spacing` (2) node indices apart
+   from each other.
 3. Frenet frame at the grasp node on the Bezier curve through the nodes (t = i / (N-1)),
    falling back to the direction toward the panel where the curvature vanishes (errata 11).
    `directions` push/pull vectors evenly spaced in the N-B plane (8 -> 45 degrees, errata 12).
@@ -85,6 +86,7 @@ CRITERIA = ("wire", "polygon", "both")
 class PlannerParams:
     grasp_nodes: int = 1
     directions: int = 8
+    grasp_spacing: int = 2  # with grasp_nodes > 1: node indices between chosen grasp nodes
     force_N: float = 2.0
     method: Literal["batched", "thesis"] = "batched"
     # equilibrium: quasi-static (errata 6), with the dynamic run for any candidate that does not
@@ -99,6 +101,9 @@ class PlannerParams:
         if isinstance(self.grasp_nodes, bool) or not isinstance(self.grasp_nodes, int) \
                 or self.grasp_nodes < 1:
             raise InputError("grasp_nodes", self.grasp_nodes, "an integer >= 1")
+        if isinstance(self.grasp_spacing, bool) or not isinstance(self.grasp_spacing, int) \
+                or self.grasp_spacing < 1:
+            raise InputError("grasp_spacing", self.grasp_spacing, "an integer >= 1")
         if isinstance(self.directions, bool) or not isinstance(self.directions, int) \
                 or self.directions < 1:
             raise InputError("directions", self.directions, "an integer >= 1")
@@ -141,15 +146,15 @@ class PlanResult:
         return self.action is not None
 
 
-def choose_grasp_nodes(nodes_uv: FloatArray, count: int) -> NDArray[np.intp]:
+def choose_grasp_nodes(nodes_uv: FloatArray, count: int, spacing: int = 2) -> NDArray[np.intp]:
     """Interior nodes ranked by the distance of their projection to the target origin; with
-    count > 1, each next pick at least two indices from those already chosen."""
+    count > 1, each next pick at least `spacing` indices from those already chosen."""
     dist = np.linalg.norm(nodes_uv, axis=1)
     interior = np.arange(1, len(nodes_uv) - 1)
     ranked = interior[np.argsort(dist[interior], kind="stable")]
     chosen: list[int] = []
     for i in ranked:
-        if all(abs(int(i) - c) >= 2 for c in chosen):
+        if all(abs(int(i) - c) >= spacing for c in chosen):
             chosen.append(int(i))
         if len(chosen) == count:
             break
@@ -225,7 +230,7 @@ class ClearingPlanner:
             timing["total"] = (time.perf_counter() - t0) * 1e3
             return self._result(None, (), True, current, timing)
 
-        grasp = choose_grasp_nodes(uv, p.grasp_nodes)
+        grasp = choose_grasp_nodes(uv, p.grasp_nodes, p.grasp_spacing)
         vectors = push_vectors(nodes, grasp, p.directions, -self.plane.normal)
         grasp_k = np.repeat(grasp, p.directions)
         vec_k = vectors.reshape(-1, 3)

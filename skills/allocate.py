@@ -53,6 +53,16 @@ def taut_limited(nodes: np.ndarray, grasp_index: int, move: np.ndarray,
     return np.asarray(nearest_in_two_balls(x, *balls[0], *balls[1]) - g, dtype=float)
 
 
+def capped_move(nodes: np.ndarray, cand: Any, params: Any) -> np.ndarray:
+    """The grasp node's move toward the candidate's predicted rest, at most max_move_m and
+    never pulling the wire taut (`taut_limited`)."""
+    move = grasp_displacement(cand)
+    norm = float(np.linalg.norm(move))
+    if norm > params.max_move_m:
+        move = move * (params.max_move_m / norm)
+    return taut_limited(nodes, int(cand.grasp_index), move, params.taut_fraction)
+
+
 def _in(x: np.ndarray, center: np.ndarray, radius: float) -> bool:
     return float(np.linalg.norm(x - center)) <= radius * (1 + 1e-12) + 1e-12
 
@@ -156,6 +166,7 @@ class Allocate(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Allocate arms") -> None:
         super().__init__(name, ctx)
         self.bb = BB(self, reads=(PLAN, CANDIDATE), writes=(ALLOCATION, GRASP_POSES))
+        self._grasps: dict[tuple[str, bool], Any] = {}
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         return [("allocate", self._allocate)]
@@ -167,11 +178,7 @@ class Allocate(Skill):
     def _compute(self, plan: Any, cand: Any) -> tuple[Any, Any, np.ndarray]:
         services, p = self.ctx.services, self.ctx.params
         push = np.asarray(cand.push_vector, dtype=float)
-        move = grasp_displacement(cand)
-        norm = float(np.linalg.norm(move))
-        if norm > p.max_move_m:
-            move = move * (p.max_move_m / norm)
-        move = taut_limited(plan.nodes, int(cand.grasp_index), move, p.taut_fraction)
+        move = capped_move(plan.nodes, cand, p)
         distance = float(np.linalg.norm(move))
         if distance < p.min_move_m:
             raise StepFailed(f"candidate {cand.grasp_index}: the wire can move only "
@@ -187,6 +194,7 @@ class Allocate(Skill):
         if dataclasses.is_dataclass(grasp) and not isinstance(grasp, type):
             grasp = dataclasses.replace(grasp, T_world_postgrasp=T_post)
         why: list[str] = []
+        self._grasps = {}  # wire grasp motions by (arm, wrist flip): a swing changes the move only
         for flip, swing_deg in _variants(grasp):
             g = swung(grasp, float(np.radians(swing_deg)))
             if flip:
@@ -236,7 +244,10 @@ class Allocate(Skill):
         moved = np.asarray(cand.final_nodes, dtype=float)
         for wire_arm, target_arm in ((alloc.wire_arm, alloc.target_arm),
                                      (alloc.target_arm, alloc.wire_arm)):
-            reach, approach, planned = motion.wire_grasp_motion(wire_arm, q, grasp, plan.scene)
+            key = (str(wire_arm), bool(getattr(grasp, "wrist_flip", False)))
+            if key not in self._grasps:
+                self._grasps[key] = motion.wire_grasp_motion(wire_arm, q, grasp, plan.scene)
+            reach, approach, planned = self._grasps[key]
             if not (reach.ok and approach.ok):
                 bad = reach if not reach.ok else approach
                 why.append(f"{wire_arm} cannot grasp the wire: {str(bad.reason)[:120]}")

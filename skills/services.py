@@ -84,12 +84,16 @@ def scalar_confidence(confidence: Any) -> float:
     return float(confidence)
 
 
-# Searches tried in order while no untried candidate clears: the thesis's, then widened, then
-# pushed harder.
+# Searches tried in order while no untried candidate clears (or none keeps the wire hand clear
+# of the target, skills/simulate.py): the thesis's, then widened, then grasped farther from the
+# target, then pushed harder.
 PLAN_LADDER: tuple[dict[str, Any], ...] = (
     {},  # PlannerParams() as the thesis: 1 grasp node x 8 directions, 2 N
     {"grasp_nodes": 3, "directions": 16},
-    {"grasp_nodes": 3, "directions": 16, "force_N": 4.0},
+    # grasps up to 6 nodes (~0.1-0.15 m) along the wire from the target: the hand holding the
+    # wire then stays out of the way of the arm that reaches in for the target
+    {"grasp_nodes": 5, "directions": 16, "grasp_spacing": 3},
+    {"grasp_nodes": 5, "directions": 16, "grasp_spacing": 3, "force_N": 4.0},
 )
 
 
