@@ -1,12 +1,21 @@
-"""path_clear: is the target's extraction path free of the wire, on the latest estimate?"""
+"""path_clear: is the target's extraction path free of the wire, on the latest estimate?
+
+An estimate completed through the gripper (the arm holding the wire hides a stretch of it, and
+skills.wire_completion bridges that stretch with a straight line) is not trusted alone: such
+estimates measured 0.25 - 0.86 in from the rod. The path then counts as clear only if the
+planner's prediction of the moved wire (the chosen candidate's final shape, scaled to the move
+actually made) keeps it clear too.
+"""
 
 from __future__ import annotations
 
+import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from models.errors import WireclearError
-from skills.blackboard import BB, ESTIMATE
+from skills.allocate import grasp_displacement
+from skills.blackboard import BB, CANDIDATE, ESTIMATE, GRASP_POSES, PLAN
 from skills.context import SkillContext
 
 
@@ -14,8 +23,27 @@ class PathClear(py_trees.behaviour.Behaviour):
     def __init__(self, ctx: SkillContext, name: str = "Path clear?") -> None:
         super().__init__(name=name)
         self.ctx = ctx
-        self.bb = BB(self, reads=(ESTIMATE,))
+        self.bb = BB(self, reads=(ESTIMATE, PLAN, CANDIDATE, GRASP_POSES))
         self.checked_estimate: int | None = None  # index of the estimate last judged
+
+    def _clear(self, nodes: np.ndarray) -> bool:
+        scene = self.ctx.services.make_scene(self.ctx.rig.world_model, nodes,
+                                             self.ctx.params.wire_radius_m)
+        return bool(self.ctx.services.path_clear(scene))
+
+    def _predicted(self) -> np.ndarray | None:
+        """The candidate's predicted wire, scaled to the move made; None if unknown."""
+        plan, choice = self.bb.get(PLAN), self.bb.get(CANDIDATE)
+        poses = self.bb.get(GRASP_POSES)
+        if plan is None or choice is None or poses is None:
+            return None
+        nodes = np.asarray(plan.nodes, dtype=float)
+        final = np.asarray(choice.candidate.final_nodes, dtype=float)
+        full = float(np.linalg.norm(grasp_displacement(choice.candidate)))
+        if final.shape != nodes.shape or full < 1e-9:
+            return None
+        made = float(np.linalg.norm(np.asarray(poses.move_vector_m, dtype=float)))
+        return np.asarray(nodes + (final - nodes) * min(made / full, 1.0), dtype=float)
 
     def update(self) -> Status:
         est = self.bb.get(ESTIMATE)
@@ -23,12 +51,19 @@ class PathClear(py_trees.behaviour.Behaviour):
             self.feedback_message = "no estimate"
             return Status.FAILURE
         try:
-            scene = self.ctx.services.make_scene(self.ctx.rig.world_model, est.nodes,
-                                                 self.ctx.params.wire_radius_m)
-            clear = self.ctx.services.path_clear(scene)
+            clear = self._clear(est.nodes)
+            note = ""
+            if clear and est.completed:
+                predicted = self._predicted()
+                if predicted is None:
+                    clear, note = False, " (completed estimate, no prediction to confirm it)"
+                else:
+                    clear = self._clear(predicted)
+                    note = (" (completed estimate; the planner's prediction "
+                            f"{'agrees' if clear else 'is blocked'})")
         except WireclearError as exc:
             self.feedback_message = f"cannot judge: {exc}"
             return Status.FAILURE
         self.checked_estimate = est.index
-        self.feedback_message = f"estimate {est.index}: {'clear' if clear else 'blocked'}"
+        self.feedback_message = f"estimate {est.index}: {'clear' if clear else 'blocked'}{note}"
         return Status.SUCCESS if clear else Status.FAILURE

@@ -371,7 +371,10 @@ def test_a_wire_half_hidden_by_the_holding_arm_is_completed_through_the_gripper(
     assert result.success, result.reason
     est = bb(keys.ESTIMATE)
     assert est.completed and "completed from the seen end through the gripper" in est.quality
-    judged = scripts["clear"].seen[-1]  # the verify check saw the whole wire, anchored
+    # the verify check saw the whole wire, anchored; then (the estimate being completed) the
+    # planner's prediction of the moved wire had to agree
+    assert len(scripts["clear"].seen) == 3
+    judged = scripts["clear"].seen[1]
     assert judged.shape == (20, 3)
     assert np.allclose(judged[0], whole[0]) and np.allclose(judged[-1], whole[-1])
     grip = world.services.motion.tool_pose("right", {})[:3, 3]

@@ -46,10 +46,12 @@ def test_tried_candidates_are_skipped_and_the_search_widens_when_none_is_new():
     assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
     assert run(sim, world) == Status.SUCCESS
     choice = sim.bb.get(keys.CANDIDATE)
-    assert (choice.index, choice.attempt, levels) == (0, 0, [0])
+    # the fake's hands all end 8 cm from the target (not hand clear): every level is looked at
+    # for a better one, then level 0's best is taken
+    assert (choice.index, choice.attempt, levels) == (0, 0, [0, 1, 2])
     assert run(sim, world) == Status.SUCCESS  # level 0 has only the tried one: widen
     choice = sim.bb.get(keys.CANDIDATE)
-    assert (choice.index, choice.attempt, levels) == (1, 1, [0, 0, 1])
+    assert (choice.index, choice.attempt, levels) == (1, 1, [0, 1, 2, 0, 1, 2])
     assert "search level 1" in sim.feedback_message
     assert run(sim, world) == Status.SUCCESS
     assert sim.bb.get(keys.CANDIDATE).index == 2
@@ -64,3 +66,28 @@ def test_same_action_is_node_and_direction():
     assert not same_action(c, (12, push))
     tilt = np.array([0.0, -np.sin(0.1 + 0.5), np.cos(0.1 + 0.5)])  # 28.6 degrees away
     assert not same_action(c, (10, tilt))
+
+
+def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred():
+    """Level 0's candidate ends the hand 0.08 m from the target's axis; level 1 has one that
+    grasps 0.14 m to the side: it is taken although level 0 still has an untried candidate."""
+    near = fake_plan(n_clear=1)
+    far_cand = dataclasses.replace(near.candidates[0], grasp_index=3)
+    far_cand = dataclasses.replace(far_cand, grasp_point=np.asarray(far_cand.final_nodes)[3])
+    far = dataclasses.replace(near, candidates=(far_cand,))
+    levels: list[int] = []
+
+    def plan(scene, level):  # noqa: ANN001, ANN202
+        levels.append(level)
+        return [near, far][level] if level < 2 else None
+
+    services, _ = fake_services()
+    world = FakeWorld(dataclasses.replace(services, plan=plan))
+    sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
+    assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
+    target = np.asarray(world.ctx.rig.world_model["target"]["position"])
+    far_hand = np.asarray(far_cand.grasp_point) - target
+    assert np.linalg.norm(far_hand[1:]) > 0.13  # the premise: across the x grasp axis
+    assert run(sim, world) == Status.SUCCESS
+    choice = sim.bb.get(keys.CANDIDATE)
+    assert (choice.candidate.grasp_index, levels) == (3, [0, 1])
