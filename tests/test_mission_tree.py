@@ -401,3 +401,20 @@ def test_every_behaviour_has_a_unique_path(tree):
     root = registry.build(tree, FakeWorld().ctx)
     paths = [behaviour_path(n) for n in root.iterate()]
     assert len(paths) == len(set(paths))
+
+
+def test_a_completed_estimate_the_planners_prediction_contradicts_is_not_trusted(tmp_path):
+    whole = hanging_wire()
+    half = whole[:11]  # the holding arm hides the rest: completed with a straight line
+    # already clear? no; after the move: completed estimate clear, prediction blocked; then
+    # (wire put back, re-sensed whole) already clear
+    services, scripts = fake_services(nodes=[whole, half, whole], clear=[False, True, False, True])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert len(scripts["clear"].seen) == 4
+    blocked = leaf_failures(result, "PathClear")
+    assert any("completed estimate; the planner's prediction is blocked" in m for m in blocked), \
+        blocked
+    sent = [k for k, _ in world.arms["right"].sent] + [k for k, _ in world.arms["left"].sent]
+    assert "open" in sent  # the wire was put back before the target was taken
