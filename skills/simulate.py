@@ -4,8 +4,9 @@ every ranked candidate on the blackboard, and choose the candidate to try.
 Each run chooses the best clearing candidate of its fresh plan that is unlike every candidate
 already tried in this mission (same grasp node +-1 and push within 25 degrees counts as the
 same), widening the search (services.PLAN_LADDER) while there is none, or while none leaves the
-hand holding the wire clear of the target (HAND_CLEAR_M; then the best of the lowest level is
-taken): after a failed attempt the tree re-senses, re-plans and takes the next-best action.
+hand holding the wire clear of the target and clears on the stiff-wire limit too
+(skills/candidate_checks.py; then the best-ranked of the lowest level is taken): after a failed
+attempt the tree re-senses, re-plans and takes the next-best action.
 """
 
 from __future__ import annotations
@@ -15,17 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from models.errors import WireclearError
-from models.wire_strain import strain_limited
-from skills.allocate import capped_move, target_position
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, PlanEntry
+from skills.candidate_checks import hand_clear, planned_hand, straight_spans
 from skills.context import SkillContext
 from skills.ops import Op
 
 SAME_DIRECTION_DEG = 25.0  # a candidate this close to a tried one counts as tried
-HAND_CLEAR_M = 0.13  # [m] preferred distance of the wire hand's goal from the target's axis
 
 
 def same_action(a: Any, b: tuple[int, np.ndarray]) -> bool:
@@ -58,10 +56,10 @@ class Simulate(Skill):
 
     def _search(self, scene: Any) -> tuple[Any, int | None, int]:
         """The best clearing candidate unlike every one tried: (plan, candidate index or None,
-        levels searched). Levels of the search are planned in turn; the first candidate that
-        leaves the wire hand clear of the target (`hand_clear`) is taken, else the best one of
-        the lowest level that has any."""
-        first: tuple[Any, int, int] | None = None
+        levels searched). Levels of the search are planned in turn and the first candidate of
+        the best rank (`_rank`) is taken: at once if it has the top rank, else after every
+        level was looked at."""
+        best: tuple[int, Any, int, int] | None = None
         last, level = None, 0
         while True:
             result = self.ctx.services.plan(scene, level)
@@ -71,30 +69,24 @@ class Simulate(Skill):
             for i, c in enumerate(result.candidates):
                 if c.verdict != "clears" or any(same_action(c, t) for t in self.tried):
                     continue
-                if self._hand_clear(c):
+                rank = self._rank(c)
+                if rank == 2:
                     return result, i, level
-                if first is None:
-                    first = (result, i, level)
-        return first if first is not None else (last, None, level)
+                if best is None or rank > best[0]:
+                    best = (rank, result, i, level)
+        return best[1:] if best is not None else (last, None, level)
 
-    def _hand_clear(self, cand: Any) -> bool:
-        """Will the hand holding the wire end at least HAND_CLEAR_M from the target's axis (in
-        the plane across it)? Nearer, it sits where the other arm reaches in for the target
-        (measured: a hand 86 mm from the target's centre left no collision-free pre-grasp)."""
-        world = self.ctx.rig.world_model
-        try:
-            target = target_position(world)
-            axis = np.asarray(world["target"].get("grasp_axis", (1.0, 0.0, 0.0)), dtype=float)
-        except (KeyError, TypeError, AttributeError, WireclearError):
-            return True  # no target to keep clear of: every candidate is as good
-        axis = axis / max(float(np.linalg.norm(axis)), 1e-12)
-        p = self.ctx.params
-        move = capped_move(self._nodes, cand, p)
-        move = strain_limited(self._nodes, int(cand.grasp_index), move, p.wire_radius_m,
-                              p.move_strain_budget)  # as Allocate will cut it
-        d = np.asarray(cand.grasp_point, dtype=float) + move - target
-        across = d - float(d @ axis) * axis
-        return float(np.linalg.norm(across)) >= HAND_CLEAR_M
+    def _rank(self, cand: Any) -> int:
+        """2: the wire hand ends clear of the target and the stiff limit of the moved wire
+        (straight spans) clears too; 1: the hand is clear; 0: neither
+        (skills/candidate_checks.py)."""
+        world, p = self.ctx.rig.world_model, self.ctx.params
+        hand = planned_hand(self._nodes, cand, p)
+        if not hand_clear(world, hand):
+            return 0
+        stiff = self.ctx.services.make_scene(world, straight_spans(self._nodes, hand),
+                                             p.wire_radius_m)
+        return 2 if self.ctx.services.path_clear(stiff) else 1
 
     def finish(self) -> None:
         result, index, levels = self.results["plan"]

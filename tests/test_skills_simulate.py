@@ -68,9 +68,12 @@ def test_same_action_is_node_and_direction():
     assert not same_action(c, (10, tilt))
 
 
-def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred():
+@pytest.mark.parametrize("stiff_clears", [True, False])
+def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(stiff_clears):
     """Level 0's candidate ends the hand 0.08 m from the target's axis; level 1 has one that
-    grasps 0.14 m to the side: it is taken although level 0 still has an untried candidate."""
+    grasps 0.14 m to the side: it is taken although level 0 still has an untried candidate. If
+    the stiff limit (straight spans) clears as well, the search stops there; else it looks at
+    every level for a candidate that has both, and takes the hand-clear one."""
     near = fake_plan(n_clear=1)
     far_cand = dataclasses.replace(near.candidates[0], grasp_index=3)
     far_cand = dataclasses.replace(far_cand, grasp_point=np.asarray(far_cand.final_nodes)[3])
@@ -81,7 +84,7 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred():
         levels.append(level)
         return [near, far][level] if level < 2 else None
 
-    services, _ = fake_services()
+    services, scripts = fake_services(clear=[stiff_clears])
     world = FakeWorld(dataclasses.replace(services, plan=plan))
     sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
     assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
@@ -90,4 +93,8 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred():
     assert np.linalg.norm(far_hand[1:]) > 0.13  # the premise: across the x grasp axis
     assert run(sim, world) == Status.SUCCESS
     choice = sim.bb.get(keys.CANDIDATE)
-    assert (choice.candidate.grasp_index, levels) == (3, [0, 1])
+    assert (choice.candidate.grasp_index, levels) == (3, [0, 1] if stiff_clears else [0, 1, 2])
+    stiff = scripts["clear"].seen[0]  # the stiff limit asked about: straight through the hand
+    nodes = est.bb.get(keys.ESTIMATE).nodes
+    assert np.allclose(stiff[0], nodes[0]) and np.allclose(stiff[-1], nodes[-1])
+    assert np.linalg.norm(stiff - np.asarray(far_cand.grasp_point), axis=1).min() < 0.02

@@ -1,0 +1,57 @@
+"""Checks that order the planner's clearing candidates before any arm moves (skills/simulate.py).
+
+The planner says a candidate clears on its own wire model. Two things that model does not see:
+- Where the hand holding the wire ends. Next to the target, it sits where the other arm reaches
+  in: a hand 86 mm from the target's centre left no collision-free pre-grasp (measured on the
+  rig). `hand_clear` asks for HAND_CLEAR_M across the target's grasp axis.
+- How stiff the wire is (its thickness is not estimated). A stiff, nearly taut wire runs from
+  each gland almost straight to the gripper; the planner's softer model sags it farther out of
+  the way. `straight_spans` is that stiff limit: the glands joined to the hand by straight
+  lines. A candidate that clears on the planner's shape *and* on straight spans clears for any
+  stiffness in between (measured: a 0.5 in wire moved by a far grasp the planner said clears
+  still crossed the target).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from models.errors import WireclearError
+from models.wire_strain import strain_limited
+from skills.allocate import capped_move, target_position
+from skills.wire_completion import resample
+
+Array = npt.NDArray[np.float64]
+HAND_CLEAR_M = 0.13  # [m] preferred distance of the wire hand's goal from the target's axis
+
+
+def planned_hand(nodes: Array, cand: Any, params: Any) -> Array:
+    """Where the grasp point ends: the candidate's move as Allocate will cut it (at most
+    max_move_m, never taut, within the bending budget)."""
+    move = capped_move(nodes, cand, params)
+    move = strain_limited(nodes, int(cand.grasp_index), move, params.wire_radius_m,
+                          params.move_strain_budget)
+    return np.asarray(np.asarray(cand.grasp_point, dtype=float) + move, dtype=float)
+
+
+def hand_clear(world: Mapping[str, Any], hand: Array, min_m: float = HAND_CLEAR_M) -> bool:
+    """Is `hand` at least `min_m` from the target's grasp axis? True with no target known."""
+    try:
+        target = target_position(world)
+        axis = np.asarray(world["target"].get("grasp_axis", (1.0, 0.0, 0.0)), dtype=float)
+    except (KeyError, TypeError, AttributeError, WireclearError):
+        return True
+    axis = axis / max(float(np.linalg.norm(axis)), 1e-12)
+    d = np.asarray(hand, dtype=float) - target
+    return float(np.linalg.norm(d - float(d @ axis) * axis)) >= min_m
+
+
+def straight_spans(nodes: Array, hand: Array) -> Array:
+    """The stiff limit of the moved wire: end A -> hand -> end B in straight lines, as many
+    nodes as `nodes`, equally spaced by arc length."""
+    pts = np.asarray(nodes, dtype=float)
+    return resample(np.vstack([pts[0], np.asarray(hand, dtype=float), pts[-1]]), len(pts))
