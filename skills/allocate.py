@@ -53,10 +53,21 @@ def taut_limited(nodes: np.ndarray, grasp_index: int, move: np.ndarray,
     return np.asarray(nearest_in_two_balls(x, *balls[0], *balls[1]) - g, dtype=float)
 
 
-def capped_move(nodes: np.ndarray, cand: Any, params: Any) -> np.ndarray:
+def capped_move(nodes: np.ndarray, cand: Any, params: Any,
+                out_axis: np.ndarray | None = None) -> np.ndarray:
     """The grasp node's move toward the candidate's predicted rest, at most max_move_m and
-    never pulling the wire taut (`taut_limited`)."""
+    never pulling the wire taut (`taut_limited`). With `out_axis` (the unit normal out of the
+    panel) the part of the move toward the panel is dropped: clearing is judged across that
+    axis, and driving the grasp deeper only drives the fingertips, which reach past the wire,
+    into the target or the panel behind it (measured: 71 mm of a 80 mm move went that way, and
+    every arm's fingers hit the target)."""
     move = grasp_displacement(cand)
+    if out_axis is not None:
+        n = np.asarray(out_axis, dtype=float)
+        n = n / max(float(np.linalg.norm(n)), 1e-12)
+        toward = float(move @ n)
+        if toward < 0.0:
+            move = move - toward * n
     norm = float(np.linalg.norm(move))
     if norm > params.max_move_m:
         move = move * (params.max_move_m / norm)
@@ -152,6 +163,13 @@ def with_move(actual: Any, asked: Any, move: np.ndarray) -> Any:
     return dataclasses.replace(grasp, T_world_postgrasp=T_post)
 
 
+def panel_out(scene: Any) -> np.ndarray | None:
+    """The unit normal out of the panel (the target's removal direction), None if unknown."""
+    target = getattr(scene, "target", None)
+    axis = getattr(target, "grasp_axis_world", None)
+    return None if axis is None else np.asarray(axis, dtype=float)
+
+
 def target_position(world: Mapping[str, Any]) -> np.ndarray:
     """The target's origin from the rig's world model, in metres."""
     scale = 0.0254 if world.get("units", "m") == "in" else 1.0
@@ -178,7 +196,7 @@ class Allocate(Skill):
     def _compute(self, plan: Any, cand: Any) -> tuple[Any, Any, np.ndarray]:
         services, p = self.ctx.services, self.ctx.params
         push = np.asarray(cand.push_vector, dtype=float)
-        move = capped_move(plan.nodes, cand, p)
+        move = capped_move(plan.nodes, cand, p, panel_out(plan.scene))
         distance = float(np.linalg.norm(move))
         if distance < p.min_move_m:
             raise StepFailed(f"candidate {cand.grasp_index}: the wire can move only "

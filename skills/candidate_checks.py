@@ -22,30 +22,32 @@ import numpy.typing as npt
 
 from models.errors import WireclearError
 from models.wire_strain import strain_limited
-from skills.allocate import capped_move, target_position
+from skills.allocate import capped_move, panel_out, target_position
 from skills.wire_completion import resample
 
 Array = npt.NDArray[np.float64]
 HAND_CLEAR_M = 0.13  # [m] preferred distance of the wire hand's goal from the target's axis
 
 
-def planned_hand(nodes: Array, cand: Any, params: Any) -> Array:
-    """Where the grasp point ends: the candidate's move as Allocate will cut it (at most
-    max_move_m, never taut, within the bending budget)."""
-    move = capped_move(nodes, cand, params)
+def planned_hand(nodes: Array, cand: Any, params: Any, scene: Any = None) -> Array:
+    """Where the grasp point ends: the candidate's move as Allocate will cut it (none toward
+    the panel, at most max_move_m, never taut, within the bending budget)."""
+    move = capped_move(nodes, cand, params, panel_out(scene))
     move = strain_limited(nodes, int(cand.grasp_index), move, params.wire_radius_m,
                           params.move_strain_budget)
     return np.asarray(np.asarray(cand.grasp_point, dtype=float) + move, dtype=float)
 
 
-def hand_clear(world: Mapping[str, Any], hand: Array, min_m: float = HAND_CLEAR_M) -> bool:
-    """Is `hand` at least `min_m` from the target's grasp axis? True with no target known."""
+def hand_clear(world: Mapping[str, Any], hand: Array, scene: Any = None,
+               min_m: float = HAND_CLEAR_M) -> bool:
+    """Is `hand` at least `min_m` from the target's grasp axis (the scene's, else world x)?
+    True with no target known."""
     try:
         target = target_position(world)
-        axis = np.asarray(world["target"].get("grasp_axis", (1.0, 0.0, 0.0)), dtype=float)
     except (KeyError, TypeError, AttributeError, WireclearError):
         return True
-    axis = axis / max(float(np.linalg.norm(axis)), 1e-12)
+    out = panel_out(scene)
+    axis = np.array([1.0, 0.0, 0.0]) if out is None else out
     d = np.asarray(hand, dtype=float) - target
     return float(np.linalg.norm(d - float(d @ axis) * axis)) >= min_m
 

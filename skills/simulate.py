@@ -81,8 +81,8 @@ class Simulate(Skill):
         (straight spans) clears too; 1: the hand is clear; 0: neither
         (skills/candidate_checks.py)."""
         world, p = self.ctx.rig.world_model, self.ctx.params
-        hand = planned_hand(self._nodes, cand, p)
-        if not hand_clear(world, hand):
+        hand = planned_hand(self._nodes, cand, p, self._scene)
+        if not hand_clear(world, hand, self._scene):
             return 0
         stiff = self.ctx.services.make_scene(world, straight_spans(self._nodes, hand),
                                              p.wire_radius_m)
