@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -60,3 +61,28 @@ def test_the_result_never_stretches_a_span(dx, dy, dz, f, index):
     for end, length in ((nodes[0], seg[:index].sum()), (nodes[-1], seg[index:].sum())):
         limit = max(f * length, float(np.linalg.norm(g - end)))
         assert np.linalg.norm(out - end) <= limit + 1e-6
+
+
+def _cand(nodes: np.ndarray, index: int, displacement: list[float]):  # noqa: ANN202
+    from types import SimpleNamespace
+
+    final = nodes.copy()
+    final[index] += np.asarray(displacement, dtype=float)
+    return SimpleNamespace(grasp_index=index, grasp_point=nodes[index].copy(), final_nodes=final)
+
+
+def test_the_part_of_a_move_toward_the_panel_is_dropped():
+    from skills.allocate import capped_move
+    from skills.context import MissionParams
+
+    nodes = arc(0.3)  # slack: nothing is taut-limited
+    out = np.array([-1.0, 0.0, 0.0])  # the panel's normal, out toward the robots (-x)
+    p = MissionParams()
+    into = capped_move(nodes, _cand(nodes, 10, [0.07, 0.0, 0.04]), p, out)
+    assert np.allclose(into, [0.0, 0.0, 0.04], atol=1e-12)  # the +x (into the panel) is gone
+    away = capped_move(nodes, _cand(nodes, 10, [-0.03, 0.02, 0.05]), p, out)
+    assert np.allclose(away, [-0.03, 0.02, 0.05], atol=1e-12)  # away from the panel is kept
+    assert np.allclose(capped_move(nodes, _cand(nodes, 10, [0.07, 0.0, 0.04]), p),
+                       [0.07, 0.0, 0.04], atol=1e-12)  # no axis given: as planned
+    long = capped_move(nodes, _cand(nodes, 10, [0.0, 0.0, 0.4]), p, out)
+    assert np.linalg.norm(long) == pytest.approx(p.max_move_m, rel=1e-12)

@@ -165,3 +165,16 @@ def test_estimate_judgement(conf, ok, words):
     world = FakeWorld()
     good, text = judge(conf, world.ctx.params)
     assert good is ok and words in text
+
+
+@pytest.mark.parametrize("conf, ok_free, ok_held", [
+    (FakeConfidence(0.54, 0.102, 0.002), False, True),  # measured: 0.09-0.19 in off the rod
+    (FakeConfidence(0.35, 0.05, 0.002), False, False),  # too little of the wire seen at all
+    (FakeConfidence(0.8, 0.25, 0.002), False, False),  # a gap longer than a hand
+    (FakeConfidence(0.9, 0.01, 0.015), False, False),  # the residual is judged alike
+])
+def test_a_held_wire_is_judged_with_the_held_gate(conf, ok_free, ok_held):
+    p = FakeWorld().ctx.params
+    assert judge(conf, p)[0] is ok_free
+    good, text = judge(conf, p, held=True)
+    assert good is ok_held, text
