@@ -108,3 +108,38 @@ def test_target_grasp_blocked_by_the_unmoved_wire(kin: DualArmKinematics) -> Non
     mp.set_wire(None)  # the same grasps without the wire: the first one is feasible
     free = mp.plan_target_grasp("left", q, None, max_candidates=3)
     assert free.ok, free.reason
+
+
+def test_a_wire_move_whose_fingers_would_hit_something_goes_out_and_back(
+        kin: DualArmKinematics) -> None:
+    """A box planted where the fingers pass halfway along the straight wire move: the move is
+    made out along the tool's approach axis, across and back in, ending at the same pose."""
+    scene = load_scene(SCENES / "horizontal_blocking.json")
+    assert scene.wire is not None
+    action = plan_clearing(scene).action
+    assert action is not None
+    gi = action.grasp_index
+    move = float(np.linalg.norm(action.final_nodes[gi] - action.grasp_point))
+    alloc = allocate(action.grasp_point, action.push_vector, move, scene.target.position_m)
+    wire = alloc.wire_arm
+    mp = MotionPlanner(kin, scene)
+    grasp = plan_wire_grasp(scene.wire.nodes_m, gi, action.push_vector,
+                            params=GraspParams(move_distance_m=move))
+    q = {"left": REST.copy(), "right": REST.copy()}
+    gm = mp.plan_wire_grasp_motion(wire, q, grasp)
+    assert gm.ok and gm.grasp is not None, gm.reason
+    q[wire] = gm.stages[-1][1].q_end
+    straight = mp.plan_move_wire(wire, q, gm.grasp)
+    assert straight.ok and straight.method == "line", straight.reason
+    T0 = kin.fk(wire, q[wire])
+    mid = 0.5 * (T0[:3, 3] + kin.fk(wire, straight.q_end)[:3, 3])
+    mp.checker.env.make_box("planted", mid + 0.005 * T0[:3, 0], [0.02, 0.02, 0.02])
+    lifted = mp.plan_move_wire(wire, q, gm.grasp)
+    assert lifted.ok, lifted.reason
+    assert lifted.method.startswith("lifted")
+    np.testing.assert_allclose(kin.fk(wire, lifted.q_end)[:3, 3],
+                               kin.fk(wire, straight.q_end)[:3, 3], atol=0.002)
+    ok, _, _ = mp.checker.check_path(wire, lifted.q_rad, q["left" if wire == "right" else "right"])
+    assert ok
+    out = [float((T0[:3, 3] - kin.fk(wire, qi)[:3, 3]) @ T0[:3, 0]) for qi in lifted.q_rad]
+    assert max(out) >= 0.035  # it went out along -x_tool by about the lift (40 mm)
