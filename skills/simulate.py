@@ -58,8 +58,13 @@ class Simulate(Skill):
         """The best clearing candidate unlike every one tried: (plan, candidate index or None,
         levels searched). Levels of the search are planned in turn and the first candidate of
         the best rank (`_rank`) is taken: at once if it has the top rank, else after every
-        level was looked at."""
+        level was looked at. A candidate that leaves the hand next to the target (rank 0) is
+        only offered while no clearing candidate of the search, tried or not, keeps the hand
+        clear: once such candidates exist and are used up, the arms' conflict at the target
+        is what failed, and trying the hand-near ones (30-60 s of allocation each, measured
+        to fail) only delays the safe abort."""
         best: tuple[int, Any, int, int] | None = None
+        any_clear_hand = False
         last, level = None, 0
         while True:
             result = self.ctx.services.plan(scene, level)
@@ -67,26 +72,34 @@ class Simulate(Skill):
                 break
             last, level = result, level + 1
             for i, c in enumerate(result.candidates):
-                if c.verdict != "clears" or any(same_action(c, t) for t in self.tried):
+                if c.verdict != "clears":
                     continue
-                rank = self._rank(c)
+                tried = any(same_action(c, t) for t in self.tried)
+                rank = self._rank(c, stiff=not tried)
+                any_clear_hand = any_clear_hand or rank > 0
+                if tried:
+                    continue
                 if rank == 2:
                     return result, i, level
                 if best is None or rank > best[0]:
                     best = (rank, result, i, level)
-        return best[1:] if best is not None else (last, None, level)
+        if best is None or (best[0] == 0 and any_clear_hand):
+            return last, None, level
+        return best[1:]
 
-    def _rank(self, cand: Any) -> int:
+    def _rank(self, cand: Any, stiff: bool = True) -> int:
         """2: the wire hand ends clear of the target and the stiff limit of the moved wire
-        (straight spans) clears too; 1: the hand is clear; 0: neither
-        (skills/candidate_checks.py)."""
+        (straight spans) clears too; 1: the hand is clear (or `stiff` is False: not asked);
+        0: neither (skills/candidate_checks.py)."""
         world, p = self.ctx.rig.world_model, self.ctx.params
         hand = planned_hand(self._nodes, cand, p, self._scene)
         if not hand_clear(world, hand, self._scene):
             return 0
-        stiff = self.ctx.services.make_scene(world, straight_spans(self._nodes, hand),
+        if not stiff:  # the caller only asks whether the hand is clear
+            return 1
+        limit = self.ctx.services.make_scene(world, straight_spans(self._nodes, hand),
                                              p.wire_radius_m)
-        return 2 if self.ctx.services.path_clear(stiff) else 1
+        return 2 if self.ctx.services.path_clear(limit) else 1
 
     def finish(self) -> None:
         result, index, levels = self.results["plan"]

@@ -98,3 +98,29 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(stiff_cle
     nodes = est.bb.get(keys.ESTIMATE).nodes
     assert np.allclose(stiff[0], nodes[0]) and np.allclose(stiff[-1], nodes[-1])
     assert np.linalg.norm(stiff - np.asarray(far_cand.grasp_point), axis=1).min() < 0.02
+
+
+def test_hand_near_candidates_are_not_offered_once_hand_clear_ones_are_used_up():
+    near = fake_plan(n_clear=1)
+    far_cand = dataclasses.replace(near.candidates[0], grasp_index=3)
+    far_cand = dataclasses.replace(far_cand, grasp_point=np.asarray(far_cand.final_nodes)[3])
+    far = dataclasses.replace(near, candidates=(far_cand,))
+
+    def plan(scene, level):  # noqa: ANN001, ANN202
+        return [near, far][level] if level < 2 else None
+
+    services, _ = fake_services(clear=[True])
+    world = FakeWorld(dataclasses.replace(services, plan=plan))
+    sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
+    assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
+    assert run(sim, world) == Status.SUCCESS
+    assert sim.bb.get(keys.CANDIDATE).candidate.grasp_index == 3
+    assert run(sim, world) == Status.FAILURE  # only the hand-near one is left: not offered
+    assert "no clearing candidate left: 1 tried" in sim.failure
+    # with no hand-clear candidate anywhere, the hand-near one is offered (the thesis's case)
+    world2 = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: near if lv == 0 else None))
+    sim2 = Simulate(world2.ctx)
+    assert run(SenseWire(world2.ctx), world2) == Status.SUCCESS
+    assert run(Estimate(world2.ctx), world2) == Status.SUCCESS
+    assert run(sim2, world2) == Status.SUCCESS
+    assert sim2.bb.get(keys.CANDIDATE).candidate.grasp_index == 10
