@@ -2,14 +2,17 @@
 
 The planner says a candidate clears on its own wire model. Two things that model does not see:
 - Where the hand holding the wire ends. Next to the target, it sits where the other arm reaches
-  in: a hand 86 mm from the target's centre left no collision-free pre-grasp (measured on the
-  rig). `hand_clear` asks for HAND_CLEAR_M across the target's grasp axis.
+  in: a hand 86 mm from the target's centre left no collision-free pre-grasp, hands 104 - 154
+  mm away worked (measured on the rig). `hand_clear` asks for HAND_CLEAR_M across the
+  target's grasp axis.
 - How stiff the wire is (its thickness is not estimated). A stiff, nearly taut wire runs from
   each gland almost straight to the gripper; the planner's softer model sags it farther out of
   the way. `straight_spans` is that stiff limit: the glands joined to the hand by straight
   lines. A candidate that clears on the planner's shape *and* on straight spans clears for any
   stiffness in between (measured: a 0.5 in wire moved by a far grasp the planner said clears
-  still crossed the target).
+  still crossed the target). Only asked of a stiff wire: the robust perception estimates the
+  radius within 0.1 mm (3.2 / 4.8 / 6.3 mm measured for the 0.25 / 0.375 / 0.5 in wires);
+  EI grows with r^4, so the 0.5 in wire is 3.2x stiffer than the 0.375 in one.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ from skills.allocate import capped_move, panel_out, target_position
 from skills.wire_completion import resample
 
 Array = npt.NDArray[np.float64]
-HAND_CLEAR_M = 0.13  # [m] preferred distance of the wire hand's goal from the target's axis
+HAND_CLEAR_M = 0.10  # [m] preferred distance of the wire hand's goal from the target's axis
+STIFF_RADIUS_M = 0.0055  # [m] a wire at least this thick (by perception's estimate) is stiff
 
 
 def planned_hand(nodes: Array, cand: Any, params: Any, scene: Any = None) -> Array:
@@ -57,3 +61,8 @@ def straight_spans(nodes: Array, hand: Array) -> Array:
     nodes as `nodes`, equally spaced by arc length."""
     pts = np.asarray(nodes, dtype=float)
     return resample(np.vstack([pts[0], np.asarray(hand, dtype=float), pts[-1]]), len(pts))
+
+
+def is_stiff(radius_m: float | None) -> bool:
+    """A wire at least STIFF_RADIUS_M thick; unknown (no estimate of it): not stiff."""
+    return radius_m is not None and float(radius_m) >= STIFF_RADIUS_M

@@ -19,7 +19,7 @@ import numpy as np
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, PlanEntry
-from skills.candidate_checks import hand_clear, planned_hand, straight_spans
+from skills.candidate_checks import hand_clear, is_stiff, planned_hand, straight_spans
 from skills.context import SkillContext
 from skills.ops import Op
 
@@ -42,6 +42,7 @@ class Simulate(Skill):
         self._scene: object = None
         self._estimate_index = -1
         self._nodes = np.zeros((0, 3))
+        self._radius_m: float | None = None
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         return [("plan", self._plan)]
@@ -50,6 +51,7 @@ class Simulate(Skill):
         est = self.bb.require(ESTIMATE)
         self._estimate_index = est.index
         self._nodes = est.nodes
+        self._radius_m = getattr(est.estimate, "radius_m", None)  # perception's, if it has one
         self._scene = self.ctx.services.make_scene(self.ctx.rig.world_model, est.nodes,
                                                    self.ctx.params.wire_radius_m)
         return compute(self.ctx, "plan_clearing", self._search, self._scene)
@@ -88,15 +90,18 @@ class Simulate(Skill):
         return best[1:]
 
     def _rank(self, cand: Any, stiff: bool = True) -> int:
-        """2: the wire hand ends clear of the target and the stiff limit of the moved wire
-        (straight spans) clears too; 1: the hand is clear (or `stiff` is False: not asked);
-        0: neither (skills/candidate_checks.py)."""
+        """2: the wire hand ends clear of the target and, for a stiff wire (perception's
+        radius estimate), the stiff limit of the moved wire (straight spans) clears too; 1:
+        the hand is clear (or `stiff` is False: not asked); 0: neither
+        (skills/candidate_checks.py)."""
         world, p = self.ctx.rig.world_model, self.ctx.params
         hand = planned_hand(self._nodes, cand, p, self._scene)
         if not hand_clear(world, hand, self._scene):
             return 0
         if not stiff:  # the caller only asks whether the hand is clear
             return 1
+        if not is_stiff(self._radius_m):
+            return 2  # a thin wire sags the way the planner's model does
         limit = self.ctx.services.make_scene(world, straight_spans(self._nodes, hand),
                                              p.wire_radius_m)
         return 2 if self.ctx.services.path_clear(limit) else 1

@@ -247,6 +247,7 @@ class FakeEstimate:
     nodes: np.ndarray
     length_m: float
     confidence: FakeConfidence
+    radius_m: float | None = None  # perception's estimate (robust); None: not estimated
 
 
 @dataclass(frozen=True)
@@ -354,7 +355,8 @@ class Script:
 def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool] = (False, True),
                   plans: Iterable[FakePlan] | None = None,
                   motion: FakeMotion | None = None,
-                  nodes: Iterable[np.ndarray] | None = None) -> tuple[Services, dict[str, Script]]:
+                  nodes: Iterable[np.ndarray] | None = None,
+                  radius_m: float | None = None) -> tuple[Services, dict[str, Script]]:
     """Services answering from scripts: each estimate takes the next depth fraction; each
     path-clear check the next boolean; each plan the next FakePlan. Allocation and the wire grasp
     are the real models (pure functions)."""
@@ -367,7 +369,7 @@ def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool
 
     def estimate(frame: RGBDFrame) -> FakeEstimate:
         return FakeEstimate(scripts["nodes"].next(), 0.45,
-                            FakeConfidence(scripts["confidence"].next()))
+                            FakeConfidence(scripts["confidence"].next()), radius_m)
 
     def path_clear(scene: Any) -> bool:
         seen.append(np.asarray(scene["nodes"]))

@@ -68,12 +68,14 @@ def test_same_action_is_node_and_direction():
     assert not same_action(c, (10, tilt))
 
 
-@pytest.mark.parametrize("stiff_clears", [True, False])
-def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(stiff_clears):
+@pytest.mark.parametrize(("radius_m", "stiff_clears"), [(0.00635, True), (0.00635, False),
+                                                        (0.0032, False)])
+def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(radius_m, stiff_clears):
     """Level 0's candidate ends the hand 0.08 m from the target's axis; level 1 has one that
     grasps 0.14 m to the side: it is taken although level 0 still has an untried candidate. If
     the stiff limit (straight spans) clears as well, the search stops there; else it looks at
-    every level for a candidate that has both, and takes the hand-clear one."""
+    every level for a candidate that has both, and takes the hand-clear one. A thin wire (0.25
+    in, by perception's radius) is not asked about its stiff limit."""
     near = fake_plan(n_clear=1)
     far_cand = dataclasses.replace(near.candidates[0], grasp_index=3)
     far_cand = dataclasses.replace(far_cand, grasp_point=np.asarray(far_cand.final_nodes)[3])
@@ -84,16 +86,20 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(stiff_cle
         levels.append(level)
         return [near, far][level] if level < 2 else None
 
-    services, scripts = fake_services(clear=[stiff_clears])
+    services, scripts = fake_services(clear=[stiff_clears], radius_m=radius_m)
     world = FakeWorld(dataclasses.replace(services, plan=plan))
     sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
     assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
     target = np.asarray(world.ctx.rig.world_model["target"]["position"])
     far_hand = np.asarray(far_cand.grasp_point) - target
-    assert np.linalg.norm(far_hand[1:]) > 0.13  # the premise: across the x grasp axis
+    assert np.linalg.norm(far_hand[1:]) > 0.10  # the premise: across the x grasp axis
     assert run(sim, world) == Status.SUCCESS
     choice = sim.bb.get(keys.CANDIDATE)
-    assert (choice.candidate.grasp_index, levels) == (3, [0, 1] if stiff_clears else [0, 1, 2])
+    stops = stiff_clears or radius_m < 0.005
+    assert (choice.candidate.grasp_index, levels) == (3, [0, 1] if stops else [0, 1, 2])
+    if radius_m < 0.005:
+        assert scripts["clear"].seen == []  # no stiff limit asked of a thin wire
+        return
     stiff = scripts["clear"].seen[0]  # the stiff limit asked about: straight through the hand
     nodes = est.bb.get(keys.ESTIMATE).nodes
     assert np.allclose(stiff[0], nodes[0]) and np.allclose(stiff[-1], nodes[-1])
@@ -109,7 +115,7 @@ def test_hand_near_candidates_are_not_offered_once_hand_clear_ones_are_used_up()
     def plan(scene, level):  # noqa: ANN001, ANN202
         return [near, far][level] if level < 2 else None
 
-    services, _ = fake_services(clear=[True])
+    services, _ = fake_services(clear=[True], radius_m=0.00635)
     world = FakeWorld(dataclasses.replace(services, plan=plan))
     sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
     assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
