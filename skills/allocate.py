@@ -211,6 +211,10 @@ class Allocate(Skill):
         T_post[:3, 3] += move  # to where the planner predicts the grasp node comes to rest
         if dataclasses.is_dataclass(grasp) and not isinstance(grasp, type):
             grasp = dataclasses.replace(grasp, T_world_postgrasp=T_post)
+        moved = np.asarray(cand.final_nodes, dtype=float)
+        if not any(self._target_reachable(side, plan, moved) for side in ("left", "right")):
+            raise StepFailed("no arm can take the target even with the other arm where it is "
+                             "now (before any wire move): the target grasp is infeasible")
         why: list[str] = []
         self._grasps = {}  # wire grasp motions by (arm, wrist flip): a swing changes the move only
         for flip, swing_deg in _variants(grasp):
@@ -228,6 +232,15 @@ class Allocate(Skill):
             if swing_deg == 0.0 and all("cannot grasp the wire" in w for w in why[tried:]):
                 break  # the wire grasp itself fails: no swing of the move helps
         raise StepFailed("no arm assignment works: " + "; ".join(dict.fromkeys(why)))
+
+    def _target_reachable(self, side: str, plan: Any, moved: np.ndarray) -> bool:
+        """Can `side` take the target with the wire moved and the other arm where it is now? A
+        quick necessary check: if no arm can, no wire move makes the target reachable."""
+        try:
+            self.ctx.services.motion.target_grasp(side, joints(self.ctx), 0, plan.scene, moved)
+        except WireclearError:
+            return False
+        return True
 
     def _within_strain(self, plan: Any, cand: Any, move: np.ndarray) -> np.ndarray:
         """The move cut to the bending budget at the glands and fingers (models.wire_strain);

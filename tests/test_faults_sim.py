@@ -95,7 +95,12 @@ def test_ik_infeasible_target_aborts_safely_striped_depth_no_crash(
     assert res["outcome"] == "safely aborted", res
     # the long, GIL-holding search over every target grasp can starve the executive's Zenoh
     # threads past the 1 s lease: then the guard halts first (docs/faults.md)
-    assert "target" in res["why"] or "halted: liveliness lost" in res["why"], res
+    # (or every candidate's allocation found no target grasp, and the search ran out of
+    # candidates: the trace names the target as the cause)
+    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    no_grasp = any(ln.get("kind") == "Allocate" and "take the target" in
+                   str(ln.get("message") or "") for ln in lines)
+    assert "target" in res["why"] or "halted: liveliness lost" in res["why"] or no_grasp, res
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
