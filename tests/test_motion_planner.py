@@ -24,8 +24,8 @@ def kin() -> DualArmKinematics:
     return DualArmKinematics()
 
 
-@pytest.mark.parametrize("scene_name", ["horizontal_blocking.json", "vertical_blocking.json"])
-def test_full_sequence(kin: DualArmKinematics, scene_name: str) -> None:
+def _planned(kin: DualArmKinematics, scene_name: str):  # type: ignore[no-untyped-def]
+    """The scene's best clearing action, its arm allocation, a planner and the wire grasp."""
     scene = load_scene(SCENES / scene_name)
     assert scene.wire is not None
     action = plan_clearing(scene).action
@@ -33,10 +33,15 @@ def test_full_sequence(kin: DualArmKinematics, scene_name: str) -> None:
     gi = action.grasp_index
     move = float(np.linalg.norm(action.final_nodes[gi] - action.grasp_point))
     alloc = allocate(action.grasp_point, action.push_vector, move, scene.target.position_m)
-    wire, tgt = alloc.wire_arm, alloc.target_arm
-    mp = MotionPlanner(kin, scene)
     grasp = plan_wire_grasp(scene.wire.nodes_m, gi, action.push_vector,
                             params=GraspParams(move_distance_m=move))
+    return scene, action, alloc, MotionPlanner(kin, scene), grasp
+
+
+@pytest.mark.parametrize("scene_name", ["horizontal_blocking.json", "vertical_blocking.json"])
+def test_full_sequence(kin: DualArmKinematics, scene_name: str) -> None:
+    scene, action, alloc, mp, grasp = _planned(kin, scene_name)
+    wire, tgt = alloc.wire_arm, alloc.target_arm
     q = {"left": REST.copy(), "right": REST.copy()}
 
     gm = mp.plan_wire_grasp_motion(wire, q, grasp)
@@ -114,17 +119,8 @@ def test_a_wire_move_whose_fingers_would_hit_something_goes_out_and_back(
         kin: DualArmKinematics) -> None:
     """A box planted where the fingers pass halfway along the straight wire move: the move is
     made out along the tool's approach axis, across and back in, ending at the same pose."""
-    scene = load_scene(SCENES / "horizontal_blocking.json")
-    assert scene.wire is not None
-    action = plan_clearing(scene).action
-    assert action is not None
-    gi = action.grasp_index
-    move = float(np.linalg.norm(action.final_nodes[gi] - action.grasp_point))
-    alloc = allocate(action.grasp_point, action.push_vector, move, scene.target.position_m)
+    _, _, alloc, mp, grasp = _planned(kin, "horizontal_blocking.json")
     wire = alloc.wire_arm
-    mp = MotionPlanner(kin, scene)
-    grasp = plan_wire_grasp(scene.wire.nodes_m, gi, action.push_vector,
-                            params=GraspParams(move_distance_m=move))
     q = {"left": REST.copy(), "right": REST.copy()}
     gm = mp.plan_wire_grasp_motion(wire, q, grasp)
     assert gm.ok and gm.grasp is not None, gm.reason
