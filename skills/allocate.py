@@ -53,6 +53,15 @@ def taut_limited(nodes: np.ndarray, grasp_index: int, move: np.ndarray,
     return np.asarray(nearest_in_two_balls(x, *balls[0], *balls[1]) - g, dtype=float)
 
 
+def scaled_prediction(nodes: np.ndarray, cand: Any, made_m: float) -> np.ndarray:
+    """The candidate's predicted wire scaled to a grasp move of `made_m` (at most its own)."""
+    pts = np.asarray(nodes, dtype=float)
+    full = float(np.linalg.norm(grasp_displacement(cand)))
+    scale = min(made_m / full, 1.0) if full > 1e-9 else 0.0
+    return np.asarray(pts + (np.asarray(cand.final_nodes, dtype=float) - pts) * scale,
+                      dtype=float)
+
+
 def capped_move(nodes: np.ndarray, cand: Any, params: Any,
                 out_axis: np.ndarray | None = None) -> np.ndarray:
     """The grasp node's move toward the candidate's predicted rest, at most max_move_m and
@@ -254,8 +263,7 @@ class Allocate(Skill):
         if cut < p.min_move_m:
             raise StepFailed(f"candidate {i}: within the bending budget the wire can move only "
                              f"{1e3 * cut:.0f} mm (of {1e3 * full:.0f} mm)")
-        nodes = np.asarray(plan.nodes, dtype=float)
-        predicted = nodes + (np.asarray(cand.final_nodes, dtype=float) - nodes) * (cut / full)
+        predicted = scaled_prediction(plan.nodes, cand, cut)
         services = self.ctx.services
         scene = services.make_scene(self.ctx.rig.world_model, predicted, p.wire_radius_m)
         if not services.path_clear(scene):

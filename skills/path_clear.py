@@ -14,7 +14,7 @@ import py_trees
 from py_trees.common import Status
 
 from models.errors import WireclearError
-from skills.allocate import grasp_displacement
+from skills.allocate import grasp_displacement, scaled_prediction
 from skills.blackboard import BB, CANDIDATE, ESTIMATE, GRASP_POSES, PLAN
 from skills.context import SkillContext
 
@@ -39,11 +39,11 @@ class PathClear(py_trees.behaviour.Behaviour):
             return None
         nodes = np.asarray(plan.nodes, dtype=float)
         final = np.asarray(choice.candidate.final_nodes, dtype=float)
-        full = float(np.linalg.norm(grasp_displacement(choice.candidate)))
-        if final.shape != nodes.shape or full < 1e-9:
+        if final.shape != nodes.shape or np.linalg.norm(grasp_displacement(choice.candidate)) \
+                < 1e-9:
             return None
         made = float(np.linalg.norm(np.asarray(poses.move_vector_m, dtype=float)))
-        return np.asarray(nodes + (final - nodes) * min(made / full, 1.0), dtype=float)
+        return scaled_prediction(nodes, choice.candidate, made)
 
     def update(self) -> Status:
         est = self.bb.get(ESTIMATE)
