@@ -145,6 +145,14 @@ class PlanResult:
     def clears(self) -> bool:
         return self.action is not None
 
+    def clearance_of(self, nodes_m: FloatArray, radius_m: float) -> float:
+        """Clearance [m] of other wire nodes (N, 3) from this plan's swept area (target and end
+        effector along the grasp axis), as `current_clearance_m` is for the planned wire: > 0
+        clear, < 0 minus the depth inside. Judges a predicted wire without re-planning."""
+        swept = swept_area(Polygon(self.target_uv), Polygon(self.end_effector_uv))
+        uv = self.plane.to_2d(np.asarray(nodes_m, dtype=float))
+        return float(wire_clearance(uv[None], float(radius_m), swept)[0])
+
 
 def choose_grasp_nodes(nodes_uv: FloatArray, count: int, spacing: int = 2) -> NDArray[np.intp]:
     """Interior nodes ranked by the distance of their projection to the target origin; with

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from skills.allocate import executed_clearance
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, PlanEntry
@@ -56,16 +57,18 @@ class Simulate(Skill):
                                                    self.ctx.params.wire_radius_m)
         return compute(self.ctx, "plan_clearing", self._search, self._scene)
 
-    def _search(self, scene: Any) -> tuple[Any, int | None, int]:
+    def _search(self, scene: Any) -> tuple[Any, int | None, int, int]:
         """The best clearing candidate unlike every one tried: (plan, candidate index or None,
-        levels searched). Levels of the search are planned in turn and the first candidate of
-        the best rank (`_rank`) is taken: at once if it has the top rank, else after every
-        level was looked at. A candidate that leaves the hand next to the target (rank 0) is
-        only offered while no clearing candidate of the search, tried or not, keeps the hand
-        clear: once such candidates exist and are used up, the arms' conflict at the target
-        is what failed, and trying the hand-near ones (30-60 s of allocation each, measured
-        to fail) only delays the safe abort."""
+        levels searched, clearing candidates passed over as not executable). Levels of the
+        search are planned in turn and the first candidate of the best rank (`_rank`) is
+        taken: at once if it has the top rank, else after every level was looked at. A
+        candidate that leaves the hand next to the target (rank 0) is only offered while no
+        clearing candidate of the search, tried or not, keeps the hand clear: once such
+        candidates exist and are used up, the arms' conflict at the target is what failed,
+        and trying the hand-near ones (30-60 s of allocation each, measured to fail) only
+        delays the safe abort."""
         best: tuple[int, Any, int, int] | None = None
+        unexecutable = 0  # clearing candidates whose move as made would not clear
         any_clear_hand = False
         last, level = None, 0
         while True:
@@ -77,25 +80,36 @@ class Simulate(Skill):
                 if c.verdict != "clears":
                     continue
                 tried = any(same_action(c, t) for t in self.tried)
-                rank = self._rank(c, stiff=not tried)
+                rank = self._rank(result, c, stiff=not tried)
+                if rank < 0:
+                    unexecutable += 1
+                    continue
                 any_clear_hand = any_clear_hand or rank > 0
                 if tried:
                     continue
                 if rank == 2:
-                    return result, i, level
+                    return result, i, level, unexecutable
                 if best is None or rank > best[0]:
                     best = (rank, result, i, level)
         if best is None or (best[0] == 0 and any_clear_hand):
-            return last, None, level
-        return best[1:]
+            return last, None, level, unexecutable
+        return (*best[1:], unexecutable)
 
-    def _rank(self, cand: Any, stiff: bool = True) -> int:
-        """2: the wire hand ends clear of the target and, for a stiff wire (perception's
-        radius estimate), the stiff limit of the moved wire (straight spans) clears too; 1:
-        the hand is clear (or `stiff` is False: not asked); 0: neither
-        (skills/candidate_checks.py)."""
+    def _rank(self, result: Any, cand: Any, stiff: bool = True) -> int:
+        """-1: the move as Allocate will make it (capped, never taut, within the bending
+        budget) is too short or no longer clears on the scaled prediction: never offered
+        (skills.allocate.executed_clearance); 2: the wire hand ends clear of the target and,
+        for a stiff wire (perception's radius estimate), the stiff limit of the moved wire
+        (straight spans) clears too; 1: the hand is clear (or `stiff` is False: not asked);
+        0: neither (skills/candidate_checks.py)."""
         world, p = self.ctx.rig.world_model, self.ctx.params
         hand = planned_hand(self._nodes, cand, p, self._scene)
+        made = float(np.linalg.norm(hand - np.asarray(cand.grasp_point, dtype=float)))
+        if made < p.min_move_m:
+            return -1
+        clearance = executed_clearance(result, self._nodes, cand, made, p.wire_radius_m)
+        if clearance is not None and clearance <= 0.0:
+            return -1
         if not hand_clear(world, hand, self._scene):
             return 0
         if not stiff:  # the caller only asks whether the hand is clear
@@ -107,7 +121,7 @@ class Simulate(Skill):
         return 2 if self.ctx.services.path_clear(limit) else 1
 
     def finish(self) -> None:
-        result, index, levels = self.results["plan"]
+        result, index, levels, unexecutable = self.results["plan"]
         if result is None:
             raise StepFailed("the planner returned no plan")
         self.bb.set(PLAN, PlanEntry(result=result, estimate_index=self._estimate_index,
@@ -116,7 +130,9 @@ class Simulate(Skill):
         if index is None:
             raise StepFailed(f"no clearing candidate left: {len(self.tried)} tried, none new "
                              f"in {levels} search level(s) ({clearing} of "
-                             f"{len(result.candidates)} clear in the last)")
+                             f"{len(result.candidates)} clear in the last; "
+                             f"{unexecutable} in all clear only with more move than the "
+                             f"wire allows)")
         cand = result.candidates[index]
         self.bb.set(CANDIDATE, CandidateChoice(index=index, attempt=len(self.tried),
                                                candidate=cand))

@@ -266,6 +266,11 @@ class FakePlan:
     action: FakeCandidate | None
     candidates: tuple[FakeCandidate, ...]
     already_clear: bool
+    other_clearance_m: float = 0.05  # what `clearance_of` says of any other wire
+
+    def clearance_of(self, nodes_m: np.ndarray, radius_m: float) -> float:
+        """As models.planner.PlanResult.clearance_of, but one scripted answer for every wire."""
+        return self.other_clearance_m
 
 
 def fake_plan(n_clear: int = 3, n_collide: int = 1) -> FakePlan:

@@ -322,3 +322,25 @@ def test_a_coarse_wire_of_eight_nodes() -> None:
     assert all(c.final_nodes.shape == nodes.shape for c in result.candidates)
     assert result.action is not None
     assert nodes_outside_swept(coarse, result.action.final_nodes)
+
+
+@pytest.mark.parametrize("name", BLOCKING)
+def test_clearance_of_other_wires_matches_an_analytic_straight_wire(name: str) -> None:
+    """`PlanResult.clearance_of`: the planned wire's own clearance is `current_clearance_m`; a
+    straight wire across the plane at height h over the target's origin clears the taller of
+    the target square and gripper rectangle by h - half height - radius (tolerance 1e-9 m)."""
+    scene = scene_of(name)
+    result = planned(name)
+    r = scene.wire.radius_m
+    assert result.clearance_of(scene.wire.nodes_m, r) == pytest.approx(
+        result.current_clearance_m, abs=1e-12)
+    half_v = max(hv for _, hv in swept_rectangles(scene))
+    n = scene.target.grasp_axis_world
+    for h in (0.02, 0.05, 0.09):  # below, near and above the swept area's top edge
+        line = scene.target.position_m + np.outer(np.linspace(-0.3, 0.3, 20), [0, 1, 0]) \
+            + np.array([0.0, 0.0, h]) + 0.01 * n
+        got = result.clearance_of(line, r)
+        if h > half_v + r:
+            assert got == pytest.approx(h - half_v - r, abs=1e-9)
+        else:
+            assert got < 0  # inside: minus the depth

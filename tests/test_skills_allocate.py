@@ -86,3 +86,27 @@ def test_the_part_of_a_move_toward_the_panel_is_dropped():
                        [0.07, 0.0, 0.04], atol=1e-12)  # no axis given: as planned
     long = capped_move(nodes, _cand(nodes, 10, [0.0, 0.0, 0.4]), p, out)
     assert np.linalg.norm(long) == pytest.approx(p.max_move_m, rel=1e-12)
+
+
+def test_a_move_that_as_made_no_longer_clears_fails_before_any_arm_moves():
+    """Allocate judges the candidate's prediction scaled to the move it will make (the same
+    check Simulate ranks by): a blocked one fails the candidate, naming the move and depth."""
+    import dataclasses
+
+    from skills.allocate import Allocate
+    from skills.base import StepFailed
+    from skills.blackboard import PlanEntry
+    from tests.fakes import FakeWorld, fake_plan, fake_services, hanging_wire
+
+    services, _ = fake_services()
+    world = FakeWorld(services)
+    plan = dataclasses.replace(fake_plan(n_clear=1), other_clearance_m=-0.004)
+    entry = PlanEntry(result=plan, estimate_index=0, nodes=hanging_wire(), scene={})
+    with pytest.raises(StepFailed, match=r"the move as made \(80 mm of 80 mm\) no longer clears "
+                                         r"the path: predicted 4 mm into it"):
+        Allocate(world.ctx)._compute(entry, plan.candidates[0])
+    clear = dataclasses.replace(plan, other_clearance_m=0.004)
+    entry = dataclasses.replace(entry, result=clear)
+    alloc, _, move = Allocate(world.ctx)._compute(entry, clear.candidates[0])
+    assert np.linalg.norm(move) == pytest.approx(0.08, abs=1e-9)
+    assert alloc.wire_arm in ("left", "right")

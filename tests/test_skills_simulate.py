@@ -10,6 +10,7 @@ import pytest
 from py_trees.common import Status
 
 from skills import blackboard as keys
+from skills.candidate_checks import planned_hand
 from skills.estimate import Estimate
 from skills.sense_wire import SenseWire
 from skills.simulate import Simulate, same_action
@@ -59,6 +60,15 @@ def test_tried_candidates_are_skipped_and_the_search_widens_when_none_is_new():
     assert "no clearing candidate left: 3 tried" in sim.failure
 
 
+def _grasping_node_3(cand):  # noqa: ANN001, ANN202
+    """`cand` (node 10 pushed 0.08 m) moved to node 3: node 3 pushed the same way instead."""
+    nodes = np.asarray(cand.final_nodes, dtype=float).copy()
+    nodes[10] -= 0.08 * np.asarray(cand.push_vector)
+    grasp_point = nodes[3].copy()
+    nodes[3] += 0.08 * np.asarray(cand.push_vector)
+    return dataclasses.replace(cand, grasp_index=3, grasp_point=grasp_point, final_nodes=nodes)
+
+
 def test_same_action_is_node_and_direction():
     c = fake_plan().candidates[0]
     push = np.asarray(c.push_vector)
@@ -77,8 +87,7 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(radius_m,
     every level for a candidate that has both, and takes the hand-clear one. A thin wire (0.25
     in, by perception's radius) is not asked about its stiff limit."""
     near = fake_plan(n_clear=1)
-    far_cand = dataclasses.replace(near.candidates[0], grasp_index=3)
-    far_cand = dataclasses.replace(far_cand, grasp_point=np.asarray(far_cand.final_nodes)[3])
+    far_cand = _grasping_node_3(near.candidates[0])
     far = dataclasses.replace(near, candidates=(far_cand,))
     levels: list[int] = []
 
@@ -103,13 +112,14 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(radius_m,
     stiff = scripts["clear"].seen[0]  # the stiff limit asked about: straight through the hand
     nodes = est.bb.get(keys.ESTIMATE).nodes
     assert np.allclose(stiff[0], nodes[0]) and np.allclose(stiff[-1], nodes[-1])
-    assert np.linalg.norm(stiff - np.asarray(far_cand.grasp_point), axis=1).min() < 0.02
+    hand = planned_hand(nodes, far_cand, world.ctx.params)  # where Allocate's move ends
+    assert np.linalg.norm(hand - np.asarray(far_cand.grasp_point)) > 0.05
+    assert np.linalg.norm(stiff - hand, axis=1).min() < 0.02
 
 
 def test_hand_near_candidates_are_not_offered_once_hand_clear_ones_are_used_up():
     near = fake_plan(n_clear=1)
-    far_cand = dataclasses.replace(near.candidates[0], grasp_index=3)
-    far_cand = dataclasses.replace(far_cand, grasp_point=np.asarray(far_cand.final_nodes)[3])
+    far_cand = _grasping_node_3(near.candidates[0])
     far = dataclasses.replace(near, candidates=(far_cand,))
 
     def plan(scene, level):  # noqa: ANN001, ANN202
@@ -130,3 +140,24 @@ def test_hand_near_candidates_are_not_offered_once_hand_clear_ones_are_used_up()
     assert run(Estimate(world2.ctx), world2) == Status.SUCCESS
     assert run(sim2, world2) == Status.SUCCESS
     assert sim2.bb.get(keys.CANDIDATE).candidate.grasp_index == 10
+
+
+def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
+    """The plan judges the candidate's prediction scaled to the move Allocate will make (capped,
+    never taut); a blocked one is passed over and counted in the failure."""
+    blocked = dataclasses.replace(fake_plan(n_clear=2), other_clearance_m=-0.004)
+    services, _ = fake_services()
+    world = FakeWorld(dataclasses.replace(
+        services, plan=lambda s, lv: blocked if lv == 0 else None))
+    sim = Simulate(world.ctx)
+    assert run(SenseWire(world.ctx), world) == Status.SUCCESS
+    assert run(Estimate(world.ctx), world) == Status.SUCCESS
+    assert run(sim, world) == Status.FAILURE
+    assert "no clearing candidate left: 0 tried" in sim.failure
+    assert "2 in all clear only with more move than the wire allows" in sim.failure
+    ok = dataclasses.replace(blocked, other_clearance_m=0.001)
+    world2 = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: ok if lv == 0 else None))
+    sim2 = Simulate(world2.ctx)
+    assert run(SenseWire(world2.ctx), world2) == Status.SUCCESS
+    assert run(Estimate(world2.ctx), world2) == Status.SUCCESS
+    assert run(sim2, world2) == Status.SUCCESS
