@@ -78,6 +78,11 @@ SHORT_PREGRASPS_M = (0.05, 0.03)  # then with a shorter approach
 # (IK residual near the arm's limits) do not matter there, unlike on a grasp approach
 WIRE_MOVE_DEVIATION_M = 0.006
 WIRE_MOVE_LIFTS_M = (0.04, 0.07)  # a wire move whose fingers collide is retried out and back
+# the target's approach and extraction lines: the fingers open 42 mm wider than the 50.8 mm
+# cube on each side, so a few mm off the line do not matter; measured near the arm's reach, the
+# first grasp's approach tracked its line within 2.00 - 2.50 mm (the IK residual), failing the
+# 2 mm of CartesianLimits once the wire arm stood a little differently from allocation time
+TARGET_LINE_DEVIATION_M = 0.004
 
 
 def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "") -> TrajectoryPlan:
@@ -136,7 +141,11 @@ class MotionPlanner:
         t0 = time.perf_counter()
         s = check_side(side)
         q = self._q(q_start)
-        line = cartesian_line(self.kin, s, q, T_world_goal, limits or self.line_limits)
+        if limits is None:  # lines of the arm taking the target may stray a little more
+            limits = self.line_limits if grasping_target != s else dataclasses.replace(
+                self.line_limits, max_deviation_m=max(self.line_limits.max_deviation_m,
+                                                      TARGET_LINE_DEVIATION_M))
+        line = cartesian_line(self.kin, s, q, T_world_goal, limits)
         if not line.ok:
             return _fail(s, q[s], line.reason, "line")
         ok, i, res = self.checker.check_path(s, line.q_rad, q[other_side(s)], holding_wire,

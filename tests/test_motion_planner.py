@@ -139,3 +139,28 @@ def test_a_wire_move_whose_fingers_would_hit_something_goes_out_and_back(
     assert ok
     out = [float((T0[:3, 3] - kin.fk(wire, qi)[:3, 3]) @ T0[:3, 0]) for qi in lifted.q_rad]
     assert max(out) >= 0.035  # it went out along -x_tool by about the lift (40 mm)
+
+
+def test_lines_of_the_arm_taking_the_target_may_stray_4_mm_others_2_mm(
+        kin: DualArmKinematics, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The target's approach and extraction (grasping_target = the moving side) are checked
+    against TARGET_LINE_DEVIATION_M; every other line against CartesianLimits' 2 mm."""
+    import models.motion as motion
+
+    seen: list[float] = []
+
+    def fake_line(kin_, side, q, T, limits):  # noqa: ANN001, ANN202
+        seen.append(limits.max_deviation_m)
+        return real(kin_, side, q, T, limits)
+
+    real = motion.cartesian_line
+    monkeypatch.setattr(motion, "cartesian_line", fake_line)
+    scene = load_scene(SCENES / "horizontal_blocking.json")
+    mp = MotionPlanner(kin, scene)
+    q = {"left": REST.copy(), "right": REST.copy()}
+    T = kin.fk("left", REST)
+    T[:3, 3] += [0.0, 0.0, 0.02]
+    mp.cartesian_line("left", q, T)
+    mp.cartesian_line("left", q, T, holding_wire="right", grasping_target="left")
+    mp.cartesian_line("left", q, T, grasping_target="right")  # the other arm holds the target
+    assert seen == [0.002, motion.TARGET_LINE_DEVIATION_M, 0.002]
