@@ -35,7 +35,7 @@ from models.arm_side import SIDES, Side, check_side, other_side
 from models.cartesian import CartesianLimits, cartesian_line
 from models.collision import environment_from_scene
 from models.errors import InputError
-from models.kinematics import DualArmKinematics, wrist_flipped
+from models.kinematics import DualArmKinematics, IKResult, wrist_flipped
 from models.path_planner import JointPathPlanner, PlannerParams
 from models.scene import Scene
 from models.target_grasp import grasp_candidates
@@ -78,11 +78,12 @@ SHORT_PREGRASPS_M = (0.05, 0.03)  # then with a shorter approach
 # (IK residual near the arm's limits) do not matter there, unlike on a grasp approach
 WIRE_MOVE_DEVIATION_M = 0.006
 WIRE_MOVE_LIFTS_M = (0.04, 0.07)  # a wire move whose fingers collide is retried out and back
-# the target's approach and extraction lines: the fingers open 42 mm wider than the 50.8 mm
-# cube on each side, so a few mm off the line do not matter; measured near the arm's reach, the
-# first grasp's approach tracked its line within 2.00 - 2.50 mm (the IK residual), failing the
-# 2 mm of CartesianLimits once the wire arm stood a little differently from allocation time
-TARGET_LINE_DEVIATION_M = 0.004
+# the target arm's pre-grasp and its approach and extraction lines: the fingers open 31 mm
+# wider than the 50.8 mm cube on each side, so a few mm off do not matter. Measured: with the
+# wire arm near, the IK's 5 mm arm-arm margin (models/kinematics.py, a hard constraint) held the
+# tool 2.0 - 5.0 mm off its pose, failing the 2 mm line check once the wire arm stood a little
+# differently from allocation time; the arms then keep their margin and the tool strays instead
+TARGET_LINE_DEVIATION_M = 0.006
 
 
 def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "") -> TrajectoryPlan:
@@ -275,6 +276,13 @@ class MotionPlanner:
                               f"lifted {lift_m * 1e3:.0f} mm",
                               sum(p.compute_ms for p in parts))
 
+    def _near_pregrasp(self, ik: IKResult) -> bool:
+        """A target pre-grasp the IK reached only within TARGET_LINE_DEVIATION_M (and the line
+        rotation limit), collision-free: near enough, the approach line starts from there."""
+        return (ik.residual_pos_m <= TARGET_LINE_DEVIATION_M
+                and ik.residual_rot_rad <= self.line_limits.max_rot_error_rad
+                and ik.min_distance_m >= 0.0)
+
     def plan_target_grasp(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                           moved_wire_nodes: WireNodes | None = None,
                           max_candidates: int | None = None, skip: int = 0) -> GraspMotion:
@@ -293,7 +301,7 @@ class MotionPlanner:
         cands = grasp_candidates(self.scene.target)
         for c in cands[:max_candidates]:
             ik = self.kin.ik(s, c.T_world_pregrasp, q, hold_other=True)
-            if not ik.success:
+            if not (ik.success or self._near_pregrasp(ik)):
                 tried.append((c.name, f"pre-grasp IK: {ik.reason}"))
                 continue
             q1 = {s: ik.q[s], o: q[o]}

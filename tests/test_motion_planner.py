@@ -164,3 +164,23 @@ def test_lines_of_the_arm_taking_the_target_may_stray_4_mm_others_2_mm(
     mp.cartesian_line("left", q, T, holding_wire="right", grasping_target="left")
     mp.cartesian_line("left", q, T, grasping_target="right")  # the other arm holds the target
     assert seen == [0.002, motion.TARGET_LINE_DEVIATION_M, 0.002]
+
+
+def test_a_target_pregrasp_reached_within_the_line_tolerance_is_near_enough(
+        kin: DualArmKinematics) -> None:
+    """The IK's arm-arm margin can hold the tool a few mm off the target's pre-grasp: within
+    TARGET_LINE_DEVIATION_M, the line's rotation limit and collision-free it is used."""
+    import models.motion as motion
+    from models.kinematics import IKResult
+
+    mp = MotionPlanner(kin, load_scene(SCENES / "horizontal_blocking.json"))
+    q = {"left": REST.copy(), "right": REST.copy()}
+    tol = motion.TARGET_LINE_DEVIATION_M
+
+    def ik(pos_m: float, rot_rad: float = 1e-3, dist_m: float = 0.004) -> IKResult:
+        return IKResult(q, False, pos_m, rot_rad, "residual", dist_m, 4)
+
+    assert mp._near_pregrasp(ik(0.9 * tol))
+    assert not mp._near_pregrasp(ik(1.1 * tol))
+    assert not mp._near_pregrasp(ik(0.5 * tol, rot_rad=math.radians(2.0)))
+    assert not mp._near_pregrasp(ik(0.5 * tol, dist_m=-0.001))  # in collision
