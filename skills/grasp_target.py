@@ -1,6 +1,8 @@
 """grasp_target: grasp the target with the arm that does not hold the wire, using the grasp
-repository (models.motion): the n-th run in a mission takes the n-th feasible repository grasp,
-so the tree's Retry walks the repository. A failed attempt opens the gripper and backs off."""
+repository (models.motion): the n-th run on the same wire estimate takes the n-th feasible
+repository grasp, so the tree's Retry walks the repository; once the wire has been moved and
+seen again (a new estimate), the walk starts over. A failed attempt opens the gripper and backs
+off."""
 
 from __future__ import annotations
 
@@ -33,7 +35,8 @@ class GraspTarget(Skill):
         super().__init__(name, ctx)
         self.bb = BB(self, reads=(ALLOCATION, HELD_WIRE, RELEASED, ESTIMATE, PLAN),
                      writes=(HELD_TARGET,))
-        self.attempt = 0  # repository grasps tried so far in this mission
+        self.attempt = 0  # repository grasps tried on the wire as it is now
+        self._wire_seen: int | None = None  # the estimate those attempts were made on
         self.side: Side = "left"
         self._choice: Any = None
 
@@ -48,11 +51,14 @@ class GraspTarget(Skill):
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         self.side = self.choose_side()
+        est = self.bb.get(ESTIMATE)
+        seen = None if est is None else int(est.index)
+        if seen != self._wire_seen:  # the wire was moved (and seen) again: a new situation,
+            self.attempt, self._wire_seen = 0, seen  # so the repository from its first grasp
         skip = self.attempt
         self.attempt += 1
         side, force = self.side, self.ctx.params.target_force_N
         scene = motion_scene(self.ctx, self.bb)
-        est = self.bb.get(ESTIMATE)
         wire = None if est is None else est.nodes
         return [
             ("plan grasp", lambda: compute(self.ctx, "plan target grasp",

@@ -180,7 +180,7 @@ def test_target_grasp_retries_through_the_repository(tmp_path):
 
 def test_target_repository_exhausted_aborts_safely_and_homes(tmp_path):
     world = FakeWorld()
-    world.arms["left"].close_script.extend(["miss"] * 5)
+    world.arms["left"].close_script.extend(["miss"] * 40)  # every grasp, every candidate
     result = run(world, tmp_path)
     assert not result.success
     assert "target grasp" in result.reason
@@ -418,3 +418,20 @@ def test_a_completed_estimate_the_planners_prediction_contradicts_is_not_trusted
         blocked
     sent = [k for k, _ in world.arms["right"].sent] + [k for k, _ in world.arms["left"].sent]
     assert "open" in sent  # the wire was put back before the target was taken
+
+
+def test_after_the_wire_is_put_back_and_moved_again_the_repository_starts_over(tmp_path):
+    """Candidate 1 clears the path, but every repository grasp misses: the wire goes back.
+    Candidate 2 clears it again; its target grasps start at the repository's first entry, not
+    where candidate 1's retries left off."""
+    services, _ = fake_services(clear=[False, True, False, True])
+    world = FakeWorld(services)
+    tries = world.ctx.params.target_grasp_attempts
+    world.arms["left"].close_script.extend(["miss"] * tries + ["hold"])
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    skips = [c for c in world.services.motion.calls if "target_grasp skip=" in c
+             and not c.endswith("skip=0")]  # Allocate's reach checks ask for skip=0 too
+    assert skips == [f"left:target_grasp skip={k}" for k in range(1, tries)]  # no skip=3..
+    assert bb(keys.EXTRACTED).grasp_name == "top"  # the repository's first grasp
+    assert bb(keys.CANDIDATE).attempt == 1
