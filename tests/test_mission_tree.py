@@ -435,3 +435,17 @@ def test_after_the_wire_is_put_back_and_moved_again_the_repository_starts_over(t
     assert skips == [f"left:target_grasp skip={k}" for k in range(1, tries)]  # no skip=3..
     assert bb(keys.EXTRACTED).grasp_name == "top"  # the repository's first grasp
     assert bb(keys.CANDIDATE).attempt == 1
+
+
+def test_the_target_is_carried_home_before_the_wire_is_released(tmp_path):
+    """The released wire springs back toward where it hung: the target arm first takes the part
+    home (carrying it, slowed), then the wire arm lets go."""
+    world = FakeWorld()
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    done = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
+            if "tick" in x and x["to"] == "SUCCESS"}
+    assert done["Extract target"] < done["Carry the target home"] < done["Release the wire"]
+    target = bb(keys.EXTRACTED).side
+    assert world.services.motion.calls.count(f"{target}:home") == 1  # carried once, not parked
