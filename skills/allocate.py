@@ -124,6 +124,14 @@ def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarra
     return np.asarray(m + h * v / nv, dtype=float)
 
 
+# The target arm's plan at allocation keeps the arms this much farther apart than execution
+# will: the wire arm does not end its move exactly where planned (the wire pulls on it). Target
+# grasps found feasible at allocation failed at execution, 3 retries each, on the 10 mm arm-arm
+# clearance or the IK's 5 mm arm-arm margin, in 5 of 7 failing trials re-run after the
+# executable-move filter.
+ALLOCATION_ARM_MARGIN_M = 0.015
+
+
 # Swings tried, in order, when the wire arm's straight move leaves no arm assignment: the tool
 # turned about the wire (its z axis, along the wire's tangent at the grasp) during the move, so
 # its wrist and forearm swing out of the target arm's way while the fingers keep the wire.
@@ -316,7 +324,8 @@ class Allocate(Skill):
                 continue
             q_moved = {**q, wire_arm: np.asarray(carry.q_rad, dtype=float)[-1]}
             try:  # with the wire arm where the move leaves it, holding the wire there
-                motion.target_grasp(target_arm, q_moved, 0, plan.scene, moved)
+                motion.target_grasp(target_arm, q_moved, 0, plan.scene, moved,
+                                    arm_margin_m=ALLOCATION_ARM_MARGIN_M)
             except WireclearError as exc:
                 why.append(f"{target_arm} cannot take the target: {str(exc)[:120]}")
                 continue
