@@ -15,7 +15,8 @@ Pipeline, all K candidates at once:
    dynamics) or the dynamic Newmark-beta integration for all (`solver="dynamic"`).
 5. FCL: drop candidates whose wire touches the panel, floor, target or an obstacle.
 6. Free-space polygon per candidate and the thesis's area test (errata 13), and the wire
-   clearance: the projected final wire polyline, grown by its radius, against the swept area.
+   clearance: the projected final wire polyline, grown by its radius, against the swept area
+   (with `rolled_footprint`, also against the gripper rolled 90 deg, the better counting).
 7. Verdict by `criterion`: "wire" (default, beyond the thesis): the wire clearance must be
    positive, the exact form of what the free-space polygon approximates; "polygon": the
    thesis's area test alone; "both": the area test and the wire clearance. The polygon test
@@ -29,6 +30,7 @@ Pipeline, all K candidates at once:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Literal
@@ -96,6 +98,11 @@ class PlannerParams:
     criterion: Criterion | None = None
     contact_tolerance_m: float = DEFAULT_CONTACT_TOLERANCE_M
     wire: wire_dynamics.WireParams = field(default_factory=wire_dynamics.WireParams)
+    # beyond the thesis: the wire clearance is also judged against the gripper rolled 90 deg
+    # about the grasp axis (fingers closing vertically: the footprint's width and height
+    # swapped), and the better of the two counts. The target grasp repository has both rolls
+    # and the motion planner rejects the one whose fingers would meet the wire.
+    rolled_footprint: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.grasp_nodes, bool) or not isinstance(self.grasp_nodes, int) \
@@ -140,6 +147,7 @@ class PlanResult:
     target_uv: FloatArray  # (M, 2) target polygon on the target plane
     end_effector_uv: FloatArray  # (4, 2)
     params: PlannerParams
+    end_effector_rolled_uv: FloatArray | None = None  # (4, 2) with params.rolled_footprint
 
     @property
     def clears(self) -> bool:
@@ -149,9 +157,11 @@ class PlanResult:
         """Clearance [m] of other wire nodes (N, 3) from this plan's swept area (target and end
         effector along the grasp axis), as `current_clearance_m` is for the planned wire: > 0
         clear, < 0 minus the depth inside. Judges a predicted wire without re-planning."""
-        swept = swept_area(Polygon(self.target_uv), Polygon(self.end_effector_uv))
         uv = self.plane.to_2d(np.asarray(nodes_m, dtype=float))
-        return float(wire_clearance(uv[None], float(radius_m), swept)[0])
+        feet = [self.end_effector_uv] + ([] if self.end_effector_rolled_uv is None
+                                         else [self.end_effector_rolled_uv])
+        return max(float(wire_clearance(uv[None], float(radius_m), swept_area(
+            Polygon(self.target_uv), Polygon(ee)))[0]) for ee in feet)
 
 
 def choose_grasp_nodes(nodes_uv: FloatArray, count: int, spacing: int = 2) -> NDArray[np.intp]:
@@ -200,6 +210,13 @@ class ClearingPlanner:
         self.target_poly: Polygon = target_polygon(scene.target, self.plane)
         self.ee_poly: Polygon = end_effector_polygon(scene.end_effector, self.plane)
         self.swept: Polygon = swept_area(self.target_poly, self.ee_poly)
+        self.ee_rolled: Polygon | None = None
+        self.swept_rolled: Polygon | None = None
+        if self.params.rolled_footprint:
+            ee = scene.end_effector
+            self.ee_rolled = end_effector_polygon(
+                dataclasses.replace(ee, width_m=ee.height_m, height_m=ee.width_m), self.plane)
+            self.swept_rolled = swept_area(self.target_poly, self.ee_rolled)
         self.checker = WireCollisionChecker(environment_from_scene(scene), wire.radius_m,
                                             self.params.contact_tolerance_m)
 
@@ -232,7 +249,7 @@ class ClearingPlanner:
         wire = _wire(self.scene)
         nodes = np.asarray(wire.nodes_m if nodes_m is None else nodes_m, dtype=float)
         uv = self.plane.to_2d(nodes)
-        current = float(wire_clearance(uv[None], wire.radius_m, self.swept)[0])
+        current = float(self._clearance(uv[None], wire.radius_m)[0])
         timing: dict[str, float] = {}
         if current > 0:
             timing["total"] = (time.perf_counter() - t0) * 1e3
@@ -258,6 +275,9 @@ class ClearingPlanner:
         ends_a, grasp_uv, ends_b = final_uv[:, 0], final_uv[k_idx, grasp_k], final_uv[:, -1]
         free = free_space_polygons(ends_a, grasp_uv, ends_b)
         check = check_paths(free, final_uv, wire.radius_m, self.target_poly, self.ee_poly)
+        if self.swept_rolled is not None:
+            check = dataclasses.replace(check, wire_clearance_m=self._clearance(
+                final_uv, wire.radius_m))
         quads = np.stack([ends_a, grasp_uv, ends_b,
                           mirror_across_lines(grasp_uv, ends_a, ends_b)], axis=1)
         candidates = _candidates(nodes, grasp_k, vec_k, p, sim, used, report.hits, check, quads)
@@ -268,11 +288,20 @@ class ClearingPlanner:
         timing["total"] = (t4 - t0) * 1e3
         return self._result(action, ranked, False, current, timing)
 
+    def _clearance(self, wires_uv: FloatArray, radius_m: float) -> FloatArray:
+        """(K,) wire clearance from the swept area; with the rolled footprint, the better."""
+        out = wire_clearance(wires_uv, radius_m, self.swept)
+        if self.swept_rolled is not None:
+            out = np.maximum(out, wire_clearance(wires_uv, radius_m, self.swept_rolled))
+        return out
+
     def _result(self, action: Candidate | None, ranked: tuple[Candidate, ...], clear: bool,
                 current: float, timing: dict[str, float]) -> PlanResult:
+        rolled = None if self.ee_rolled is None else \
+            np.asarray(self.ee_rolled.exterior.coords)[:-1]
         return PlanResult(action, ranked, clear, current, timing, self.plane,
                           np.asarray(self.target_poly.exterior.coords)[:-1],
-                          np.asarray(self.ee_poly.exterior.coords)[:-1], self.params)
+                          np.asarray(self.ee_poly.exterior.coords)[:-1], self.params, rolled)
 
 
 def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,

@@ -97,6 +97,11 @@ PLAN_LADDER: tuple[dict[str, Any], ...] = (
     {"grasp_nodes": 5, "directions": 16, "grasp_spacing": 3},
     {"grasp_nodes": 5, "directions": 16, "grasp_spacing": 3, "force_N": 4.0},
 )
+# Every mission plan and path check also judges the wire against the gripper rolled 90 deg (the
+# repository's vertical grasps): a vertical wire then needs 30 mm less push (0.06 m of
+# footprint across it instead of 0.12 m). Of 15 failed trials of a full run with no
+# executable clearing candidate, 14 had vertical wires.
+MISSION_PLANNING: dict[str, Any] = {"rolled_footprint": True}
 
 
 def default_services(method: str = "robust", motion: MotionService | None = None,
@@ -121,10 +126,12 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         """Search level `level` of PLAN_LADDER, or None past its end."""
         if level >= len(PLAN_LADDER):
             return None
-        return planner.plan_clearing(s, planner.PlannerParams(**PLAN_LADDER[level]))
+        return planner.plan_clearing(s, planner.PlannerParams(**PLAN_LADDER[level],
+                                                              **MISSION_PLANNING))
 
     def path_clear(s: Any) -> bool:
-        return bool(planner.plan_clearing(s).already_clear)
+        return bool(planner.plan_clearing(s, planner.PlannerParams(
+            **MISSION_PLANNING)).already_clear)
 
     if motion is None:
         from skills.motion_adapter import RealMotion  # noqa: PLC0415
