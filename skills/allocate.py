@@ -284,18 +284,20 @@ class Allocate(Skill):
 
     def _check_executed(self, plan: Any, cand: Any, made_m: float) -> None:
         """The move as it will be made (toward the panel dropped, at most max_move_m, never
-        taut, within the bending budget) must still clear the target's path, judged on the
-        candidate's predicted shape scaled down with it (`scaled_prediction`). Measured on 31
+        taut, within the bending budget) must still clear the target's path by
+        `executed_clearance_m`, judged on the candidate's predicted shape scaled down with it
+        (`scaled_prediction`). Measured on 31
         executed moves of a full run: the scaled prediction and the wire seen after the move
         agreed on clear / blocked in 25; of the 12 it called blocked, 10 stayed blocked (the
         other two cleared by 1 and 5 mm)."""
+        p = self.ctx.params
         i, full = int(cand.grasp_index), float(np.linalg.norm(grasp_displacement(cand)))
-        clearance = executed_clearance(plan.result, plan.nodes, cand, made_m,
-                                       self.ctx.params.wire_radius_m)
-        if clearance is not None and clearance <= 0.0:
+        clearance = executed_clearance(plan.result, plan.nodes, cand, made_m, p.wire_radius_m)
+        if clearance is not None and clearance < p.executed_clearance_m:
             raise StepFailed(f"candidate {i}: the move as made ({1e3 * made_m:.0f} mm of "
-                             f"{1e3 * full:.0f} mm) no longer clears the path: predicted "
-                             f"{-1e3 * clearance:.0f} mm into it")
+                             f"{1e3 * full:.0f} mm) is predicted to clear the path by "
+                             f"{1e3 * clearance:.1f} mm (at least "
+                             f"{1e3 * p.executed_clearance_m:.0f} mm needed)")
 
     def _reachable(self, alloc: Any, plan: Any, cand: Any, grasp: Any,
                    move: np.ndarray, why: list[str]) -> AllocationEntry | None:

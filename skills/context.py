@@ -82,6 +82,10 @@ class MissionParams:
     target_check: GraspCheck = GraspCheck(min_opening_m=0.010, max_opening_m=0.110,
                                           min_effort_fraction=0.3)
     min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
+    # a candidate's move as made must leave its (scaled) predicted wire this far from the
+    # target's path [m]: of 19 executed moves of a full run, the 5 predicted 1.7 - 9.8 mm clear
+    # ended blocked in 4; the 14 predicted 15.8 mm or more all ended clear
+    executed_clearance_m: float = 0.010
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
     move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move

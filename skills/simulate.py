@@ -97,18 +97,18 @@ class Simulate(Skill):
 
     def _rank(self, result: Any, cand: Any, stiff: bool = True) -> int:
         """-1: the move as Allocate will make it (capped, never taut, within the bending
-        budget) is too short or no longer clears on the scaled prediction: never offered
-        (skills.allocate.executed_clearance); 2: the wire hand ends clear of the target and,
-        for a stiff wire (perception's radius estimate), the stiff limit of the moved wire
-        (straight spans) clears too; 1: the hand is clear (or `stiff` is False: not asked);
-        0: neither (skills/candidate_checks.py)."""
+        budget) is too short or its scaled prediction clears by less than
+        MissionParams.executed_clearance_m: never offered (skills.allocate.executed_clearance);
+        2: the wire hand ends clear of the target and, for a stiff wire (perception's radius
+        estimate), the stiff limit of the moved wire (straight spans) clears too; 1: the hand
+        is clear (or `stiff` is False: not asked); 0: neither (skills/candidate_checks.py)."""
         world, p = self.ctx.rig.world_model, self.ctx.params
         hand = planned_hand(self._nodes, cand, p, self._scene)
         made = float(np.linalg.norm(hand - np.asarray(cand.grasp_point, dtype=float)))
         if made < p.min_move_m:
             return -1
         clearance = executed_clearance(result, self._nodes, cand, made, p.wire_radius_m)
-        if clearance is not None and clearance <= 0.0:
+        if clearance is not None and clearance < p.executed_clearance_m:
             return -1
         if not hand_clear(world, hand, self._scene):
             return 0

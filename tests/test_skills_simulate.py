@@ -155,7 +155,7 @@ def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
     assert run(sim, world) == Status.FAILURE
     assert "no clearing candidate left: 0 tried" in sim.failure
     assert "2 in all clear only with more move than the wire allows" in sim.failure
-    ok = dataclasses.replace(blocked, other_clearance_m=0.001)
+    ok = dataclasses.replace(blocked, other_clearance_m=0.011)  # the margin is 10 mm
     world2 = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: ok if lv == 0 else None))
     sim2 = Simulate(world2.ctx)
     assert run(SenseWire(world2.ctx), world2) == Status.SUCCESS
