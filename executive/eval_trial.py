@@ -32,6 +32,10 @@ from executive.eval_plan import TrialSpec
 from models.units import INCH_M
 
 LAUNCH_ATTEMPTS = 2
+# a trial's mission is stopped after this much wall time (the runner kills the process at 900 s):
+# as executive.mission's own default; a mission that passes over infeasible candidates spends
+# 30-50 s of allocation on each, and the machine runs several trials at once
+MISSION_WALL_CAP_S = 600.0
 
 
 class EstimateWatcher:
@@ -170,7 +174,7 @@ def _planned(watcher: EstimateWatcher) -> list[dict[str, Any]]:
     return [by_index[i] for i in dict.fromkeys(idx) if i in by_index]
 
 
-def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = 300.0
+def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISSION_WALL_CAP_S
               ) -> dict[str, Any]:
     """The trial's JSON object (never raises for a mission or rig failure: `error` says)."""
     from executive import launch  # noqa: PLC0415
@@ -235,7 +239,7 @@ def main(argv: list[str]) -> int:
         return 2
     signal.signal(signal.SIGTERM, _terminate)  # run the finally blocks: stop the sim
     spec = TrialSpec.from_dict(json.loads(argv[0]))
-    max_wall = float(argv[3]) if len(argv) == 4 else 300.0
+    max_wall = float(argv[3]) if len(argv) == 4 else MISSION_WALL_CAP_S
     obj = run_trial(spec, pathlib.Path(argv[2]), max_wall_s=max_wall)
     write_json_atomic(pathlib.Path(argv[1]), obj)
     return 0
