@@ -121,9 +121,10 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
             seed = {s_: r.q[s_], o: q0[o]}
             dev, rot = max(dev, r.residual_pos_m), max(rot, r.residual_rot_rad)
             if dev > lim.max_deviation_m or rot > lim.max_rot_error_rad:
+                a, b, d = kin.nearest_pair(r.q)
                 failed = (f"deviation {dev * 1e3:.2f} mm / {math.degrees(rot):.2f} deg at "
                           f"s={prof.q_rad[i, 0]:.3f}: {r.reason or 'IK lagging'} (nearest "
-                          f"collision pair {r.min_distance_m * 1e3:.1f} mm)")
+                          f"collision pair {a} - {b}, {d * 1e3:.1f} mm)")
                 break
             if r.min_distance_m < 0.0:
                 failed = f"self-collision at s={prof.q_rad[i, 0]:.3f}"

@@ -193,6 +193,17 @@ class DualArmKinematics:
                     if geoms[d.objA].name.split("_", 1)[0] != geoms[d.objB].name.split("_", 1)[0]),
                    default=math.inf)
 
+    def nearest_pair(self, q: dict[Side, npt.NDArray[np.float64]] | None = None
+                     ) -> tuple[str, str, float]:
+        """The collisions.json pair nearest to contact: (geometry, geometry, distance [m])."""
+        if q is not None:
+            self.set_configuration(q)
+        geoms = self.robot.collision_model.geometryObjects
+        best = min(self.robot.distances(), key=lambda d: float(d.min_distance), default=None)
+        if best is None:
+            return "", "", math.inf
+        return geoms[best.objA].name, geoms[best.objB].name, float(best.min_distance)
+
     def within_limits(self, side: Side, q: npt.ArrayLike) -> bool:
         s = check_side(side)
         arr = np.asarray(q, dtype=np.float64)

@@ -150,3 +150,12 @@ def test_free_other_arm_stays_put_when_not_in_the_way(kin: DualArmKinematics) ->
     r = kin.ik("right", T, {"left": q_left, "right": HOME}, hold_other=False)
     assert r.success, r.reason
     np.testing.assert_allclose(r.q["left"], q_left, atol=1e-6)
+
+
+def test_the_nearest_pair_is_the_smallest_of_the_pair_distances(kin: DualArmKinematics) -> None:
+    """`nearest_pair` names two different geometries at `min_distance` (to 1e-12 m)."""
+    q = {"left": np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0]),
+         "right": np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0])}
+    a, b, d = kin.nearest_pair(q)
+    assert a and b and a != b
+    assert d == pytest.approx(kin.min_distance(q), abs=1e-12)
