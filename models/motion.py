@@ -90,6 +90,18 @@ def _fail(side: Side, q: npt.NDArray[np.float64], reason: str, method: str = "")
     return TrajectoryPlan(np.zeros(1), q[None, :].copy(), False, reason, side, method)
 
 
+def _tally(tried: list[tuple[str, str]]) -> str:
+    """The rest of the rejected grasps, counted by what stopped them (the reason's stage and
+    kind: 'approach: line collides', 'pre-grasp IK: all 4 branches failed', ...)."""
+    if not tried:
+        return ""
+    kinds: dict[str, int] = {}
+    for _name, reason in tried:
+        head = ":".join(reason.split(":")[:2]).split(" at ")[0].split(";")[0].strip()
+        kinds[head] = kinds.get(head, 0) + 1
+    return " (and " + ", ".join(f"{n} x {k}" for k, n in kinds.items()) + ")"
+
+
 class MotionPlanner:
     def __init__(self, kinematics: DualArmKinematics, scene: Scene,
                  planner_params: PlannerParams | None = None,
@@ -349,5 +361,5 @@ class MotionPlanner:
                                "", c.name, tuple(tried), ms)
         ms = (time.perf_counter() - t0) * 1e3
         why = (f"no feasible target grasp among {len(tried)}: "
-               + "; ".join(f"{n}: {r}" for n, r in tried[:3]))
+               + "; ".join(f"{n}: {r}" for n, r in tried[:3]) + _tally(tried[3:]))
         return GraspMotion((("reach", _fail(s, q[s], why)),), False, why, "", tuple(tried), ms)

@@ -239,7 +239,8 @@ class Allocate(Skill):
         T_post[:3, 3] += move  # to where the planner predicts the grasp node comes to rest
         if dataclasses.is_dataclass(grasp) and not isinstance(grasp, type):
             grasp = dataclasses.replace(grasp, T_world_postgrasp=T_post)
-        moved = np.asarray(cand.final_nodes, dtype=float)
+        # the wire where the move as made leaves it (the prediction scaled to the cut move)
+        moved = scaled_prediction(plan.nodes, cand, distance)
         if not any(self._target_reachable(side, plan, moved) for side in ("left", "right")):
             raise StepFailed("no arm can take the target even with the other arm where it is "
                              "now (before any wire move): the target grasp is infeasible")
@@ -250,7 +251,7 @@ class Allocate(Skill):
             if flip:
                 g = dataclasses.replace(g, wrist_flip=True)
             tried = len(why)
-            entry = self._reachable(alloc, plan, cand, g, move, why)
+            entry = self._reachable(alloc, plan, moved, g, move, why)
             if entry is not None:
                 if flip or swing_deg != 0.0:
                     entry = dataclasses.replace(
@@ -299,15 +300,15 @@ class Allocate(Skill):
                              f"{1e3 * clearance:.1f} mm (at least "
                              f"{1e3 * p.executed_clearance_m:.0f} mm needed)")
 
-    def _reachable(self, alloc: Any, plan: Any, cand: Any, grasp: Any,
+    def _reachable(self, alloc: Any, plan: Any, moved: np.ndarray, grasp: Any,
                    move: np.ndarray, why: list[str]) -> AllocationEntry | None:
         """Check the roles kinematically before anything moves: the wire arm needs a feasible
-        wire-grasp motion and the target arm a feasible repository grasp with the wire where
-        the candidate puts it. The allocated roles first, then swapped; if neither works this
-        candidate is no good. (The tree's grasp retries and arm swap are for grasps that fail
-        when executed; planning failures are deterministic and are settled here.)"""
+        wire-grasp motion and the target arm a feasible repository grasp with the wire at
+        `moved` (the prediction scaled to the move as made). The allocated roles first, then
+        swapped; if neither works this candidate is no good. (The tree's grasp retries and arm
+        swap are for grasps that fail when executed; planning failures are deterministic and
+        are settled here.)"""
         motion, q = self.ctx.services.motion, joints(self.ctx)
-        moved = np.asarray(cand.final_nodes, dtype=float)
         for wire_arm, target_arm in ((alloc.wire_arm, alloc.target_arm),
                                      (alloc.target_arm, alloc.wire_arm)):
             key = (str(wire_arm), bool(getattr(grasp, "wrist_flip", False)))

@@ -205,3 +205,15 @@ def test_an_arm_margin_keeps_the_arms_farther_apart_for_one_plan_only(
     assert mp.plan_target_grasp("left", q, None, max_candidates=2).ok
     with pytest.raises(InputError, match="arm_margin_m"):
         mp.plan_target_grasp("left", q, None, arm_margin_m=-0.01)
+
+
+def test_rejected_target_grasps_past_the_first_three_are_counted_by_cause() -> None:
+    from models.motion import _tally
+
+    tried = [("a", "pre-grasp IK: all 4 branches failed; best: residual 5 mm"),
+             ("b", "approach: line collides at t=0.41 s: (('x', 'wire_12'),)"),
+             ("c", "approach: line collides at t=0.00 s: ()"),
+             ("d", "pre-grasp IK: all 3 branches failed; best: residual 9 mm")]
+    assert _tally(tried) == (" (and 1 x pre-grasp IK: all 4 branches failed, 2 x approach: "
+                             "line collides, 1 x pre-grasp IK: all 3 branches failed)")
+    assert _tally([]) == ""
