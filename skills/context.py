@@ -84,8 +84,13 @@ class MissionParams:
     min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
     # a candidate's move as made must leave its (scaled) predicted wire this far from the
     # target's path [m]: of 19 executed moves of a full run, the 5 predicted 1.7 - 9.8 mm clear
-    # ended blocked in 4; the 14 predicted 15.8 mm or more all ended clear
-    executed_clearance_m: float = 0.010
+    # ended blocked in 4; the 14 predicted 17.7 mm or more all ended clear by 15.8 mm or more
+    # (path_clearance_m below asks 10 mm of the wire seen after the move)
+    executed_clearance_m: float = 0.015
+    # the wire counts as out of the target's path when it clears it by this much [m]: the
+    # motion planner keeps the arms models.motion.WIRE_MARGIN_M (10 mm) from the wire, so a path
+    # clear by 7.4 mm (measured) left the target arm no approach, 3 retries
+    path_clearance_m: float = 0.010
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
     move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move

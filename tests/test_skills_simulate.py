@@ -155,9 +155,33 @@ def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
     assert run(sim, world) == Status.FAILURE
     assert "no clearing candidate left: 0 tried" in sim.failure
     assert "2 in all clear only with more move than the wire allows" in sim.failure
-    ok = dataclasses.replace(blocked, other_clearance_m=0.011)  # the margin is 10 mm
+    ok = dataclasses.replace(blocked, other_clearance_m=0.016)  # the margin is 15 mm
     world2 = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: ok if lv == 0 else None))
     sim2 = Simulate(world2.ctx)
     assert run(SenseWire(world2.ctx), world2) == Status.SUCCESS
     assert run(Estimate(world2.ctx), world2) == Status.SUCCESS
     assert run(sim2, world2) == Status.SUCCESS
+
+
+def test_path_clear_asks_the_margin_of_the_wire_seen():
+    """services.path_clear(scene, margin_m): clear only when the wire clears the target's path
+    (either gripper roll) by at least margin_m; margin 0 is the planner's already_clear."""
+    import json
+    import pathlib
+
+    from models import planner
+    from skills.services import MISSION_PLANNING, default_services
+
+    root = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"
+    world = json.loads((root / "horizontal_blocking.json").read_text())
+    services = default_services(world_model=world)
+    nodes = np.asarray(world["wire"]["nodes"], dtype=float)
+    if world.get("units") == "in":
+        nodes = nodes * 0.0254
+    lifted = nodes + np.array([0.0, 0.0, 0.25])  # far above the target and gripper
+    scene = services.make_scene(world, lifted, 0.00635)
+    c = planner.plan_clearing(scene, planner.PlannerParams(**MISSION_PLANNING)).current_clearance_m
+    assert c > 0.02
+    assert services.path_clear(scene) and services.path_clear(scene, c - 1e-3)
+    assert not services.path_clear(scene, c + 1e-3)
+    assert not services.path_clear(services.make_scene(world, nodes, 0.00635))  # blocked
