@@ -287,10 +287,10 @@ class Allocate(Skill):
         """The move as it will be made (toward the panel dropped, at most max_move_m, never
         taut, within the bending budget) must still clear the target's path by
         `executed_clearance_m`, judged on the candidate's predicted shape scaled down with it
-        (`scaled_prediction`). Measured on 31
-        executed moves of a full run: the scaled prediction and the wire seen after the move
-        agreed on clear / blocked in 25; of the 12 it called blocked, 10 stayed blocked (the
-        other two cleared by 1 and 5 mm)."""
+        (`scaled_prediction`). On the 137 executed moves of a full run (2db633f) the scaled
+        prediction and the wire seen after the move agreed on clear / blocked in 131 (median
+        clearance error 3.8 mm); a spring-model rest shape with the grasped node held (tried)
+        agreed in 99 (16 mm)."""
         p = self.ctx.params
         i, full = int(cand.grasp_index), float(np.linalg.norm(grasp_displacement(cand)))
         clearance = executed_clearance(plan.result, plan.nodes, cand, made_m, p.wire_radius_m)

@@ -83,9 +83,9 @@ class MissionParams:
                                           min_effort_fraction=0.3)
     min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
     # a candidate's move as made must leave its (scaled) predicted wire this far from the
-    # target's path [m]: of 19 executed moves of a full run, the 5 predicted 1.7 - 9.8 mm clear
-    # ended blocked in 4; the 14 predicted 17.7 mm or more all ended clear by 15.8 mm or more
-    # (path_clearance_m below asks 10 mm of the wire seen after the move)
+    # target's path [m]. On the 137 executed moves of a full run (2db633f): the 54 predicted
+    # >= 15 mm clear all ended clear, 53 by >= 10 mm (path_clearance_m below); of the 12
+    # predicted 0 - 10 mm clear, 4 ended >= 10 mm clear; of the 64 predicted blocked, 4 cleared
     executed_clearance_m: float = 0.015
     # the wire counts as out of the target's path when it clears it by this much [m]: the
     # motion planner keeps the arms models.motion.WIRE_MARGIN_M (10 mm) from the wire, so a path
