@@ -79,6 +79,11 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+# the rolled footprint is widened by this on each side [m]: the footprint's height (0.06 m) is
+# the gripper's thickness across its fingers, and the rolled gripper's approach needs more: a
+# wire 7.4 mm beside the bare rolled rectangle left the target arm no approach (the motion
+# planner keeps 10 mm from the wire)
+ROLLED_SIDE_MARGIN_M = 0.010
 METHODS = ("batched", "thesis")
 SOLVERS = ("dynamic", "equilibrium")
 CRITERIA = ("wire", "polygon", "both")
@@ -100,8 +105,9 @@ class PlannerParams:
     wire: wire_dynamics.WireParams = field(default_factory=wire_dynamics.WireParams)
     # beyond the thesis: the wire clearance is also judged against the gripper rolled 90 deg
     # about the grasp axis (fingers closing vertically: the footprint's width and height
-    # swapped), and the better of the two counts. The target grasp repository has both rolls
-    # and the motion planner rejects the one whose fingers would meet the wire.
+    # swapped, the width grown by ROLLED_SIDE_MARGIN_M a side), and the better of the two
+    # counts. The target grasp repository has both rolls and the motion planner rejects the
+    # one whose fingers would meet the wire.
     rolled_footprint: bool = False
 
     def __post_init__(self) -> None:
@@ -214,8 +220,9 @@ class ClearingPlanner:
         self.swept_rolled: Polygon | None = None
         if self.params.rolled_footprint:
             ee = scene.end_effector
-            self.ee_rolled = end_effector_polygon(
-                dataclasses.replace(ee, width_m=ee.height_m, height_m=ee.width_m), self.plane)
+            self.ee_rolled = end_effector_polygon(dataclasses.replace(
+                ee, width_m=ee.height_m + 2 * ROLLED_SIDE_MARGIN_M, height_m=ee.width_m),
+                self.plane)
             self.swept_rolled = swept_area(self.target_poly, self.ee_rolled)
         self.checker = WireCollisionChecker(environment_from_scene(scene), wire.radius_m,
                                             self.params.contact_tolerance_m)

@@ -82,15 +82,12 @@ class MissionParams:
     target_check: GraspCheck = GraspCheck(min_opening_m=0.010, max_opening_m=0.110,
                                           min_effort_fraction=0.3)
     min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
-    # a candidate's move as made must leave its (scaled) predicted wire this far from the
-    # target's path [m]. On the 137 executed moves of a full run (2db633f): the 54 predicted
-    # >= 15 mm clear all ended clear, 53 by >= 10 mm (path_clearance_m below); of the 12
-    # predicted 0 - 10 mm clear, 4 ended >= 10 mm clear; of the 64 predicted blocked, 4 cleared
-    executed_clearance_m: float = 0.015
-    # the wire counts as out of the target's path when it clears it by this much [m]: the
-    # motion planner keeps the arms models.motion.WIRE_MARGIN_M (10 mm) from the wire, so a path
-    # clear by 7.4 mm (measured) left the target arm no approach, 3 retries
-    path_clearance_m: float = 0.010
+    # a candidate's move as made must leave its (scaled) predicted wire at least this clear of
+    # the target's path [m] (negative: at most that far into it). On the 137 executed moves of
+    # a full run (2db633f): of 57 predicted > 5 mm into the path, 1 ended clear; of 7
+    # predicted 0 - 5 mm into it, 3 did (one of them a success); of 73 predicted clear, 71 did.
+    # A 15 mm margin, tried, passed over moves that had succeeded.
+    executed_clearance_m: float = -0.005
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
     move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move

@@ -1,6 +1,4 @@
-"""path_clear: is the target's extraction path free of the wire, on the latest estimate, by
-MissionParams.path_clearance_m (the motion planner keeps the arms 10 mm from the wire: a wire
-closer to the gripper's footprint than that leaves the target arm no approach)?
+"""path_clear: is the target's extraction path free of the wire, on the latest estimate?
 
 An estimate completed through the gripper (the arm holding the wire hides a stretch of it, and
 skills.wire_completion bridges that stretch with a straight line) is not trusted alone: such
@@ -31,7 +29,7 @@ class PathClear(py_trees.behaviour.Behaviour):
     def _clear(self, nodes: np.ndarray) -> bool:
         scene = self.ctx.services.make_scene(self.ctx.rig.world_model, nodes,
                                              self.ctx.params.wire_radius_m)
-        return bool(self.ctx.services.path_clear(scene, self.ctx.params.path_clearance_m))
+        return bool(self.ctx.services.path_clear(scene))
 
     def _predicted(self) -> np.ndarray | None:
         """The candidate's predicted wire, scaled to the move made; None if unknown."""

@@ -71,8 +71,7 @@ class Services:
     estimate: Callable[[RGBDFrame], Any]  # -> WireEstimate (nodes, length_m, confidence)
     make_scene: Callable[[Mapping[str, Any], Array, float], Any]  # world, nodes, radius -> Scene
     plan: Callable[[Any, int], Any]  # Scene, search level -> PlanResult (None: no such level)
-    # (Scene, margin_m=0.0) -> is the target's path already clear (by at least margin_m)?
-    path_clear: Callable[..., bool]
+    path_clear: Callable[[Any], bool]  # Scene -> is the target's path already clear?
     allocate: Callable[[Array, Array, float, Array], Any]  # -> Allocation
     wire_grasp: Callable[[Array, int, Array, float], Any]  # nodes, index, push, move -> WireGrasp
     motion: MotionService
@@ -130,11 +129,9 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         return planner.plan_clearing(s, planner.PlannerParams(**PLAN_LADDER[level],
                                                               **MISSION_PLANNING))
 
-    def path_clear(s: Any, margin_m: float = 0.0) -> bool:
-        result = planner.plan_clearing(s, planner.PlannerParams(**MISSION_PLANNING))
-        if margin_m <= 0.0:
-            return bool(result.already_clear)
-        return bool(result.current_clearance_m >= margin_m)
+    def path_clear(s: Any) -> bool:
+        return bool(planner.plan_clearing(s, planner.PlannerParams(
+            **MISSION_PLANNING)).already_clear)
 
     if motion is None:
         from skills.motion_adapter import RealMotion  # noqa: PLC0415

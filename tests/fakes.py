@@ -378,7 +378,7 @@ def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool
         return FakeEstimate(scripts["nodes"].next(), 0.45,
                             FakeConfidence(scripts["confidence"].next()), radius_m)
 
-    def path_clear(scene: Any, margin_m: float = 0.0) -> bool:  # scripted: margin unused
+    def path_clear(scene: Any) -> bool:
         seen.append(np.asarray(scene["nodes"]))
         return bool(scripts["clear"].next())
 

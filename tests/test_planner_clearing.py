@@ -346,15 +346,19 @@ def test_clearance_of_other_wires_matches_an_analytic_straight_wire(name: str) -
             assert got < 0  # inside: minus the depth
 
 
-@pytest.mark.parametrize("offset_m", [0.045, 0.055])
+@pytest.mark.parametrize("offset_m", [0.05, 0.058])
 def test_a_vertical_wire_beside_the_target_clears_the_rolled_gripper(offset_m: float) -> None:
     """A straight vertical wire `offset_m` to the side of the target's origin crosses the
-    gripper's 0.12 m-wide footprint, but clears the gripper rolled 90 deg (0.06 m wide) by
-    offset - 0.03 - radius exactly (tolerance 1e-9 m); without `rolled_footprint` it is blocked.
+    gripper's 0.12 m-wide footprint, but clears the gripper rolled 90 deg (0.06 m wide, plus
+    ROLLED_SIDE_MARGIN_M a side) by offset - 0.03 - margin - radius exactly (tolerance 1e-9 m);
+    without `rolled_footprint` it is blocked.
     """
+    from models.planner import ROLLED_SIDE_MARGIN_M
+
     scene = scene_of("vertical_blocking")
     ee, r = scene.end_effector, scene.wire.radius_m
-    assert ee.width_m / 2 + r > offset_m > ee.height_m / 2 + r  # the premise
+    half_rolled = ee.height_m / 2 + ROLLED_SIDE_MARGIN_M
+    assert ee.width_m / 2 + r > offset_m > half_rolled + r  # the premise
     plane = target_plane(scene.target)
     uv = np.column_stack([np.full(20, offset_m), np.linspace(-0.3, 0.3, 20)])
     nodes = plane.from_2d(uv) + 0.02 * plane.normal
@@ -362,6 +366,6 @@ def test_a_vertical_wire_beside_the_target_clears_the_rolled_gripper(offset_m: f
     rolled = ClearingPlanner(scene, PlannerParams(rolled_footprint=True)).plan(nodes)
     assert not fixed.already_clear and fixed.current_clearance_m < 0
     assert rolled.already_clear
-    assert rolled.current_clearance_m == pytest.approx(offset_m - ee.height_m / 2 - r, abs=1e-9)
+    assert rolled.current_clearance_m == pytest.approx(offset_m - half_rolled - r, abs=1e-9)
     assert rolled.clearance_of(nodes, r) == pytest.approx(rolled.current_clearance_m, abs=1e-12)
     assert fixed.clearance_of(nodes, r) == pytest.approx(fixed.current_clearance_m, abs=1e-12)

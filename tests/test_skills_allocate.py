@@ -100,16 +100,16 @@ def test_a_move_that_as_made_no_longer_clears_fails_before_any_arm_moves():
 
     services, _ = fake_services()
     world = FakeWorld(services)
-    plan = dataclasses.replace(fake_plan(n_clear=1), other_clearance_m=-0.004)
+    plan = dataclasses.replace(fake_plan(n_clear=1), other_clearance_m=-0.012)
     entry = PlanEntry(result=plan, estimate_index=0, nodes=hanging_wire(), scene={})
     with pytest.raises(StepFailed, match=r"the move as made \(80 mm of 80 mm\) is predicted to "
-                                         r"clear the path by -4.0 mm \(at least 15 mm needed\)"):
+                                         r"clear the path by -12.0 mm \(at least -5 mm needed\)"):
         Allocate(world.ctx)._compute(entry, plan.candidates[0])
-    near = dataclasses.replace(plan, other_clearance_m=0.014)  # clear, but within the margin
-    with pytest.raises(StepFailed, match=r"by 14.0 mm \(at least 15 mm needed\)"):
+    near = dataclasses.replace(plan, other_clearance_m=-0.006)  # just past the allowance
+    with pytest.raises(StepFailed, match=r"by -6.0 mm \(at least -5 mm needed\)"):
         Allocate(world.ctx)._compute(dataclasses.replace(entry, result=near),
                                      near.candidates[0])
-    clear = dataclasses.replace(plan, other_clearance_m=0.016)
+    clear = dataclasses.replace(plan, other_clearance_m=-0.004)
     entry = dataclasses.replace(entry, result=clear)
     alloc, _, move = Allocate(world.ctx)._compute(entry, clear.candidates[0])
     assert np.linalg.norm(move) == pytest.approx(0.08, abs=1e-9)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import py_trees
 import pytest
 from py_trees.common import Status
 
@@ -145,7 +146,7 @@ def test_hand_near_candidates_are_not_offered_once_hand_clear_ones_are_used_up()
 def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
     """The plan judges the candidate's prediction scaled to the move Allocate will make (capped,
     never taut); a blocked one is passed over and counted in the failure."""
-    blocked = dataclasses.replace(fake_plan(n_clear=2), other_clearance_m=-0.004)
+    blocked = dataclasses.replace(fake_plan(n_clear=2), other_clearance_m=-0.006)
     services, _ = fake_services()
     world = FakeWorld(dataclasses.replace(
         services, plan=lambda s, lv: blocked if lv == 0 else None))
@@ -155,7 +156,7 @@ def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
     assert run(sim, world) == Status.FAILURE
     assert "no clearing candidate left: 0 tried" in sim.failure
     assert "2 in all clear only with more move than the wire allows" in sim.failure
-    ok = dataclasses.replace(blocked, other_clearance_m=0.016)  # the margin is 15 mm
+    ok = dataclasses.replace(blocked, other_clearance_m=-0.004)  # 4 mm in: allowed (5 mm)
     world2 = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: ok if lv == 0 else None))
     sim2 = Simulate(world2.ctx)
     assert run(SenseWire(world2.ctx), world2) == Status.SUCCESS
@@ -163,25 +164,36 @@ def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
     assert run(sim2, world2) == Status.SUCCESS
 
 
-def test_path_clear_asks_the_margin_of_the_wire_seen():
-    """services.path_clear(scene, margin_m): clear only when the wire clears the target's path
-    (either gripper roll) by at least margin_m; margin 0 is the planner's already_clear."""
-    import json
-    import pathlib
+def test_a_candidate_no_arm_could_take_is_passed_over_alone_not_with_its_neighbours():
+    """After Allocate failed on a candidate (no new allocation on the blackboard), only that
+    exact action is skipped: its neighbour (next node, push 10 deg away) is offered next. Once
+    a candidate was allocated (and executed), its neighbours count as tried too."""
+    from skills.blackboard import AllocationEntry
 
-    from models import planner
-    from skills.services import MISSION_PLANNING, default_services
-
-    root = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"
-    world = json.loads((root / "horizontal_blocking.json").read_text())
-    services = default_services(world_model=world)
-    nodes = np.asarray(world["wire"]["nodes"], dtype=float)
-    if world.get("units") == "in":
-        nodes = nodes * 0.0254
-    lifted = nodes + np.array([0.0, 0.0, 0.25])  # far above the target and gripper
-    scene = services.make_scene(world, lifted, 0.00635)
-    c = planner.plan_clearing(scene, planner.PlannerParams(**MISSION_PLANNING)).current_clearance_m
-    assert c > 0.02
-    assert services.path_clear(scene) and services.path_clear(scene, c - 1e-3)
-    assert not services.path_clear(scene, c + 1e-3)
-    assert not services.path_clear(services.make_scene(world, nodes, 0.00635))  # blocked
+    base = fake_plan(n_clear=1)
+    c0 = base.candidates[0]
+    tilt = np.radians(10.0)
+    push = np.asarray(c0.push_vector)
+    p1 = np.array([0.0, push[1] * np.cos(tilt) - push[2] * np.sin(tilt),
+                   push[1] * np.sin(tilt) + push[2] * np.cos(tilt)])
+    nodes = np.asarray(c0.final_nodes, dtype=float).copy()
+    nodes[10] -= 0.08 * push  # the wire as seen
+    moved = nodes.copy()
+    moved[11] += 0.08 * p1
+    c1 = dataclasses.replace(c0, grasp_index=11, grasp_point=nodes[11].copy(), push_vector=p1,
+                             final_nodes=moved)
+    assert same_action(c1, (10, push))  # the premise: neighbours
+    plan = dataclasses.replace(base, candidates=(c0, c1))
+    services, _ = fake_services()
+    world = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: plan if lv == 0 else None))
+    sim = Simulate(world.ctx)
+    assert run(SenseWire(world.ctx), world) == Status.SUCCESS
+    assert run(Estimate(world.ctx), world) == Status.SUCCESS
+    assert run(sim, world) == Status.SUCCESS
+    assert sim.bb.get(keys.CANDIDATE).candidate.grasp_index == 10
+    assert run(sim, world) == Status.SUCCESS  # no allocation came of it: the neighbour is new
+    assert sim.bb.get(keys.CANDIDATE).candidate.grasp_index == 11
+    py_trees.blackboard.Blackboard.set(  # as Allocate does when it succeeds
+        keys.ALLOCATION.name, AllocationEntry(wire_arm="left", target_arm="right", reason=""))
+    assert run(sim, world) == Status.FAILURE  # 11 was allocated: 10 stays passed over too
+    assert "no clearing candidate left: 2 tried" in sim.failure
