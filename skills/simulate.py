@@ -19,15 +19,7 @@ import numpy as np
 from skills.allocate import executed_clearance
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
-from skills.blackboard import (
-    ALLOCATION,
-    BB,
-    CANDIDATE,
-    ESTIMATE,
-    PLAN,
-    CandidateChoice,
-    PlanEntry,
-)
+from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, PlanEntry
 from skills.candidate_checks import hand_clear, is_stiff, planned_hand, straight_spans
 from skills.context import SkillContext
 from skills.ops import Op
@@ -36,7 +28,6 @@ SAME_DIRECTION_DEG = 25.0  # a candidate this close to a tried one counts as tri
 
 
 def same_action(a: Any, b: tuple[int, np.ndarray]) -> bool:
-    """`a` (a candidate) does what `b` (grasp node, push) did: node +-1, push within 25 deg."""
     index, push = b
     if abs(int(a.grasp_index) - index) > 1:
         return False
@@ -44,22 +35,11 @@ def same_action(a: Any, b: tuple[int, np.ndarray]) -> bool:
     return float(np.degrees(np.arccos(cos))) < SAME_DIRECTION_DEG
 
 
-def _exact(a: Any, b: tuple[int, np.ndarray]) -> bool:
-    """`a` is the very action `b` (same node, same push): a re-plan of the same estimate."""
-    index, push = b
-    return int(a.grasp_index) == index and bool(
-        np.allclose(np.asarray(a.push_vector, dtype=float), push, atol=1e-9))
-
-
 class Simulate(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Simulate pushes") -> None:
         super().__init__(name, ctx)
-        self.bb = BB(self, reads=(ESTIMATE, ALLOCATION), writes=(PLAN, CANDIDATE))
+        self.bb = BB(self, reads=(ESTIMATE,), writes=(PLAN, CANDIDATE))
         self.tried: list[tuple[int, np.ndarray]] = []  # (grasp node, push) tried this mission
-        # tried ones no arm assignment could execute: only these exact actions are passed over
-        # (a neighbour's different move or grasp pose can be feasible), not their neighbours
-        self.unallocated: set[int] = set()  # indices into `tried`
-        self._allocation_seen: object = None  # the blackboard's allocation when we last chose
         self._scene: object = None
         self._estimate_index = -1
         self._nodes = np.zeros((0, 3))
@@ -69,8 +49,6 @@ class Simulate(Skill):
         return [("plan", self._plan)]
 
     def _plan(self) -> Op:
-        if self.tried and self.bb.get(ALLOCATION) is self._allocation_seen:
-            self.unallocated.add(len(self.tried) - 1)  # Allocate failed on the last one
         est = self.bb.require(ESTIMATE)
         self._estimate_index = est.index
         self._nodes = est.nodes
@@ -101,8 +79,7 @@ class Simulate(Skill):
             for i, c in enumerate(result.candidates):
                 if c.verdict != "clears":
                     continue
-                tried = any(_exact(c, t) if k in self.unallocated else same_action(c, t)
-                            for k, t in enumerate(self.tried))
+                tried = any(same_action(c, t) for t in self.tried)
                 rank = self._rank(result, c, stiff=not tried)
                 if rank < 0:
                     unexecutable += 1
@@ -163,4 +140,3 @@ class Simulate(Skill):
                                  f"{len(result.candidates)} ({clearing} clear, search level "
                                  f"{levels - 1})")
         self.tried.append((int(cand.grasp_index), np.asarray(cand.push_vector, dtype=float)))
-        self._allocation_seen = self.bb.get(ALLOCATION)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import py_trees
 import pytest
 from py_trees.common import Status
 
@@ -162,38 +161,3 @@ def test_a_candidate_whose_move_as_made_no_longer_clears_is_not_offered():
     assert run(SenseWire(world2.ctx), world2) == Status.SUCCESS
     assert run(Estimate(world2.ctx), world2) == Status.SUCCESS
     assert run(sim2, world2) == Status.SUCCESS
-
-
-def test_a_candidate_no_arm_could_take_is_passed_over_alone_not_with_its_neighbours():
-    """After Allocate failed on a candidate (no new allocation on the blackboard), only that
-    exact action is skipped: its neighbour (next node, push 10 deg away) is offered next. Once
-    a candidate was allocated (and executed), its neighbours count as tried too."""
-    from skills.blackboard import AllocationEntry
-
-    base = fake_plan(n_clear=1)
-    c0 = base.candidates[0]
-    tilt = np.radians(10.0)
-    push = np.asarray(c0.push_vector)
-    p1 = np.array([0.0, push[1] * np.cos(tilt) - push[2] * np.sin(tilt),
-                   push[1] * np.sin(tilt) + push[2] * np.cos(tilt)])
-    nodes = np.asarray(c0.final_nodes, dtype=float).copy()
-    nodes[10] -= 0.08 * push  # the wire as seen
-    moved = nodes.copy()
-    moved[11] += 0.08 * p1
-    c1 = dataclasses.replace(c0, grasp_index=11, grasp_point=nodes[11].copy(), push_vector=p1,
-                             final_nodes=moved)
-    assert same_action(c1, (10, push))  # the premise: neighbours
-    plan = dataclasses.replace(base, candidates=(c0, c1))
-    services, _ = fake_services()
-    world = FakeWorld(dataclasses.replace(services, plan=lambda s, lv: plan if lv == 0 else None))
-    sim = Simulate(world.ctx)
-    assert run(SenseWire(world.ctx), world) == Status.SUCCESS
-    assert run(Estimate(world.ctx), world) == Status.SUCCESS
-    assert run(sim, world) == Status.SUCCESS
-    assert sim.bb.get(keys.CANDIDATE).candidate.grasp_index == 10
-    assert run(sim, world) == Status.SUCCESS  # no allocation came of it: the neighbour is new
-    assert sim.bb.get(keys.CANDIDATE).candidate.grasp_index == 11
-    py_trees.blackboard.Blackboard.set(  # as Allocate does when it succeeds
-        keys.ALLOCATION.name, AllocationEntry(wire_arm="left", target_arm="right", reason=""))
-    assert run(sim, world) == Status.FAILURE  # 11 was allocated: 10 stays passed over too
-    assert "no clearing candidate left: 2 tried" in sim.failure
