@@ -124,12 +124,13 @@ def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarra
     return np.asarray(m + h * v / nv, dtype=float)
 
 
-# The target arm's plan at allocation keeps the arms this much farther apart than execution
-# will: the wire arm does not end its move exactly where planned (the wire pulls on it). Target
-# grasps found feasible at allocation failed at execution, 3 retries each, on the 10 mm arm-arm
-# clearance or the IK's 5 mm arm-arm margin, in 5 of 7 failing trials re-run after the
-# executable-move filter.
-ALLOCATION_ARM_MARGIN_M = 0.015
+# How much farther apart than at execution the target arm's plan at allocation keeps the arms.
+# The wire arm does not end its move exactly where planned, and target grasps found feasible at
+# allocation failed at execution (the IK's 5 mm arm-arm margin held the tool 2 - 6 mm off) in 5
+# of 7 failing trials re-run; 15 mm, tried on a full run, also rejected candidates whose target
+# grasp had succeeded at execution (2 of the first 37 trials), so none is kept: those execution
+# failures are met by the target lines' tolerance (models.motion.TARGET_LINE_DEVIATION_M).
+ALLOCATION_ARM_MARGIN_M = 0.0
 
 
 # Swings tried, in order, when the wire arm's straight move leaves no arm assignment: the tool

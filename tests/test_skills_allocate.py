@@ -114,5 +114,5 @@ def test_a_move_that_as_made_no_longer_clears_fails_before_any_arm_moves():
     alloc, _, move = Allocate(world.ctx)._compute(entry, clear.candidates[0])
     assert np.linalg.norm(move) == pytest.approx(0.08, abs=1e-9)
     assert alloc.wire_arm in ("left", "right")
-    # the target arm was checked with the wire arm moved, the arms kept a margin farther apart
-    assert f"{alloc.target_arm}:target_grasp skip=0 margin=15mm" in services.motion.calls
+    # the target arm was checked with the wire arm where the move leaves it
+    assert f"{alloc.target_arm}:target_grasp skip=0" in services.motion.calls
