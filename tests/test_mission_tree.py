@@ -3,6 +3,7 @@ retry and fallback branch, the safe abort, and the guard (e-stop, liveliness los
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 
@@ -13,7 +14,7 @@ from py_trees.common import Status
 
 from executive.mission import MissionResult, run_mission
 from skills import blackboard as keys
-from tests.fakes import FakeWorld, fake_plan, fake_services, hanging_wire
+from tests.fakes import FakeMotion, FakeWorld, fake_plan, fake_services, hanging_wire
 
 
 class RootGrab:
@@ -437,15 +438,31 @@ def test_after_the_wire_is_put_back_and_moved_again_the_repository_starts_over(t
     assert bb(keys.CANDIDATE).attempt == 1
 
 
-def test_the_target_is_carried_home_before_the_wire_is_released(tmp_path):
-    """The released wire springs back toward where it hung: the target arm first takes the part
-    home (carrying it, slowed), then the wire arm lets go."""
+def test_after_the_short_extraction_the_target_is_carried_home_before_the_release(tmp_path):
+    """The released wire springs back toward where it hung: after the short extraction (the
+    full one failed) the target arm first takes the part home, then the wire arm lets go. After
+    the full extraction the part is far enough out and nothing is carried."""
     world = FakeWorld()
     result = run(world, tmp_path)
+    assert result.success, result.reason
+    target = bb(keys.EXTRACTED).side
+    assert world.services.motion.calls.count(f"{target}:home") == 0  # full extraction
+    keys.reset_mission_keys()
+
+    class NoFullExtraction(FakeMotion):
+        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+            plan = super().line(side, q, T_world_goal, scene, **kw)
+            if abs(float(np.linalg.norm(step)) - world.ctx.params.extract_m) < 1e-9:
+                return dataclasses.replace(plan, ok=False, reason="line collides")
+            return plan
+
+    services, _ = fake_services(motion=NoFullExtraction())
+    short = FakeWorld(services)
+    result = run(short, tmp_path)
     assert result.success, result.reason
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     done = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
             if "tick" in x and x["to"] == "SUCCESS"}
-    assert done["Extract target"] < done["Carry the target home"] < done["Release the wire"]
-    target = bb(keys.EXTRACTED).side
-    assert world.services.motion.calls.count(f"{target}:home") == 1  # carried once, not parked
+    assert done["Extract a shorter way"] < done["Carry the target home"] \
+        < done["Release the wire"]

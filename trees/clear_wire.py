@@ -15,9 +15,9 @@
           take the target: grasp target (Retry through the grasp repository)
                            or put the wire back (release, back off, both arms home) and
                            fail
-        extract target (0.22 m, else a shorter line)
-        carry the target home (best effort: out of the wire's swing back), release the wire,
-        park the wire arm (best effort); the target arm keeps the part
+        extract target (0.22 m, else a shorter line and then carry the target home, best
+        effort: out of the wire's swing back), release the wire, park the wire arm (best
+        effort); the target arm keeps the part
       safe abort: let go of the wire (open, back off), open both grippers, home both arms,
                   FAILURE (each step best effort)
 """
@@ -98,13 +98,16 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         Retry("Next candidate", attempt, p.candidate_attempts),
         Selector("Extract", memory=True, children=[
             timed(ctx, ExtractTarget(ctx)),
-            timed(ctx, ExtractTarget(ctx, name="Extract a shorter way",
-                                     distance_m=p.extract_short_m)),
+            Sequence("Shorter, then out of the wire's way", memory=True, children=[
+                timed(ctx, ExtractTarget(ctx, name="Extract a shorter way",
+                                         distance_m=p.extract_short_m)),
+                # the released wire springs back toward where it hung: a target 120 mm out
+                # was hit 2 s after release, so after the short extraction it goes home first
+                # (not after the full one: carrying it past the held wire strained the wire)
+                FailureIsSuccess("Best effort: carry", timed(ctx, GoHome(
+                    ctx, "target", name="Carry the target home"))),
+            ]),
         ]),
-        # the released wire springs back toward where it hung: the target goes home first
-        # (measured: a target 120 mm out, after the short extraction, was hit 2 s after release)
-        FailureIsSuccess("Best effort: carry", timed(ctx, GoHome(
-            ctx, "target", name="Carry the target home"))),
         timed(ctx, Release(ctx, name="Release the wire")),
         FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
             ctx, "wire", name="Park the wire arm"))),
