@@ -98,7 +98,6 @@ class ArmCollisionChecker:
     def __init__(self, kinematics: DualArmKinematics, env: CollisionGroup) -> None:
         self.kin = kinematics
         self.env = env
-        self.arm_clearance_m = ARM_ARM_CLEARANCE_M  # a planner may ask for more (a margin)
         self._shapes = {s: [sh for sh in link_shapes(str(kinematics.urdf_path))
                             if sh.link.startswith(f"{s}_")] for s in SIDES}
         self._objs = {s: [fcl.CollisionObject(sh.geometry, fcl.Transform())
@@ -237,7 +236,7 @@ class ArmCollisionChecker:
             hits |= self._collide(cm, self._mgr["right" if cs == "left" else "left"], None)
         d = self.kin.min_distance()
         d_arms = self.kin.min_arm_arm_distance()
-        ok = not hits and d >= 0.0 and d_arms >= self.arm_clearance_m
+        ok = not hits and d >= 0.0 and d_arms >= ARM_ARM_CLEARANCE_M
         return CollisionResult(ok, tuple(sorted(hits)), d, d_arms)
 
     def check_path(self, side: Side, q_path: npt.NDArray[np.float64],

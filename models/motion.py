@@ -297,13 +297,10 @@ class MotionPlanner:
 
     def plan_target_grasp(self, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                           moved_wire_nodes: WireNodes | None = None,
-                          max_candidates: int | None = None, skip: int = 0,
-                          arm_margin_m: float = 0.0) -> GraspMotion:
+                          max_candidates: int | None = None, skip: int = 0) -> GraspMotion:
         """Grasp and extract the target with `side` while the other arm holds the wire.
 
         `skip` passes over the first `skip` feasible grasps (a retry after one failed).
-        `arm_margin_m` keeps the arms that much farther apart than ARM_ARM_CLEARANCE_M (a plan
-        made before the wire arm has moved, which will not stand exactly where planned).
         `moved_wire_nodes`, when given, becomes this planner's wire from now on (`set_wire`):
         after the move that is where the wire is, for the later release and retreat too."""
         t0 = time.perf_counter()
@@ -311,17 +308,6 @@ class MotionPlanner:
         q = self._q(q_start)
         if moved_wire_nodes is not None:
             self.set_wire(moved_wire_nodes)
-        if not (np.isfinite(arm_margin_m) and arm_margin_m >= 0.0):
-            raise InputError("arm_margin_m", arm_margin_m, "a finite margin >= 0 m")
-        clearance = self.checker.arm_clearance_m
-        self.checker.arm_clearance_m = clearance + arm_margin_m
-        try:
-            return self._target_grasp(s, q, skip, max_candidates, t0)
-        finally:
-            self.checker.arm_clearance_m = clearance
-
-    def _target_grasp(self, s: Side, q: dict[Side, npt.NDArray[np.float64]], skip: int,
-                      max_candidates: int | None, t0: float) -> GraspMotion:
         o = other_side(s)
         tried: list[tuple[str, str]] = []
         cands = grasp_candidates(self.scene.target)

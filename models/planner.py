@@ -31,6 +31,7 @@ Pipeline, all K candidates at once:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Literal
@@ -164,10 +165,16 @@ class PlanResult:
         effector along the grasp axis), as `current_clearance_m` is for the planned wire: > 0
         clear, < 0 minus the depth inside. Judges a predicted wire without re-planning."""
         uv = self.plane.to_2d(np.asarray(nodes_m, dtype=float))
+        return max(float(wire_clearance(uv[None], float(radius_m), swept)[0])
+                   for swept in self._swept_areas)
+
+    @functools.cached_property
+    def _swept_areas(self) -> tuple[Polygon, ...]:
+        """The swept area of each footprint (fixed, and rolled if planned with it), built once
+        (Simulate judges every clearing candidate of a search with `clearance_of`)."""
         feet = [self.end_effector_uv] + ([] if self.end_effector_rolled_uv is None
                                          else [self.end_effector_rolled_uv])
-        return max(float(wire_clearance(uv[None], float(radius_m), swept_area(
-            Polygon(self.target_uv), Polygon(ee)))[0]) for ee in feet)
+        return tuple(swept_area(Polygon(self.target_uv), Polygon(ee)) for ee in feet)
 
 
 def choose_grasp_nodes(nodes_uv: FloatArray, count: int, spacing: int = 2) -> NDArray[np.intp]:

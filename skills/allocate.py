@@ -63,13 +63,10 @@ def scaled_prediction(nodes: np.ndarray, cand: Any, made_m: float) -> np.ndarray
 
 
 def executed_clearance(result: Any, nodes: np.ndarray, cand: Any, made_m: float,
-                       radius_m: float) -> float | None:
-    """Clearance [m] from the target's path of the candidate's predicted wire scaled to a grasp
-    move of `made_m`; None when the plan cannot judge other wires (no `clearance_of`)."""
-    judge = getattr(result, "clearance_of", None)
-    if judge is None:
-        return None
-    return float(judge(scaled_prediction(nodes, cand, made_m), radius_m))
+                       radius_m: float) -> float:
+    """Clearance [m] from the target's path (`result.clearance_of`, a PlanResult) of the
+    candidate's predicted wire scaled to a grasp move of `made_m`."""
+    return float(result.clearance_of(scaled_prediction(nodes, cand, made_m), radius_m))
 
 
 def capped_move(nodes: np.ndarray, cand: Any, params: Any,
@@ -122,15 +119,6 @@ def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarra
         v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
         nv = float(np.linalg.norm(v))
     return np.asarray(m + h * v / nv, dtype=float)
-
-
-# How much farther apart than at execution the target arm's plan at allocation keeps the arms.
-# The wire arm does not end its move exactly where planned, and target grasps found feasible at
-# allocation failed at execution (the IK's 5 mm arm-arm margin held the tool 2 - 6 mm off) in 5
-# of 7 failing trials re-run; 15 mm, tried on a full run, also rejected candidates whose target
-# grasp had succeeded at execution (2 of the first 37 trials), so none is kept: those execution
-# failures are met by the target lines' tolerance (models.motion.TARGET_LINE_DEVIATION_M).
-ALLOCATION_ARM_MARGIN_M = 0.0
 
 
 # Swings tried, in order, when the wire arm's straight move leaves no arm assignment: the tool
@@ -295,7 +283,7 @@ class Allocate(Skill):
         p = self.ctx.params
         i, full = int(cand.grasp_index), float(np.linalg.norm(grasp_displacement(cand)))
         clearance = executed_clearance(plan.result, plan.nodes, cand, made_m, p.wire_radius_m)
-        if clearance is not None and clearance < p.executed_clearance_m:
+        if clearance < p.executed_clearance_m:
             raise StepFailed(f"candidate {i}: the move as made ({1e3 * made_m:.0f} mm of "
                              f"{1e3 * full:.0f} mm) is predicted to clear the path by "
                              f"{1e3 * clearance:.1f} mm (at least "
@@ -327,9 +315,12 @@ class Allocate(Skill):
                 why.append(f"{wire_arm} cannot move the wire: {str(carry.reason)[:120]}")
                 continue
             q_moved = {**q, wire_arm: np.asarray(carry.q_rad, dtype=float)[-1]}
-            try:  # with the wire arm where the move leaves it, holding the wire there
-                motion.target_grasp(target_arm, q_moved, 0, plan.scene, moved,
-                                    arm_margin_m=ALLOCATION_ARM_MARGIN_M)
+            # with the wire arm where the move leaves it, holding the wire there. No extra arm
+            # margin: 15 mm, tried on a full run, rejected candidates whose target grasp then
+            # succeeded; the IK's arm-arm margin at execution is met by the target lines'
+            # tolerance (models.motion.TARGET_LINE_DEVIATION_M)
+            try:
+                motion.target_grasp(target_arm, q_moved, 0, plan.scene, moved)
             except WireclearError as exc:
                 why.append(f"{target_arm} cannot take the target: {str(exc)[:120]}")
                 continue

@@ -5,14 +5,15 @@ The planner says a candidate clears on its own wire model. Two things that model
   in: a hand 86 mm from the target's centre left no collision-free pre-grasp, hands 104 - 154
   mm away worked (measured on the rig). `hand_clear` asks for HAND_CLEAR_M across the
   target's grasp axis.
-- How stiff the wire is (its thickness is not estimated). A stiff, nearly taut wire runs from
-  each gland almost straight to the gripper; the planner's softer model sags it farther out of
-  the way. `straight_spans` is that stiff limit: the glands joined to the hand by straight
-  lines. A candidate that clears on the planner's shape *and* on straight spans clears for any
-  stiffness in between (measured: a 0.5 in wire moved by a far grasp the planner said clears
-  still crossed the target). Only asked of a stiff wire: the robust perception estimates the
-  radius within 0.1 mm (3.2 / 4.8 / 6.3 mm measured for the 0.25 / 0.375 / 0.5 in wires);
-  EI grows with r^4, so the 0.5 in wire is 3.2x stiffer than the 0.375 in one.
+- How stiff the wire is (the planner's model has one stiffness for every wire). A stiff,
+  nearly taut wire runs from each gland almost straight to the gripper; the planner's softer
+  model sags it farther out of the way. `straight_spans` is that stiff limit: the glands joined
+  to the hand by straight lines. A candidate that clears on the planner's shape *and* on
+  straight spans clears for any stiffness in between (measured: a 0.5 in wire moved by a far
+  grasp the planner said clears still crossed the target). Only asked of a stiff wire: the
+  robust perception estimates the radius within 0.1 mm (3.2 / 4.8 / 6.3 mm measured for the
+  0.25 / 0.375 / 0.5 in wires); EI grows with r^4, so the 0.5 in wire is 3.2x stiffer than the
+  0.375 in one.
 """
 
 from __future__ import annotations

@@ -76,10 +76,9 @@ class RealMotion:
         return self.planner(scene).plan_move_wire(side, dict(q), grasp)
 
     def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Any,
-                     moved_wire_nodes: Array | None, *,
-                     arm_margin_m: float = 0.0) -> TargetGraspChoice | None:
+                     moved_wire_nodes: Array | None) -> TargetGraspChoice | None:
         planner = self.planner(scene)
-        kwargs: dict[str, Any] = {"arm_margin_m": arm_margin_m} if arm_margin_m else {}
+        kwargs: dict[str, Any] = {}
         if skip:
             if "skip" not in inspect.signature(planner.plan_target_grasp).parameters:
                 raise PlanningError("this motion planner cannot skip to the next repository "

@@ -60,10 +60,8 @@ class MotionService(Protocol):
                   scene: Any) -> PlannedMotion: ...
 
     def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Any,
-                     moved_wire_nodes: Array | None, *,
-                     arm_margin_m: float = 0.0) -> TargetGraspChoice | None:
-        """The first feasible repository grasp after `skip` feasible ones, or None; the arms
-        kept `arm_margin_m` farther apart than the motion planner's own clearance."""
+                     moved_wire_nodes: Array | None) -> TargetGraspChoice | None:
+        """The first feasible repository grasp after `skip` feasible ones, or None."""
 
 
 @dataclass(frozen=True)

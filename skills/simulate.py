@@ -108,7 +108,7 @@ class Simulate(Skill):
         if made < p.min_move_m:
             return -1
         clearance = executed_clearance(result, self._nodes, cand, made, p.wire_radius_m)
-        if clearance is not None and clearance < p.executed_clearance_m:
+        if clearance < p.executed_clearance_m:
             return -1
         if not hand_clear(world, hand, self._scene):
             return 0

@@ -333,11 +333,9 @@ class FakeMotion:
         return self._plan(q[side], f"{side}:move wire")
 
     def target_grasp(self, side: Side, q: Mapping[Side, np.ndarray], skip: int, scene: Any,
-                     moved_wire_nodes: np.ndarray | None, *,
-                     arm_margin_m: float = 0.0) -> TargetGraspChoice | None:
+                     moved_wire_nodes: np.ndarray | None) -> TargetGraspChoice | None:
         feasible = [n for n in self.repository if f"target:{n}" not in self.infeasible]
-        margin = f" margin={arm_margin_m * 1e3:.0f}mm" if arm_margin_m else ""
-        self.calls.append(f"{side}:target_grasp skip={skip}{margin}")
+        self.calls.append(f"{side}:target_grasp skip={skip}")
         if skip >= len(feasible):
             return None
         name = feasible[skip]

@@ -432,7 +432,7 @@ def test_after_the_wire_is_put_back_and_moved_again_the_repository_starts_over(t
     result = run(world, tmp_path)
     assert result.success, result.reason
     skips = [c for c in world.services.motion.calls if "target_grasp skip=" in c
-             and not c.endswith("skip=0") and "margin" not in c]  # Allocate's ask skip=0
+             and not c.endswith("skip=0")]  # Allocate's reach checks ask for skip=0 too
     assert skips == [f"left:target_grasp skip={k}" for k in range(1, tries)]  # no skip=3..
     assert bb(keys.EXTRACTED).grasp_name == "top"  # the repository's first grasp
     assert bb(keys.CANDIDATE).attempt == 1

@@ -186,27 +186,6 @@ def test_a_target_pregrasp_reached_within_the_line_tolerance_is_near_enough(
     assert not mp._near_pregrasp(ik(0.5 * tol, dist_m=-0.001))  # in collision
 
 
-def test_an_arm_margin_keeps_the_arms_farther_apart_for_one_plan_only(
-        kin: DualArmKinematics) -> None:
-    """`arm_margin_m` raises the arm-arm clearance for that plan only: a 2 m margin (more than
-    the arms can ever be apart) rejects every grasp on clearance (no named contact), and the
-    next plan without it is feasible again."""
-    from models.arm_collision import ARM_ARM_CLEARANCE_M
-    from models.errors import InputError
-
-    scene = load_scene(SCENES / "horizontal_blocking.json")
-    mp = MotionPlanner(kin, scene)
-    mp.set_wire(None)
-    q = {"left": REST.copy(), "right": REST.copy()}
-    wide = mp.plan_target_grasp("left", q, None, max_candidates=2, arm_margin_m=2.0)
-    assert not wide.ok
-    assert all("()" in why or "IK" in why for _n, why in wide.tried)
-    assert mp.checker.arm_clearance_m == ARM_ARM_CLEARANCE_M
-    assert mp.plan_target_grasp("left", q, None, max_candidates=2).ok
-    with pytest.raises(InputError, match="arm_margin_m"):
-        mp.plan_target_grasp("left", q, None, arm_margin_m=-0.01)
-
-
 def test_rejected_target_grasps_past_the_first_three_are_counted_by_cause() -> None:
     from models.motion import _tally
 
