@@ -23,8 +23,9 @@ def _f(x: Any, fmt: str = ".3f") -> str:
 
 def success_section(summary: dict[str, Any]) -> list[str]:
     lines = ["| wire | trials | success (ours) | success (thesis, 30 trials) | failures: vision "
-             "| failures: planning | thesis failures (vision / planning) |",
-             "|---|---|---|---|---|---|---|"]
+             "| failures: planning | thesis failures (vision / planning) | unclearable "
+             "| success where clearable |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for key, v in summary["thickness"].items():
         th = v.get("thesis") or {}
         tf = th.get("failures") or {}
@@ -32,7 +33,12 @@ def success_section(summary: dict[str, Any]) -> list[str]:
                  f"{_f(tf.get('planning'), 'd')})") if tf else "-"
         lines.append(f"| {key} | {v['trials']} | {_pct(v['success_rate'])} "
                      f"({v['successes']}/{v['trials']}) | {_pct(th.get('success_rate'))} "
-                     f"| {v['failures']['vision']} | {v['failures']['planning']} | {split} |")
+                     f"| {v['failures']['vision']} | {v['failures']['planning']} | {split} "
+                     f"| {_f(v.get('unclearable'), 'd')} "
+                     f"| {_pct(v.get('success_rate_clearable'))} |")
+    lines += ["", "Unclearable: the scenario's wire is shorter than the shortest route from "
+              "gland to gland around the target's swept area (models.clearability), so no "
+              "move of any kind can clear the path; ? where a trial has no bound recorded."]
     return lines
 
 

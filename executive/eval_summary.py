@@ -118,6 +118,25 @@ def failure_causes(trials: Iterable[dict[str, Any]]) -> dict[str, dict[str, int]
     return dict(sorted(out.items(), key=lambda kv: -sum(kv[1].values())))
 
 
+def _clearable(trial: dict[str, Any]) -> bool | None:
+    """The trial's clearability bound (executive.eval_clearability): can any move of the
+    wire clear the path at all? None when not recorded."""
+    c = trial.get("clearability") or {}
+    return bool(c["clearable"]) if "clearable" in c else None
+
+
+def clearable_counts(ts: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """How many trials a bound says no move of the wire can clear, and the success rate over
+    the others (None while any trial has no bound recorded)."""
+    flags = [_clearable(t) for t in ts]
+    if not ts or any(f is None for f in flags):
+        return {"unclearable": None, "success_rate_clearable": None}
+    ok = [t for t, f in zip(ts, flags, strict=True) if f]
+    return {"unclearable": len(ts) - len(ok),
+            "success_rate_clearable": (sum(t["outcome"] == "success" for t in ok) / len(ok)
+                                       if ok else None)}
+
+
 def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> dict[str, Any]:
     """`trials`: finished trial objects (harness errors are counted apart, not as results)."""
     good = [t for t in trials if "harness_error" not in t]
@@ -136,6 +155,7 @@ def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> di
                         for lay in sorted({t["spec"]["layout"] for t in ts})},
             "mean_3d_in_rod": (float(np.mean([e["rod"]["mean_3d_in"] for e in errs]))
                                if errs else None),
+            **clearable_counts(ts),
             "mission_disagrees": sum(bool(t.get("mission_success")) != bool(t["success"])
                                      for t in ts),
             "median_wall_s": float(np.median([t["wall_s"] for t in ts])) if ts else None,

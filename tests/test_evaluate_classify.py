@@ -194,3 +194,21 @@ def test_gate_auto_runs_the_thesis_method_as_the_thesis_did():
     assert spec.gate == "none" and spec.same_trial(spec.to_dict())
     assert not spec.same_trial({**spec.to_dict(), "gate": "mission"})
     assert not spec.same_trial({**spec.to_dict(), "method": "robust"})
+
+
+def test_success_where_clearable_leaves_out_only_unclearable_trials():
+    from executive.eval_summary import clearable_counts
+
+    def trial(outcome: str, clearable: bool | None) -> dict:
+        t = {"outcome": outcome}
+        if clearable is not None:
+            t["clearability"] = {"clearable": clearable}
+        return t
+
+    ts = [trial("success", True), trial("planning", True), trial("planning", False),
+          trial("success", True)]
+    assert clearable_counts(ts) == {"unclearable": 1, "success_rate_clearable": 2 / 3}
+    # one trial without a bound (or with an error recorded): no figure rather than a wrong one
+    assert clearable_counts([*ts, trial("success", None)])["success_rate_clearable"] is None
+    assert clearable_counts([{"outcome": "success", "clearability": {"error": "x"}}]) == \
+        {"unclearable": None, "success_rate_clearable": None}
