@@ -45,12 +45,14 @@ class Candidate:
 
 
 def verdict_of(hits: tuple[str, ...], contained: bool, wire_clear_m: float,
-               criterion: str) -> tuple[Verdict, str]:
+               criterion: str, min_clearance_m: float = 0.0) -> tuple[Verdict, str]:
+    """The wire clears when its clearance is above `min_clearance_m` (0 but for the reach
+    search's tent predictions, models.wire_reach.ReachLimits.min_clearance_m)."""
     if hits:
         return "collides", "collides with " + ", ".join(hits)
     if criterion in ("polygon", "both") and not contained:
         return "not_contained", "free-space polygon does not contain the target and end effector"
-    if criterion in ("wire", "both") and wire_clear_m <= 0:
+    if criterion in ("wire", "both") and wire_clear_m <= min_clearance_m:
         return "not_contained", (f"wire crosses the swept area ({wire_clear_m * 1e3:.1f} mm "
                                  "clearance)")
     return "clears", "clears"

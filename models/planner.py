@@ -63,6 +63,7 @@ from models.free_space import (
 )
 from models.frenet import frenet_frames
 from models.scene import Scene, Wire
+from models.wire_reach import ReachLimits, longest_move, tent_prediction
 
 __all__ = [
     "Candidate",
@@ -110,6 +111,11 @@ class PlannerParams:
     # counts. The target grasp repository has both rolls and the motion planner rejects the
     # one whose fingers would meet the wire.
     rolled_footprint: bool = False
+    # beyond the thesis: position-controlled candidates instead of forces. Each grasp node is
+    # moved in the target plane along each of `directions` angles as far as the limits allow
+    # (models.wire_reach.longest_move: taut, max move, bending budget), and the moved wire is
+    # the tent prediction: the move the hand makes is the one judged, nothing is cut after.
+    reach: ReachLimits | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.grasp_nodes, bool) or not isinstance(self.grasp_nodes, int) \
@@ -206,6 +212,25 @@ def push_vectors(nodes: FloatArray, grasp: NDArray[np.intp], directions: int,
     return out
 
 
+REACH_TILTS_DEG = (0.0, 30.0, 60.0)  # reach directions tilted this far toward the panel
+
+
+def reach_directions(plane: TargetPlane, directions: int) -> FloatArray:
+    """(D, 3) unit vectors: D // len(REACH_TILTS_DEG) angles theta = 2 pi j / (that) in the
+    target plane (cos(theta) u + sin(theta) v; j = 0: right as seen from the robots), each
+    also tilted toward the panel (-normal) by each of REACH_TILTS_DEG."""
+    per = directions // len(REACH_TILTS_DEG)
+    if per < 1 or per * len(REACH_TILTS_DEG) != directions:
+        raise InputError("directions", directions,
+                         f"a multiple of {len(REACH_TILTS_DEG)} with reach (one per tilt)")
+    theta = 2 * np.pi * np.arange(per) / per
+    flat = np.cos(theta)[:, None] * plane.u + np.sin(theta)[:, None] * plane.v
+    tilts = np.radians(REACH_TILTS_DEG)
+    out: FloatArray = np.concatenate([np.cos(a) * flat - np.sin(a) * plane.normal
+                                      for a in tilts])
+    return out
+
+
 def _wire(scene: Scene) -> Wire:
     if scene.wire is None:
         raise InputError("wire", None, "a wire with nodes and radius (required for planning)")
@@ -256,6 +281,24 @@ class ClearingPlanner:
         used[bad] = "dynamic"
         return wire_dynamics.SimResult(positions, iterations, at_rest, velocities, residual), used
 
+    @staticmethod
+    def reach(nodes: FloatArray, grasp_index: NDArray[np.intp], directions: FloatArray,
+              limits: ReachLimits, radius_m: float, origin_m: FloatArray, out_axis: FloatArray
+              ) -> tuple[wire_dynamics.SimResult, NDArray[np.str_]]:
+        """Tent predictions of the longest allowed move (models.wire_reach.longest_move) of
+        each grasp node along each unit direction (K, 3): a SimResult like simulate()'s, every
+        candidate at rest."""
+        k = len(grasp_index)
+        positions = np.stack([
+            tent_prediction(nodes, int(g), longest_move(nodes, int(g), d, limits, radius_m,
+                                                        origin_m, out_axis))
+            for g, d in zip(grasp_index, directions, strict=True)]) if k else \
+            np.zeros((0, *np.shape(nodes)))
+        sim = wire_dynamics.SimResult(positions, np.zeros(k, dtype=np.int64),
+                                      np.ones(k, dtype=bool), np.zeros_like(positions),
+                                      np.zeros(k))
+        return sim, np.full(k, "tent")
+
     def plan(self, nodes_m: FloatArray | None = None) -> PlanResult:
         """Plan for the scene's wire, or for other nodes of the same wire (e.g. a new estimate)."""
         p = self.params
@@ -270,13 +313,21 @@ class ClearingPlanner:
             return self._result(None, (), True, current, timing)
 
         grasp = choose_grasp_nodes(uv, p.grasp_nodes, p.grasp_spacing)
-        vectors = push_vectors(nodes, grasp, p.directions, -self.plane.normal)
+        if p.reach is None:
+            vectors = push_vectors(nodes, grasp, p.directions, -self.plane.normal)
+        else:
+            vectors = np.repeat(reach_directions(self.plane, p.directions)[None],
+                                len(grasp), axis=0)
         grasp_k = np.repeat(grasp, p.directions)
         vec_k = vectors.reshape(-1, 3)
         t1 = time.perf_counter()
         timing["frames"] = (t1 - t0) * 1e3
 
-        sim, used = self.simulate(nodes, grasp_k, p.force_N * vec_k)
+        if p.reach is None:
+            sim, used = self.simulate(nodes, grasp_k, p.force_N * vec_k)
+        else:
+            sim, used = self.reach(nodes, grasp_k, vec_k, p.reach, wire.radius_m,
+                                   self.plane.origin_m, self.plane.normal)
         t2 = time.perf_counter()
         timing["simulate"] = (t2 - t1) * 1e3
 
@@ -294,7 +345,8 @@ class ClearingPlanner:
                 final_uv, wire.radius_m))
         quads = np.stack([ends_a, grasp_uv, ends_b,
                           mirror_across_lines(grasp_uv, ends_a, ends_b)], axis=1)
-        candidates = _candidates(nodes, grasp_k, vec_k, p, sim, used, report.hits, check, quads)
+        candidates = _candidates(nodes, grasp_k, vec_k, p, sim, used, report.hits, check, quads,
+                                 0.0 if p.reach is None else p.reach.min_clearance_m)
         ranked = rank(candidates, p.method)
         action = ranked[0] if ranked and ranked[0].verdict == "clears" else None
         t4 = time.perf_counter()
@@ -321,20 +373,22 @@ class ClearingPlanner:
 def _candidates(nodes: FloatArray, grasp_k: NDArray[np.intp], vec_k: FloatArray,
                 p: PlannerParams, sim: wire_dynamics.SimResult, used: NDArray[np.str_],
                 hits: tuple[tuple[str, ...], ...], check: PathCheck,
-                quads: FloatArray) -> list[Candidate]:
+                quads: FloatArray, min_clearance_m: float = 0.0) -> list[Candidate]:
     criterion = p.effective_criterion
     margin = margin_of(check.polygon_margin_m, check.wire_clearance_m, criterion)
     out = []
     for k in range(len(grasp_k)):
         verdict, reason = verdict_of(hits[k], bool(check.contained[k]),
-                                     float(check.wire_clearance_m[k]), criterion)
+                                     float(check.wire_clearance_m[k]), criterion,
+                                     min_clearance_m)
         if verdict == "clears":
             reason = f"clears with margin {margin[k] * 1e3:.1f} mm"
         if not sim.at_rest[k]:
             reason += f" (not at rest after {int(sim.iterations[k])} {used[k]} iterations)"
         out.append(Candidate(
             order=k, grasp_index=int(grasp_k[k]), grasp_point=nodes[grasp_k[k]].copy(),
-            push_vector=vec_k[k].copy(), force_N=p.force_N, final_nodes=sim.positions[k].copy(),
+            push_vector=vec_k[k].copy(), force_N=p.force_N if p.reach is None else 0.0,
+            final_nodes=sim.positions[k].copy(),
             verdict=verdict, collides_with=hits[k], margin_m=float(margin[k]),
             contained=bool(check.contained[k]), wire_clearance_m=float(check.wire_clearance_m[k]),
             free_space_uv=quads[k], iterations=int(sim.iterations[k]),

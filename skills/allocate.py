@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from models.errors import InputError, WireclearError
+from models.wire_reach import taut_limited
 from models.wire_strain import strain_limited
 from skills.arm_ops import compute, joints
 from skills.base import Skill, StepFailed, StepFn
@@ -32,25 +33,6 @@ def grasp_displacement(candidate: Any) -> np.ndarray:
     """Where the candidate's simulation puts the grasp node, relative to where it is [m]."""
     final = np.asarray(candidate.final_nodes, dtype=float)[int(candidate.grasp_index)]
     return np.asarray(final - np.asarray(candidate.grasp_point, dtype=float), dtype=float)
-
-
-def taut_limited(nodes: np.ndarray, grasp_index: int, move: np.ndarray,
-                 taut_fraction: float) -> np.ndarray:
-    """`move` made feasible for an inextensible wire: with its ends fixed, the grasp point can
-    only go where both straight spans (end to grasp) stay within `taut_fraction` of the
-    estimated wire length on that side (a span already straighter than that may not lengthen).
-    The planner's spring model stretches (ks = 260 N/m) and the real wire does not, so its
-    predicted rest can ask for more than the wire has: the move goes to the feasible point
-    nearest it (the exact projection onto the intersection of the two balls)."""
-    pts = np.asarray(nodes, dtype=float)
-    i = int(grasp_index)
-    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    g = pts[i]
-    balls = [(end, max(taut_fraction * float(length), float(np.linalg.norm(g - end))))
-             for end, length in ((pts[0], seg[:i].sum()), (pts[-1], seg[i:].sum()))]
-
-    x = g + np.asarray(move, dtype=float)
-    return np.asarray(nearest_in_two_balls(x, *balls[0], *balls[1]) - g, dtype=float)
 
 
 def scaled_prediction(nodes: np.ndarray, cand: Any, made_m: float) -> np.ndarray:
@@ -76,9 +58,12 @@ def capped_move(nodes: np.ndarray, cand: Any, params: Any,
     panel) the part of the move toward the panel is dropped: clearing is judged across that
     axis, and driving the grasp deeper only drives the fingertips, which reach past the wire,
     into the target or the panel behind it (measured: 71 mm of a 80 mm move went that way, and
-    every arm's fingers hit the target)."""
+    every arm's fingers hit the target). Reach candidates (solver "tent") keep their part
+    toward the panel: they stop at ReachLimits.depth_floor_m in front of the target."""
     move = grasp_displacement(cand)
-    if out_axis is not None:
+    # reach candidates were planned within the limits, toward the panel only down to the
+    # depth floor (models.wire_reach.longest_move): their move is kept as planned there
+    if out_axis is not None and getattr(cand, "solver", "") != "tent":
         n = np.asarray(out_axis, dtype=float)
         n = n / max(float(np.linalg.norm(n)), 1e-12)
         toward = float(move @ n)
@@ -88,37 +73,6 @@ def capped_move(nodes: np.ndarray, cand: Any, params: Any,
     if norm > params.max_move_m:
         move = move * (params.max_move_m / norm)
     return taut_limited(nodes, int(cand.grasp_index), move, params.taut_fraction)
-
-
-def _in(x: np.ndarray, center: np.ndarray, radius: float) -> bool:
-    return float(np.linalg.norm(x - center)) <= radius * (1 + 1e-12) + 1e-12
-
-
-def nearest_in_two_balls(x: np.ndarray, c1: np.ndarray, r1: float, c2: np.ndarray,
-                         r2: float) -> np.ndarray:
-    """The point of the intersection of two (intersecting) balls nearest to x, exactly: x, or
-    its projection onto one sphere when that lies in the other ball, or the nearest point of
-    the circle where the two spheres meet."""
-    if _in(x, c1, r1) and _in(x, c2, r2):
-        return x
-    for (ca, ra), (cb, rb) in (((c1, r1), (c2, r2)), ((c2, r2), (c1, r1))):
-        r = x - ca
-        n = float(np.linalg.norm(r))
-        p = ca + r * (ra / n) if n > 1e-15 else ca
-        if not _in(x, ca, ra) and _in(p, cb, rb):
-            return np.asarray(p, dtype=float)
-    axis = c2 - c1
-    d = float(np.linalg.norm(axis))
-    u = axis / d
-    a = (d * d + r1 * r1 - r2 * r2) / (2 * d)
-    h = float(np.sqrt(max(r1 * r1 - a * a, 0.0)))
-    m = c1 + a * u
-    v = (x - m) - float((x - m) @ u) * u
-    nv = float(np.linalg.norm(v))
-    if nv < 1e-15:  # x on the axis: every point of the circle is as near; take one
-        v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
-        nv = float(np.linalg.norm(v))
-    return np.asarray(m + h * v / nv, dtype=float)
 
 
 # Swings tried, in order, when the wire arm's straight move leaves no arm assignment: the tool

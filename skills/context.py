@@ -14,6 +14,7 @@ import numpy.typing as npt
 
 from devices.interfaces import SIDES, ArmClient, ArmState, CameraClient, Side
 from models.errors import InputError
+from models.wire_reach import ReachLimits
 from skills.services import Services
 
 
@@ -93,6 +94,10 @@ class MissionParams:
     move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move
     # (with the 0.5 in radius) at most this: the rig measured 1.5-1.7x less than predicted,
     # so ~0.10 real against the 0.125 damage limit (docs/mission.md, "Strain budget")
+    def reach_limits(self) -> ReachLimits:
+        """The move limits above as the planner's reach search takes them (models.wire_reach)."""
+        return ReachLimits(self.max_move_m, self.taut_fraction, self.move_strain_budget)
+
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)

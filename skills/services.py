@@ -100,6 +100,22 @@ PLAN_LADDER: tuple[dict[str, Any], ...] = (
 # footprint across it instead of 0.12 m). Of 15 failed trials of a full run with no
 # executable clearing candidate, 14 had vertical wires.
 MISSION_PLANNING: dict[str, Any] = {"rolled_footprint": True}
+# The robust method's last level: position-controlled moves (PlannerParams.reach), each grasp
+# node of 7 (every other node, nearest the target first) moved along 24 directions in the
+# target plane, each also tilted 30 and 60 deg toward the panel (72 in all), as far as
+# MissionParams' limits allow (models.wire_reach), judged on the tent prediction. The force
+# levels' moves are cut to those limits after planning; this level plans within them.
+# Offline on the first estimates of the 31 failed trials of a full run (5f75a5e): a clearing
+# reach candidate (hand clear of the target) in 11, 7 of them trials no force level cleared.
+REACH_LEVEL: dict[str, Any] = {"grasp_nodes": 7, "directions": 72, "grasp_spacing": 2}
+
+
+def plan_ladder(method: str) -> tuple[dict[str, Any], ...]:
+    """The search levels of `method`: PLAN_LADDER, and for robust REACH_LEVEL after it."""
+    if method != "robust":
+        return PLAN_LADDER
+    from skills.context import MissionParams  # noqa: PLC0415 (context imports this module)
+    return (*PLAN_LADDER, {**REACH_LEVEL, "reach": MissionParams().reach_limits()})
 
 
 def default_services(method: str = "robust", motion: MotionService | None = None,
@@ -120,11 +136,13 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         panel = dict(world_model) if world_model is not None else None
         return perception_estimate.estimate_wire(frame, method, panel=panel)
 
+    ladder = plan_ladder(method)
+
     def plan(s: Any, level: int) -> Any:
-        """Search level `level` of PLAN_LADDER, or None past its end."""
-        if level >= len(PLAN_LADDER):
+        """Search level `level` of the method's ladder (plan_ladder), or None past its end."""
+        if level >= len(ladder):
             return None
-        return planner.plan_clearing(s, planner.PlannerParams(**PLAN_LADDER[level],
+        return planner.plan_clearing(s, planner.PlannerParams(**ladder[level],
                                                               **MISSION_PLANNING))
 
     def path_clear(s: Any) -> bool:

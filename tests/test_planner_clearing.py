@@ -369,3 +369,40 @@ def test_a_vertical_wire_beside_the_target_clears_the_rolled_gripper(offset_m: f
     assert rolled.current_clearance_m == pytest.approx(offset_m - half_rolled - r, abs=1e-9)
     assert rolled.clearance_of(nodes, r) == pytest.approx(rolled.current_clearance_m, abs=1e-12)
     assert fixed.clearance_of(nodes, r) == pytest.approx(fixed.current_clearance_m, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", BLOCKING)
+def test_reach_candidates_are_tent_moves_within_the_limits(name: str) -> None:
+    from models.wire_reach import ReachLimits, taut_limited, tent_prediction
+    from models.wire_strain import move_strain
+
+    scene = scene_of(name)
+    lim = ReachLimits()
+    result = plan_clearing(scene, PlannerParams(grasp_nodes=3, directions=24, reach=lim))
+    nodes = np.asarray(scene.wire.nodes_m)
+    plane = target_plane(scene.target)
+    assert len(result.candidates) == 3 * 24
+    for c in result.candidates:
+        move = c.final_grasp_point - c.grasp_point
+        assert c.solver == "tent" and c.force_N == 0.0
+        np.testing.assert_allclose(c.final_nodes, tent_prediction(nodes, c.grasp_index, move),
+                                   atol=1e-12)
+        assert np.linalg.norm(move) <= lim.max_move_m + 1e-12
+        np.testing.assert_allclose(taut_limited(nodes, c.grasp_index, move, lim.taut_fraction),
+                                   move, atol=1e-9)  # within the taut balls already
+        assert move_strain(nodes, c.grasp_index, move, scene.wire.radius_m).strain \
+            <= lim.strain_budget + 1e-12
+        depth = float((c.final_grasp_point - plane.origin_m) @ plane.normal)
+        start = float((c.grasp_point - plane.origin_m) @ plane.normal)
+        assert depth >= min(start, lim.depth_floor_m) - 1e-12
+        # the push is the move's direction: in the plane or tilted toward the panel
+        assert float(c.push_vector @ plane.normal) <= 1e-12
+        if c.verdict == "clears":
+            assert c.wire_clearance_m > lim.min_clearance_m
+
+
+def test_reach_directions_must_split_over_the_tilts() -> None:
+    from models.wire_reach import ReachLimits
+
+    with pytest.raises(InputError, match="directions"):  # 8 is not a multiple of 3 tilts
+        plan_clearing(scene_of(BLOCKING[0]), PlannerParams(directions=8, reach=ReachLimits()))

@@ -1,4 +1,4 @@
-"""The wire-arm move is made feasible for an inextensible wire (skills.allocate.taut_limited)."""
+"""The wire-arm move is made feasible for an inextensible wire (models.wire_reach.taut_limited)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skills.allocate import taut_limited
+from models.wire_reach import taut_limited
 
 
 def chain(points: list[list[float]], n: int = 11) -> np.ndarray:
@@ -116,3 +116,72 @@ def test_a_move_that_as_made_no_longer_clears_fails_before_any_arm_moves():
     assert alloc.wire_arm in ("left", "right")
     # the target arm was checked with the wire arm where the move leaves it
     assert f"{alloc.target_arm}:target_grasp skip=0" in services.motion.calls
+
+
+# --- longest_move and tent_prediction (models.wire_reach) ---
+
+ORIGIN = np.array([0.0, 0.5, -1.0])  # a target far below the arc: no depth floor binds
+OUT = np.array([-1.0, 0.0, 0.0])  # out of the panel
+
+
+def test_the_longest_move_stops_on_the_taut_sphere():
+    from models.wire_reach import ReachLimits, longest_move
+
+    nodes = arc(0.3)
+    seg = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
+    half = float(seg[:10].sum())
+    lim = ReachLimits(max_move_m=5.0, taut_fraction=0.99, strain_budget=1e9)
+    move = longest_move(nodes, 10, [0.0, 0.0, 1.0], lim, 0.005, ORIGIN, OUT)
+    z = nodes[10, 2] + move[2]  # as the exact projection above: |p - end| = f * half
+    assert abs(z - np.sqrt((0.99 * half) ** 2 - 0.25)) < 1e-9
+    assert np.allclose(move, taut_limited(nodes, 10, move * 3.0, 0.99), atol=1e-9)
+
+
+def test_the_longest_move_keeps_max_move_and_the_bending_budget():
+    from models.wire_reach import ReachLimits, longest_move
+    from models.wire_strain import move_strain
+
+    nodes = arc(0.3)
+    short = longest_move(nodes, 10, [0.0, 0.0, 1.0], ReachLimits(0.05, 1.0, 1e9), 0.005,
+                         ORIGIN, OUT)
+    assert abs(np.linalg.norm(short) - 0.05) < 1e-12
+    lim = ReachLimits(5.0, 1.0, 0.01)
+    bent = longest_move(nodes, 10, [0.0, 0.0, 1.0], lim, 0.005, ORIGIN, OUT)
+    assert abs(move_strain(nodes, 10, bent, 0.005).strain - 0.01) < 1e-9
+
+
+def test_the_move_toward_the_panel_stops_at_the_depth_floor():
+    from models.wire_reach import ReachLimits, longest_move
+
+    nodes = arc(0.3) + np.array([-0.2, 0.0, 0.0])  # 0.2 m in front of a panel at x = 0
+    origin = np.array([0.0, 0.5, -0.1])  # the target's centre, on the panel
+    lim = ReachLimits(max_move_m=5.0, taut_fraction=1.0, strain_budget=1e9,
+                      depth_floor_m=0.05, depth_floor_near_m=0.08, near_radius_m=0.0)
+    move = longest_move(nodes, 10, [1.0, 0.0, 0.0], lim, 0.005, origin, OUT)
+    assert abs((nodes[10, 0] + move[0]) - (-0.05)) < 1e-12  # 0.05 m in front of the target
+    near = ReachLimits(5.0, 1.0, 1e9, depth_floor_m=0.05, depth_floor_near_m=0.08,
+                       near_radius_m=1.0)  # everything is near: the near floor holds
+    move = longest_move(nodes, 10, [1.0, 0.0, 0.0], near, 0.005, origin, OUT)
+    assert abs((nodes[10, 0] + move[0]) - (-0.08)) < 1e-12
+
+
+def test_the_tent_moves_the_grasp_node_fully_and_the_ends_not_at_all():
+    from models.wire_reach import tent_prediction
+
+    nodes = arc(0.3)
+    move = np.array([0.01, -0.02, 0.05])
+    out = tent_prediction(nodes, 6, move)
+    assert np.allclose(out[6] - nodes[6], move, atol=1e-15)
+    assert np.allclose(out[[0, -1]], nodes[[0, -1]], atol=1e-15)
+    assert np.allclose(out[3] - nodes[3], move * 0.5, atol=1e-15)  # linear on each side
+    assert np.allclose(out[13] - nodes[13], move * (7 / 14), atol=1e-15)
+
+
+def test_bad_reach_limits_name_the_field():
+    from models.errors import InputError
+    from models.wire_reach import ReachLimits
+
+    with pytest.raises(InputError, match="reach.taut_fraction"):
+        ReachLimits(taut_fraction=1.5)
+    with pytest.raises(InputError, match="reach.min_clearance_m"):
+        ReachLimits(min_clearance_m=0.01)
