@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from executive.eval_clearability import trial_clearability
 from executive.eval_plan import plan_trials
 from executive.eval_report import write_report
 from executive.eval_runner import (
@@ -47,7 +48,14 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
     specs = plan_trials(trials, thicknesses_in, layouts, seed, method, gate)
     out_dir.mkdir(parents=True, exist_ok=True)
     stats = run_trials(specs, out_dir, workers=workers, progress=progress, launcher=launcher)
-    results = [obj for s in specs if (obj := load_trial(trial_path(out_dir, s))) is not None]
+    found = [(trial_path(out_dir, s), obj) for s in specs
+             if (obj := load_trial(trial_path(out_dir, s))) is not None]
+    for path, obj in found:
+        if "clearability" not in obj and "harness_error" not in obj:
+            # a trial recorded before the bound existed gets it now (from its spec; no sim)
+            obj["clearability"] = trial_clearability(obj)
+            write_json_atomic(path, obj)
+    results = [obj for _, obj in found]
     summary = summarize(results, method, planned=len(specs))
     summary["gate"] = specs[0].gate
     summary["run"] = {"launched": stats.launched, "skipped": stats.skipped,

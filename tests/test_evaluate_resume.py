@@ -68,3 +68,19 @@ def test_tty_progress_redraws_one_line():
     text = out.getvalue()
     assert text.count("\r") == 2 and text.endswith("\n") and text.count("\n") == 1
     assert "2/2" in text and "error 1" in text and "success 1" in text
+
+
+def test_resuming_adds_the_clearability_bound_to_trials_recorded_without_it(
+        tmp_path: pathlib.Path):
+    from executive.evaluate import evaluate
+
+    ev = evaluate(tmp_path, trials=1, thicknesses_in=(0.5,), layouts=("horizontal",), seed=3,
+                  method="robust", launcher=CountingLauncher(), progress=None)
+    (spec_path,) = sorted(tmp_path.glob("trials/*.json"))
+    rec = json.loads(spec_path.read_text())["clearability"]
+    # the bound of the trial's own scenario: a route at least as long as the straight line
+    assert rec["geodesic_m"] >= rec["straight_m"] > 0.1
+    assert rec["clearable"] == (rec["geodesic_m"] <= rec["wire_length_m"])
+    assert rec["length_needed"] == rec["geodesic_m"] / rec["wire_length_m"]
+    row = ev.summary["thickness"]["0.5in"]
+    assert row["unclearable"] == (0 if rec["clearable"] else 1)
