@@ -86,6 +86,10 @@ def test_the_part_of_a_move_toward_the_panel_is_dropped():
                        [0.07, 0.0, 0.04], atol=1e-12)  # no axis given: as planned
     long = capped_move(nodes, _cand(nodes, 10, [0.0, 0.0, 0.4]), p, out)
     assert np.linalg.norm(long) == pytest.approx(p.max_move_m, rel=1e-12)
+    # a reach candidate was planned toward the panel only down to its depth floor: kept
+    reach = _cand(nodes, 10, [0.07, 0.0, 0.04])
+    reach.solver = "tent"
+    assert np.allclose(capped_move(nodes, reach, p, out), [0.07, 0.0, 0.04], atol=1e-12)
 
 
 def test_a_move_that_as_made_no_longer_clears_fails_before_any_arm_moves():
