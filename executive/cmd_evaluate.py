@@ -1,5 +1,6 @@
 """`wireclear evaluate [--trials N] [--thickness LIST] [--layout LIST] [--seed S]
-[--workers W] [--method thesis|robust] [--gate auto|mission|none] [--json] [--out DIR]`."""
+[--workers W] [--method thesis|robust] [--gate auto|mission|none] [--snapshot] [--json]
+[--out DIR]`."""
 
 from __future__ import annotations
 
@@ -30,11 +31,15 @@ from models.errors import WireclearError
               help="Estimate-quality gate: mission = the mission's (re-sense, give up on a poor "
                    "estimate); none = act on every estimate, as the thesis did; auto = none "
                    "for --method thesis, mission for robust.")
+@click.option("--snapshot", is_flag=True,
+              help="Run every trial from a git archive of HEAD (DIR/code/COMMIT), so edits to "
+                   "the working tree during the run cannot leak into it (uncommitted changes "
+                   "are not measured). Each trial records the code it ran either way.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path),
               default=None, help="Trial files and report [default: out/eval-METHOD].")
 def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, method: str,
-             gate: str, as_json: bool, out_dir: pathlib.Path | None) -> None:
+             gate: str, snapshot: bool, as_json: bool, out_dir: pathlib.Path | None) -> None:
     """Run the thesis's experiment in simulation: N missions per wire thickness, failures
     classed as vision or planning, vision accuracy tables, DIR/report.md with charts.
 
@@ -56,13 +61,13 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         command = "wireclear evaluate " + shlex.join(
             [f"--trials={trials}", f"--thickness={thickness}", f"--layout={layout}",
              f"--seed={seed}", f"--workers={workers}", f"--method={method}", f"--gate={gate}",
-             f"--out={out}"])
+             *(["--snapshot"] if snapshot else []), f"--out={out}"])
         from executive.eval_plan import plan_trials  # noqa: PLC0415
 
         total = len(plan_trials(trials, thicknesses, layouts, seed, method))
         result = run_evaluation(out, trials=trials, thicknesses_in=thicknesses,
                                 layouts=layouts, seed=seed, workers=workers, method=method,
-                                gate=gate,
+                                gate=gate, snapshot=snapshot,
                                 command=command.strip(), progress=Progress(total))
     except WireclearError as exc:  # bad input: one line, exit 2
         click.echo(f"error: {exc}", err=True)

@@ -109,6 +109,18 @@ def targets_section(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
+def code_lines(summary: dict[str, Any]) -> list[str]:
+    """Which code the trials ran (executive.eval_code), flagged when it was not one commit."""
+    code = summary.get("code") or {}
+    if not code.get("trials_recorded"):
+        return ["Code: not recorded by these trials (run before trials recorded it).", ""]
+    commits = ", ".join(c[:12] for c in code.get("commits", []))
+    if code.get("mixed"):
+        return [f"Code: **mixed** (commits {commits}, or a working tree with uncommitted "
+                "changes): these trials did not all run the same code.", ""]
+    return [f"Code: commit {commits} (all {code['trials_recorded']} trials).", ""]
+
+
 def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -> pathlib.Path:
     from executive.eval_charts import failures_chart, successes_chart  # noqa: PLC0415
 
@@ -120,6 +132,7 @@ def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -
              "Gate `mission`: the mission re-senses a poor estimate and gives up after "
              "3 poor ones; gate `none`: it acts on every estimate, as the thesis did.", "",
              f"Command: `{command}`", "",
+             *code_lines(summary),
              f"Trials finished: {done} of {planned} planned"
              + (f" ({summary['harness_errors']} could not run: the sim did not start; a "
                 "resumed run retries them)" if summary["harness_errors"] else "") + ".", "",

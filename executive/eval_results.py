@@ -18,6 +18,7 @@ from executive.eval_report import (
     FAILURES_PNG,
     SUCCESS_PNG,
     causes_section,
+    code_lines,
     stage_section,
     success_section,
     targets_section,
@@ -32,7 +33,7 @@ def method_section(summary: dict[str, Any], charts: dict[str, str]) -> list[str]
              f"Trials finished: **{summary['trials_done']} of {summary['trials_planned']}**"
              + (f" ({summary['harness_errors']} could not run)" if summary["harness_errors"]
                 else "") + f". Command: `{run.get('command', '?')}`.", "",
-             *success_section(summary), ""]
+             *code_lines(summary), *success_section(summary), ""]
     if charts:
         lines += [f"![{m}: successes vs failures]({charts[SUCCESS_PNG]})", "",
                   f"![{m}: failures due to vision vs planning]({charts[FAILURES_PNG]})", ""]

@@ -87,16 +87,25 @@ class Progress:
 Launcher = Callable[[TrialSpec, pathlib.Path, pathlib.Path], "subprocess.Popen[bytes]"]
 
 
-def launch_trial(spec: TrialSpec, path: pathlib.Path, runs_root: pathlib.Path
-                 ) -> subprocess.Popen[bytes]:
-    env = dict(os.environ)
-    env.setdefault("MUJOCO_GL", "egl")
-    log = path.with_suffix(".log")
-    log.parent.mkdir(parents=True, exist_ok=True)
-    with log.open("wb") as fh:
-        return subprocess.Popen([sys.executable, "-m", "executive.eval_trial",
-                                 json.dumps(spec.to_dict()), str(path), str(runs_root)],
-                                stdout=fh, stderr=subprocess.STDOUT, env=env)
+def trial_launcher(code_root: pathlib.Path | None = None) -> Launcher:
+    """Launch each trial as `python -m executive.eval_trial` in `code_root` (None: the current
+    directory): `python -m` runs the code of the directory it starts in (executive.eval_code)."""
+    def launch(spec: TrialSpec, path: pathlib.Path, runs_root: pathlib.Path
+               ) -> subprocess.Popen[bytes]:
+        env = dict(os.environ)
+        env.setdefault("MUJOCO_GL", "egl")
+        log = path.with_suffix(".log")
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with log.open("wb") as fh:
+            return subprocess.Popen([sys.executable, "-m", "executive.eval_trial",
+                                     json.dumps(spec.to_dict()), str(path.resolve()),
+                                     str(runs_root.resolve())],
+                                    stdout=fh, stderr=subprocess.STDOUT, env=env,
+                                    cwd=None if code_root is None else str(code_root))
+    return launch
+
+
+launch_trial: Launcher = trial_launcher()
 
 
 def run_trials(specs: Sequence[TrialSpec], out_dir: pathlib.Path, workers: int = 1,

@@ -163,7 +163,12 @@ def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> di
                         "trials": THESIS_TRIALS, "failures": thesis_failures(t_in)}
                        if round(t_in, 4) in THESIS_SUCCESS else None),
         }
+    from executive.eval_code import mixed_code  # noqa: PLC0415
+
+    codes = [t["code"] for t in good if isinstance(t.get("code"), dict)]
     return {"method": method, "trials_planned": planned, "trials_done": len(good),
+            "code": {"commits": sorted({str(c.get("commit")) for c in codes}),
+                     "trials_recorded": len(codes), "mixed": mixed_code(codes)},
             "harness_errors": len(trials) - len(good), "thickness": per,
             "vision_tables": vision_tables(good), "stages": stage_table(good),
             "failure_causes": failure_causes(good)}

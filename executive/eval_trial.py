@@ -211,8 +211,10 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
     finally:
         sim_proc.stop()
     from executive.eval_clearability import trial_clearability  # noqa: PLC0415
+    from executive.eval_code import code_identity  # noqa: PLC0415
 
     out["clearability"] = trial_clearability(out)
+    out["code"] = code_identity()
     planned = _planned(watcher)
     err3 = [e["rod"]["mean_3d_in"] for e in planned if "rod" in e]
     success = trial_success(result.success, result.verdict)

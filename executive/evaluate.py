@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from executive.eval_clearability import trial_clearability
+from executive.eval_code import code_identity, snapshot_head
 from executive.eval_plan import plan_trials
 from executive.eval_report import write_report
 from executive.eval_runner import (
@@ -19,6 +20,7 @@ from executive.eval_runner import (
     launch_trial,
     load_trial,
     run_trials,
+    trial_launcher,
     trial_path,
 )
 from executive.eval_summary import summarize
@@ -39,14 +41,19 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
              layouts: Sequence[str] = ("horizontal", "vertical"), seed: int = 0,
              workers: int = 1, method: str = "robust", gate: str = "auto",
              command: str = "wireclear evaluate",
-             progress: Progress | None = None, launcher: Launcher = launch_trial
-             ) -> Evaluation:
+             progress: Progress | None = None, launcher: Launcher | None = None,
+             snapshot: bool = False) -> Evaluation:
+    """`snapshot`: run every trial from a `git archive` of HEAD in DIR/code/<commit>
+    (executive.eval_code), not from the working tree."""
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError("workers", workers, "an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("seed", seed, "a non-negative integer")
     specs = plan_trials(trials, thicknesses_in, layouts, seed, method, gate)
     out_dir.mkdir(parents=True, exist_ok=True)
+    code_root = snapshot_head(out_dir / "code") if snapshot else None
+    if launcher is None:
+        launcher = trial_launcher(code_root) if code_root is not None else launch_trial
     stats = run_trials(specs, out_dir, workers=workers, progress=progress, launcher=launcher)
     found = [(trial_path(out_dir, s), obj) for s in specs
              if (obj := load_trial(trial_path(out_dir, s))) is not None]
@@ -60,7 +67,8 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
     summary["gate"] = specs[0].gate
     summary["run"] = {"launched": stats.launched, "skipped": stats.skipped,
                       "wall_s": round(stats.wall_s, 1), "workers": workers, "seed": seed,
-                      "command": command}
+                      "command": command,
+                      "code": code_identity(code_root) if code_root else code_identity()}
     write_json_atomic(out_dir / "summary.json", summary)
     report = write_report(summary, out_dir, command)
     return Evaluation(summary=summary, stats=stats, report=report, out_dir=out_dir)

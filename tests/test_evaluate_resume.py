@@ -84,3 +84,32 @@ def test_resuming_adds_the_clearability_bound_to_trials_recorded_without_it(
     assert rec["length_needed"] == rec["geodesic_m"] / rec["wire_length_m"]
     row = ev.summary["thickness"]["0.5in"]
     assert row["unclearable"] == (0 if rec["clearable"] else 1)
+
+
+def test_a_snapshot_run_launches_trials_in_an_archive_of_head(tmp_path: pathlib.Path):
+    """--snapshot: trials start in DIR/code/<commit>, a git archive of HEAD with its commit
+    recorded, so they import that code and not the working tree's."""
+    from executive.eval_code import PACKAGE_ROOT, code_identity, snapshot_head
+
+    if not (PACKAGE_ROOT / ".git").exists():
+        import pytest
+        pytest.fail("the tests run from a git checkout (CI clones the repository)")
+    code = snapshot_head(tmp_path / "code")
+    ident = code_identity(code)
+    head = subprocess.run(["git", "-C", str(PACKAGE_ROOT), "rev-parse", "HEAD"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert ident == {"root": str(code), "commit": head, "dirty": False, "snapshot": True}
+    assert (code / "executive" / "eval_trial.py").is_file()
+    assert snapshot_head(tmp_path / "code") == code  # reused, not archived again
+    probe = subprocess.run([sys.executable, "-c", "import executive; print(executive.__file__)"],
+                           cwd=code, capture_output=True, text=True, check=True).stdout
+    assert pathlib.Path(probe.strip()).resolve().is_relative_to(code.resolve())
+
+
+def test_mixed_code_is_flagged():
+    from executive.eval_code import mixed_code
+
+    one = {"commit": "a", "dirty": False}
+    assert not mixed_code([one, dict(one)])
+    assert mixed_code([one, {"commit": "b", "dirty": False}])
+    assert mixed_code([one, {"commit": "a", "dirty": True}])
