@@ -24,8 +24,8 @@ def _f(x: Any, fmt: str = ".3f") -> str:
 def success_section(summary: dict[str, Any]) -> list[str]:
     lines = ["| wire | trials | success (ours) | success (thesis, 30 trials) | failures: vision "
              "| failures: planning | thesis failures (vision / planning) | unclearable "
-             "| success where clearable |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| success where clearable | route > 92 % of the wire |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for key, v in summary["thickness"].items():
         th = v.get("thesis") or {}
         tf = th.get("failures") or {}
@@ -35,10 +35,14 @@ def success_section(summary: dict[str, Any]) -> list[str]:
                      f"({v['successes']}/{v['trials']}) | {_pct(th.get('success_rate'))} "
                      f"| {v['failures']['vision']} | {v['failures']['planning']} | {split} "
                      f"| {_f(v.get('unclearable'), 'd')} "
-                     f"| {_pct(v.get('success_rate_clearable'))} |")
+                     f"| {_pct(v.get('success_rate_clearable'))} "
+                     f"| {_f(v.get('beyond_taut'), 'd')} |")
     lines += ["", "Unclearable: the scenario's wire is shorter than the shortest route from "
               "gland to gland around the target's swept area (models.clearability), so no "
-              "move of any kind can clear the path; ? where a trial has no bound recorded."]
+              "move of any kind can clear the path; ? where a trial has no bound recorded. "
+              "Route > 92 %: even that shortest route needs more than 92 % of the wire's "
+              "length, the mission's taut limit for a span (out of a single grasp's reach "
+              "within it)."]
     return lines
 
 

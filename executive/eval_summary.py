@@ -30,6 +30,7 @@ THESIS_VISION = {  # (thickness_in, layout): (2D mean, 2D var, 3D mean, 3D var) 
     (0.25, "vertical"): (0.669, 2.4e-2, 1.18, 4.3e-2),
 }
 TRUTHS = ("rod", "markers")
+TAUT_FRACTION = 0.92  # skills.context.MissionParams.taut_fraction (a test keeps them equal)
 STAGE_ORDER = ("SenseWire", "Estimate", "Simulate", "Allocate", "GraspWire", "MoveWire",
                "Release", "GraspTarget", "ExtractTarget", "GoHome")
 
@@ -130,9 +131,13 @@ def clearable_counts(ts: Sequence[dict[str, Any]]) -> dict[str, Any]:
     the others (None while any trial has no bound recorded)."""
     flags = [_clearable(t) for t in ts]
     if not ts or any(f is None for f in flags):
-        return {"unclearable": None, "success_rate_clearable": None}
+        return {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None}
     ok = [t for t, f in zip(ts, flags, strict=True) if f]
     return {"unclearable": len(ts) - len(ok),
+            # even the shortest route needs more of the wire than the mission's taut limit
+            # lets a span take (skills.context.MissionParams.taut_fraction)
+            "beyond_taut": sum(float(t["clearability"]["length_needed"]) > TAUT_FRACTION
+                               for t in ts),
             "success_rate_clearable": (sum(t["outcome"] == "success" for t in ok) / len(ok)
                                        if ok else None)}
 

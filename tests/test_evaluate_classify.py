@@ -199,16 +199,24 @@ def test_gate_auto_runs_the_thesis_method_as_the_thesis_did():
 def test_success_where_clearable_leaves_out_only_unclearable_trials():
     from executive.eval_summary import clearable_counts
 
-    def trial(outcome: str, clearable: bool | None) -> dict:
+    def trial(outcome: str, clearable: bool | None, needed: float = 0.9) -> dict:
         t = {"outcome": outcome}
         if clearable is not None:
-            t["clearability"] = {"clearable": clearable}
+            t["clearability"] = {"clearable": clearable, "length_needed": needed}
         return t
 
-    ts = [trial("success", True), trial("planning", True), trial("planning", False),
+    ts = [trial("success", True), trial("planning", True, 0.95), trial("planning", False, 1.1),
           trial("success", True)]
-    assert clearable_counts(ts) == {"unclearable": 1, "success_rate_clearable": 2 / 3}
+    assert clearable_counts(ts) == {"unclearable": 1, "success_rate_clearable": 2 / 3,
+                                    "beyond_taut": 2}
     # one trial without a bound (or with an error recorded): no figure rather than a wrong one
     assert clearable_counts([*ts, trial("success", None)])["success_rate_clearable"] is None
     assert clearable_counts([{"outcome": "success", "clearability": {"error": "x"}}]) == \
-        {"unclearable": None, "success_rate_clearable": None}
+        {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None}
+
+
+def test_the_reports_taut_fraction_is_the_missions():
+    from executive.eval_summary import TAUT_FRACTION
+    from skills.context import MissionParams
+
+    assert MissionParams().taut_fraction == TAUT_FRACTION
