@@ -5,11 +5,13 @@
 - `longest_move`: the farthest the grasp node goes along a direction within those limits (at
   most `max_move_m`, within the bending budget of models.wire_strain).
 - `tent_prediction`: the moved wire as the perceived one displaced by a tent profile (the
-  move at the grasp node, falling linearly along the wire to 0 at the fixed ends). On the 61
-  wire moves executed in a full robust run (5f75a5e) its mean node error against the wire
-  seen after the move was 10.7 mm (the force-model prediction scaled to the move: 20.2 mm);
-  its clearance from the target's path erred by 6.0 mm median, toward less clearance than
-  seen (median 5.0 mm short), and it never called clear a wire that was seen blocked.
+  move at the grasp node, falling linearly along the wire to 0 at the fixed ends). On the 68
+  wire moves executed in a full robust run (5f75a5e; `python -m executive.eval_moves`) its
+  mean node error against the wire seen after the move was 11.2 mm (the force-model
+  prediction scaled to the move: 20.2 mm); its clearance from the target's path erred by 6.3
+  mm median, toward less clearance than seen (median 4.2 mm short), and it never called clear
+  a wire that was seen blocked (it agreed on clear / blocked in 64 of 68; the scaled force
+  prediction in 68).
 """
 
 from __future__ import annotations
@@ -41,10 +43,11 @@ class ReachLimits:
     # fingertips reaching past the wire (the arm's collision check still judges them)
     depth_floor_near_m: float = 0.06
     near_radius_m: float = 0.08
-    # a tent-predicted wire counts as clear down to this far into the target's path [m]: on 61
-    # executed moves the tent prediction's clearance was 5.0 mm (median) less than seen, and
-    # all 3 predicted 0 - 10 mm into the path were seen clear (MissionParams.
-    # executed_clearance_m is the same -5 mm for every candidate's move as made)
+    # a tent-predicted wire counts as clear down to this far into the target's path [m]: on 68
+    # executed moves the tent prediction's clearance was 4.2 mm (median) less than seen; of the
+    # 7 it put 0 - 10 mm into the path, 4 were seen clear (MissionParams.executed_clearance_m
+    # is the same -5 mm for every candidate's move as made; PathClear judges the wire seen
+    # after the move before any arm reaches in)
     min_clearance_m: float = -0.005
 
     def __post_init__(self) -> None:

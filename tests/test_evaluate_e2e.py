@@ -20,7 +20,9 @@ def evaluate(*args: str) -> subprocess.CompletedProcess[str]:
 @pytest.mark.timeout(300)
 def test_two_trials_end_to_end_then_resume(tmp_path: pathlib.Path):
     args = ("--trials", "2", "--thickness", "0.5in", "--workers", "2", "--seed", "4",
-            "--method", "robust", "--json", "--out", str(tmp_path))
+            "--method", "robust", "--snapshot", "--json", "--out", str(tmp_path))
+    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                          check=True, cwd=pathlib.Path(__file__).parent).stdout.strip()
     proc = evaluate(*args)
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads(proc.stdout)
@@ -48,11 +50,17 @@ def test_two_trials_end_to_end_then_resume(tmp_path: pathlib.Path):
         assert t["outcome"] in ("success", "vision", "planning")
         assert t["estimates"] and "rod" in t["estimates"][0]
         assert (pathlib.Path(t["record"]) / "trace.jsonl").is_file()
+        # run from the snapshot of HEAD, and the scenario's clearability bound recorded
+        assert t["code"]["commit"] == head and t["code"]["snapshot"] is True
+        assert pathlib.Path(t["code"]["root"]) == tmp_path / "code" / head[:12]
+        assert t["clearability"]["geodesic_m"] >= t["clearability"]["straight_m"] > 0.1
+    assert summary["code"] == {"commits": [head], "trials_recorded": 2, "mixed": False}
     assert json.loads((tmp_path / "summary.json").read_text())["trials_done"] == 2
     report = (tmp_path / "report.md").read_text()
     for words in ("| 0.5in | 2 |", "86.7 %", "successes_vs_failures.png",
                   "failures_vision_vs_planning.png", "### Vision accuracy against the rod",
-                  "Bezier fit through 10 marker points", "## Time per stage", "| Estimate |"):
+                  "Bezier fit through 10 marker points", "## Time per stage", "| Estimate |",
+                  f"Code: commit {head[:12]} (all 2 trials)", "success where clearable"):
         assert words in report
     for name in ("successes_vs_failures.png", "failures_vision_vs_planning.png"):
         img = mpimg.imread(tmp_path / name)
