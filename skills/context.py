@@ -103,6 +103,8 @@ class MissionParams:
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)
     carry_slowdown: float = 3.0  # the target is carried home at 1/3 of the planned speed
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
+    unload_m: float = 0.04  # before it: the wire taken back this far of its move (skills.release)
+    unload_deviation_m: float = 0.006  # off its line [m], as models.motion's wire move line
     extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth
                              # and clear of where the wire springs back when released
     extract_short_m: float = 0.12  # the fallback when that line cannot be planned or stops

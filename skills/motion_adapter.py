@@ -7,6 +7,7 @@ skills' executor (a single worker), so the planners are never used from two thre
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 from collections.abc import Mapping
 from typing import Any
@@ -48,11 +49,14 @@ class RealMotion:
         return np.asarray(self.kin.fk(side, np.asarray(q[side], dtype=float)), dtype=float)
 
     def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Any, *,
-             holding_wire: Side | None = None,
-             grasping_target: Side | None = None) -> PlannedMotion:
-        return self.planner(scene).cartesian_line(side, dict(q), T_world_goal,
-                                                  holding_wire=holding_wire,
-                                                  grasping_target=grasping_target)
+             holding_wire: Side | None = None, grasping_target: Side | None = None,
+             max_deviation_m: float | None = None) -> PlannedMotion:
+        planner = self.planner(scene)
+        limits = None if max_deviation_m is None else dataclasses.replace(
+            planner.line_limits, max_deviation_m=max(planner.line_limits.max_deviation_m,
+                                                     float(max_deviation_m)))
+        return planner.cartesian_line(side, dict(q), T_world_goal, holding_wire=holding_wire,
+                                      grasping_target=grasping_target, limits=limits)
 
     def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
                    holding_wire: Side | None = None,

@@ -1,7 +1,18 @@
-"""release: open the gripper of the arm holding the wire, then back off along the tool's approach
-axis so the fingers leave the wire without dragging it (best effort: once the fingers are open
-the wire is released; a back-off that cannot be planned or stops short is only reported).
-`sides` given explicitly (safe abort) opens those grippers whatever they hold."""
+"""release: take the held wire back part of its move, open the gripper of the arm holding it,
+then back off along the tool's approach axis (each best effort: once the fingers are open the
+wire is released; a move that cannot be planned or stops short is only reported).
+`sides` given explicitly (safe abort) opens those grippers whatever they hold.
+
+Why the wire goes back first (`unload`): released where the move left it, the wire springs back
+against one finger, and whatever move then takes the fingers off it drags it by friction along
+nearly taut spans. That was the highest tension of whole missions: 5 - 9 N in 9 of the 30 trials
+with the 0.5 in wire and 44 N in one with the 0.375 in wire (full run 5f75a5e; the verdict's
+limit is 10 N). Re-run without the back-off, 0.5 in #9 peaked at 1.9 N instead of 9.0 N, but in
+0.5 in #5 the drag moved to the next move home (8.8 N). Taken back part of its move (toward its
+rest) the wire stops pressing on the finger (0.5 in #5: 4.1 N instead of 7.5 N); all the way back
+(the joints it was grasped with) was in collision with the other arm, which then holds the part
+where the wire arm was. When the take-back cannot be made, there is no back-off either: the
+fingers leave the wire on the way home (0.375 in #8: 1.8 N instead of 19.5 N)."""
 
 from __future__ import annotations
 
@@ -13,7 +24,16 @@ import numpy as np
 from devices.interfaces import SIDES, Side
 from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
-from skills.blackboard import BB, ESTIMATE, HELD_WIRE, PLAN, RELEASED, ReleasedWire, wire_holder
+from skills.blackboard import (
+    BB,
+    ESTIMATE,
+    GRASP_POSES,
+    HELD_WIRE,
+    PLAN,
+    RELEASED,
+    ReleasedWire,
+    wire_holder,
+)
 from skills.context import SkillContext
 from skills.ops import AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
 
@@ -22,12 +42,14 @@ APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches 
 
 class Release(Skill):
     def __init__(self, ctx: SkillContext, sides: tuple[Side, ...] | None = None,
-                 name: str | None = None, back_off: bool = True) -> None:
+                 name: str | None = None, back_off: bool = True, unload: bool = True) -> None:
         label = "wire arm" if sides is None else "+".join(sides)
         super().__init__(name or f"Release ({label})", ctx)
         self.sides = sides
         self.back_off = back_off
-        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN), writes=(RELEASED,))
+        self.unload = unload and sides is None  # only the wire arm's release knows the move
+        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN, GRASP_POSES),
+                     writes=(RELEASED,))
         self._released: tuple[Side, ...] = ()
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
@@ -39,27 +61,63 @@ class Release(Skill):
         if not self._released:
             return [("nothing held", DoneOp)]
         force = self.ctx.params.gripper_force_N
-        steps: list[tuple[str, StepFn]] = [
-            ("open", lambda: AllOp([gripper(self.ctx, s, "open", force)
-                                    for s in self._released]))]
+        steps: list[tuple[str, StepFn]] = []
+        poses = self.bb.get(GRASP_POSES) if self.unload else None
+        holder = self._released[0] if len(self._released) == 1 else None
+        if poses is not None and holder is not None:
+            move = np.asarray(poses.move_vector_m, dtype=float)
+            norm = float(np.linalg.norm(move))
+            if norm > 1e-6:
+                back = -move * min(1.0, self.ctx.params.unload_m / norm)
+                steps += [("plan unload", functools.partial(self._plan_unload_op, holder, back)),
+                          ("unload", functools.partial(self._unload_op, holder))]
+        steps.append(("open", lambda: AllOp([gripper(self.ctx, s, "open", force)
+                                             for s in self._released])))
         if self.back_off:
             for side in self._released:
                 steps += [(f"plan back off {side}", functools.partial(self._plan_op, side)),
                           (f"back off {side}", functools.partial(self._back_off_op, side))]
         return steps
 
+    def _plan_unload_op(self, side: Side, back_m: np.ndarray) -> Op:
+        return compute(self.ctx, "plan unload", self._plan_unload, side, back_m)
+
+    def _plan_unload(self, side: Side, back_m: np.ndarray) -> object:
+        """A straight line of the tool by `back_m` (part of the wire move, reversed), holding
+        the wire, as loose as the wire move's line (a few mm off it do not matter here; at the
+        2 mm of a grasp approach it failed next to the other arm)."""
+        motion = self.ctx.services.motion
+        q = joints(self.ctx)
+        T = np.array(motion.tool_pose(side, q), dtype=float)
+        T[:3, 3] += back_m
+        return motion.line(side, q, T, motion_scene(self.ctx, self.bb), holding_wire=side,
+                           max_deviation_m=self.ctx.params.unload_deviation_m)
+
+    def _unload_op(self, side: Side) -> Op:
+        return BestEffortOp(lambda: NearGoalOp(
+            run_plan(self.ctx, side, self.results["plan unload"], "unload"),
+            lambda: self._near(side, "plan unload")))
+
+    def _unload_skipped(self) -> bool:
+        return isinstance(self.results.get("unload"), str)
+
     def _plan_op(self, side: Side) -> Op:
+        if self._unload_skipped():
+            return DoneOp()
         return compute(self.ctx, "plan back off", self._plan_back_off, side)
 
     def _back_off_op(self, side: Side) -> Op:
+        if self._unload_skipped():  # the fingers leave the wire on the way home instead
+            return DoneOp("not made: the wire was not taken back first (backing off then "
+                          "dragged it: 9.0 N, against 1.9 N without, in 0.5 in #9)")
         return BestEffortOp(lambda: NearGoalOp(
             run_plan(self.ctx, side, self.results[f"plan back off {side}"], "back off"),
-            lambda: self._near(side)))
+            lambda: self._near(side, f"plan back off {side}")))
 
-    def _near(self, side: Side) -> bool:
-        """The fingers may drag on the wire as they leave it: a back-off that stops within
-        loaded_tolerance_rad of its goal is done."""
-        q_goal = np.asarray(self.results[f"plan back off {side}"].q_rad, dtype=float)[-1]
+    def _near(self, side: Side, step: str) -> bool:
+        """The fingers may drag on the wire as they leave it (or the wire pull back as it is
+        taken back): a move that stops within loaded_tolerance_rad of its goal is done."""
+        q_goal = np.asarray(self.results[step].q_rad, dtype=float)[-1]
         q_now = np.asarray(arm_state(self.ctx, side).q_rad, dtype=float)
         return float(np.max(np.abs(q_now - q_goal))) <= self.ctx.params.loaded_tolerance_rad
 
@@ -74,7 +132,7 @@ class Release(Skill):
         held = self.bb.get(HELD_WIRE)
         if held is not None and held.side in self._released:
             self.bb.set(RELEASED, ReleasedWire(grasp_id=held.grasp_id))
-        skipped = [str(v) for k, v in self.results.items()
-                   if k.startswith("back off") and isinstance(v, str)]
+        notes = [f"{k} {v}" for k, v in self.results.items()
+                 if k.startswith(("back off", "unload")) and isinstance(v, str)]
         self.feedback_message = (f"released {', '.join(self._released) or 'nothing'}"
-                                 + (f" (back off {'; '.join(skipped)})" if skipped else ""))
+                                 + (f" ({'; '.join(notes)})" if notes else ""))

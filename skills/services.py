@@ -44,8 +44,9 @@ class MotionService(Protocol):
     def tool_pose(self, side: Side, q: Mapping[Side, Array]) -> Array: ...
 
     def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Any, *,
-             holding_wire: Side | None = None,
-             grasping_target: Side | None = None) -> PlannedMotion: ...
+             holding_wire: Side | None = None, grasping_target: Side | None = None,
+             max_deviation_m: float | None = None) -> PlannedMotion:
+        """A straight tool line; `max_deviation_m` loosens the planner's deviation limit."""
 
     def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
                    holding_wire: Side | None = None,

@@ -315,7 +315,8 @@ class FakeMotion:
 
     def line(self, side: Side, q: Mapping[Side, np.ndarray], T_world_goal: np.ndarray,
              scene: Any, *, holding_wire: Side | None = None,
-             grasping_target: Side | None = None) -> FakeMotion.Plan:
+             grasping_target: Side | None = None,
+             max_deviation_m: float | None = None) -> FakeMotion.Plan:
         return self._plan(q[side], f"{side}:line")
 
     def joint_move(self, side: Side, q: Mapping[Side, np.ndarray], q_goal: np.ndarray,

@@ -466,3 +466,61 @@ def test_after_the_short_extraction_the_target_is_carried_home_before_the_releas
             if "tick" in x and x["to"] == "SUCCESS"}
     assert done["Extract a shorter way"] < done["Carry the target home"] \
         < done["Release the wire"]
+
+
+def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
+    """Released where the move left it, the wire springs against a finger and the next move
+    drags it: the wire arm first takes the tool back unload_m along the wire move reversed,
+    then opens, then backs off; a take-back that cannot be planned is skipped (best effort)
+    and the wire is still let go."""
+    steps: list[tuple[str, np.ndarray, float | None]] = []
+
+    class Recording(FakeMotion):
+        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            steps.append((side, np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3],
+                          kw.get("max_deviation_m")))
+            return super().line(side, q, T_world_goal, scene, **kw)
+
+    services, _ = fake_services(motion=Recording())
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    side = bb(keys.HELD_WIRE).side
+    move = np.asarray(bb(keys.GRASP_POSES).move_vector_m, dtype=float)
+    unload = world.ctx.params.unload_m
+    assert np.linalg.norm(move) > unload  # so the take-back is part of the move
+    want = -move * unload / np.linalg.norm(move)
+    back = [dev for s, d, dev in steps if s == side and np.allclose(d, want, atol=1e-12)]
+    assert len(back) == 1, "the wire arm did not take the wire back once"
+    assert back[0] == world.ctx.params.unload_deviation_m  # as loose as the wire move's line
+    sent = world.arms[side].sent
+    last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
+    kinds = [kind for kind, _ in sent[last_open - 1:last_open + 2]]
+    assert kinds == ["trajectory", "open", "trajectory"], kinds  # take back, open, back off
+    before_open = sum(kind == "trajectory" for kind, _ in sent[:last_open])
+    total = sum(kind == "trajectory" for kind, _ in sent)
+    keys.reset_mission_keys()
+
+    class NoUnload(FakeMotion):
+        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            plan = super().line(side, q, T_world_goal, scene, **kw)
+            d = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+            if np.allclose(d, want, atol=1e-12):
+                return dataclasses.replace(plan, ok=False, reason="line collides")
+            return plan
+
+    services, _ = fake_services(motion=NoUnload())
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert bb(keys.RELEASED) is not None
+    sent = world.arms[bb(keys.HELD_WIRE).side].sent
+    last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
+    # no take-back: one trajectory fewer before the open (the move's is the last one), and no
+    # back-off after it (the fingers leave the wire on the way home)
+    assert sum(kind == "trajectory" for kind, _ in sent[:last_open]) == before_open - 1
+    assert sum(kind == "trajectory" for kind, _ in sent) == total - 2
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    done = [x["message"] for x in lines if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
+    assert done and "unload skipped: " in done[-1] and "line collides" in done[-1]
+    assert f"back off {bb(keys.HELD_WIRE).side} not made" in done[-1]
