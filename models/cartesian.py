@@ -10,6 +10,12 @@ target point on the line (the path deviation) must stay within `max_deviation_m`
 the joint speeds (finite differences) within pi rad/s; when they are not, the line is retimed
 slower, up to `max_retime` times (a deviation, the IK lagging the line near a singularity, is
 retried at half the speed).
+
+A joint-speed violation that retiming cannot cure fails at once: an IK that jumps branches
+between two samples (a joint step over MAX_JOINT_STEP_RAD) jumps as far at any speed, and each
+retime then shrank the speed by the same factor (~1/100), so the samples grew 100x per attempt:
+one such wire-move line ran for hours (a trial's allocation never returned). The line also
+fails when it would need to be more than 1 / MIN_SPEED_SCALE times slower than planned.
 """
 
 from __future__ import annotations
@@ -27,6 +33,10 @@ from models.kinematics import DualArmKinematics, rotation_angle
 from models.trajectory import SAMPLE_RATE_HZ, VEL_LIMIT_RAD_S, path_profile
 
 ROT_LENGTH_M = 0.1  # [m / rad] rotation-to-length equivalence for the path parameter
+# a joint step between two 100 Hz samples above this is a jump, not speed: pi rad/s moves a
+# joint 0.031 rad per sample, so this is 10x the speed limit
+MAX_JOINT_STEP_RAD = 10 * VEL_LIMIT_RAD_S / SAMPLE_RATE_HZ
+MIN_SPEED_SCALE = 0.05  # never retimed slower than 1/20 of the planned speed
 
 
 @dataclass(frozen=True)
@@ -136,9 +146,18 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
         if failed:
             return CartesianPath(t[: i + 1], qs[: i + 1], False, failed, dev, rot,
                                  targets[: i + 1])
-        vmax = float(np.abs(np.diff(qs, axis=0) / np.diff(t)[:, None]).max())
+        steps = np.abs(np.diff(qs, axis=0))
+        vmax = float((steps / np.diff(t)[:, None]).max())
         if vmax <= VEL_LIMIT_RAD_S * (1.0 + 1e-6):
             return CartesianPath(t, qs, True, "", dev, rot, targets)
         reason = f"joint speed {vmax:.2f} rad/s over the limit"
+        jump = float(steps.max())
+        if jump > MAX_JOINT_STEP_RAD:
+            return CartesianPath(t, qs, False, f"{reason}: the IK jumped {jump:.2f} rad in one "
+                                 "sample (a branch change no retiming smooths)", dev, rot,
+                                 targets)
         scale *= 0.9 * VEL_LIMIT_RAD_S / vmax
+        if scale < MIN_SPEED_SCALE:
+            return CartesianPath(t, qs, False, f"{reason} even at {1 / MIN_SPEED_SCALE:.0f}x "
+                                 "slower", dev, rot, targets)
     return CartesianPath(t, qs, False, reason, dev, rot, targets)

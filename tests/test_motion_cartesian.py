@@ -68,3 +68,43 @@ def test_line_out_of_reach_fails_with_reason(kin: DualArmKinematics) -> None:
     path = cartesian_line(kin, "right", q, T1)
     assert not path.ok
     assert "deviation" in path.reason
+
+
+class JumpingKin:
+    """A stand-in kinematics whose IK tracks the line exactly but flips joint 4 by 1 rad
+    (a wrist branch change) past s = 0.5: the tool stays on the line, the joints jump."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def fk(self, side, q):  # noqa: ANN001, ANN201
+        T = np.eye(4)
+        T[:3, 3] = [0.3 + float(q[0]), 0.0, 0.3]
+        return T
+
+    def ik(self, side, T, seed, hold_other=True, dt_s=0.01):  # noqa: ANN001, ANN201
+        from types import SimpleNamespace
+
+        self.calls += 1
+        q = np.zeros(6)
+        q[0] = float(T[0, 3]) - 0.3
+        q[3] = 1.0 if q[0] > 0.05 else 0.0
+        return SimpleNamespace(q={side: q, "right" if side == "left" else "left": np.zeros(6)},
+                               residual_pos_m=0.0, residual_rot_rad=0.0, reason="",
+                               min_distance_m=0.1)
+
+    def nearest_pair(self, q):  # noqa: ANN001, ANN201
+        return "a", "b", 0.1
+
+
+def test_an_ik_branch_jump_fails_at_once_instead_of_retiming_without_end():
+    """Retiming cannot smooth a jump: it used to shrink the speed ~100x per attempt (the samples
+    grew as much), and one wire-move line ran for hours."""
+    kin = JumpingKin()
+    T_goal = np.eye(4)
+    T_goal[:3, 3] = [0.4, 0.0, 0.3]  # 0.1 m along x
+    path = cartesian_line(kin, "left", {"left": np.zeros(6), "right": np.zeros(6)}, T_goal)
+    assert not path.ok
+    assert "jumped 1.00 rad in one sample" in path.reason
+    first_attempt = len(path.t_s)  # one attempt only: its samples, no retimed ones
+    assert kin.calls == first_attempt - 1
