@@ -12,7 +12,10 @@ limit is 10 N). Re-run without the back-off, 0.5 in #9 peaked at 1.9 N instead o
 rest) the wire stops pressing on the finger (0.5 in #5: 4.1 N instead of 7.5 N); all the way back
 (the joints it was grasped with) was in collision with the other arm, which then holds the part
 where the wire arm was. When the take-back cannot be made, there is no back-off either: the
-fingers leave the wire on the way home (0.375 in #8: 1.8 N instead of 19.5 N)."""
+fingers leave the wire on the way home (0.375 in #8: 1.8 N instead of 19.5 N). Over a full run
+(9ffaa85 against abdab1d, 89 trials) the median peak tension fell from 1.65 to 1.29 N and the
+trials above 5 N from 15 to 7, but not those above 10 N (4 -> 5): in 0.5 in #1 and #20 a
+take-back that was made, then the back-off, pulled the wire to 12 and 27 N. Open."""
 
 from __future__ import annotations
 

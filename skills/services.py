@@ -107,7 +107,9 @@ MISSION_PLANNING: dict[str, Any] = {"rolled_footprint": True}
 # MissionParams' limits allow (models.wire_reach), judged on the tent prediction. The force
 # levels' moves are cut to those limits after planning; this level plans within them.
 # Offline on the first estimates of the 31 failed trials of a full run (5f75a5e): a clearing
-# reach candidate (hand clear of the target) in 11, 7 of them trials no force level cleared.
+# reach candidate (hand clear of the target) in 11, 7 of them trials that had failed with no
+# clearing candidate left. In the full run at 9ffaa85 one trial (0.5 in #21) was cleared by a
+# reach candidate; the rest of those 7 failed later (the target arm's approach, or the wire).
 REACH_LEVEL: dict[str, Any] = {"grasp_nodes": 7, "directions": 72, "grasp_spacing": 2}
 
 
