@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -343,6 +343,25 @@ class FakeMotion:
         approach = self._plan(q[side], f"{side}:target approach")
         reach = self._plan(approach.q_rad[-1], f"{side}:target reach")
         return TargetGraspChoice(name, approach, reach, None)
+
+
+@dataclass
+class FailingLines(FakeMotion):
+    """A FakeMotion whose straight lines fail ("line collides") where `fails(step)` is true;
+    step: the line's goal minus the tool's pose [m]."""
+
+    fails: Callable[[np.ndarray], bool] = field(default=lambda step: False)
+
+    def line(self, side: Side, q: Mapping[Side, np.ndarray], T_world_goal: np.ndarray,
+             scene: Any, *, holding_wire: Side | None = None,
+             grasping_target: Side | None = None,
+             max_deviation_m: float | None = None) -> FakeMotion.Plan:
+        plan = super().line(side, q, T_world_goal, scene, holding_wire=holding_wire,
+                            grasping_target=grasping_target, max_deviation_m=max_deviation_m)
+        step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+        if self.fails(step):
+            return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "line collides")
+        return plan
 
 
 class Script:

@@ -3,7 +3,6 @@ retry and fallback branch, the safe abort, and the guard (e-stop, liveliness los
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import pathlib
 
@@ -14,7 +13,14 @@ from py_trees.common import Status
 
 from executive.mission import MissionResult, run_mission
 from skills import blackboard as keys
-from tests.fakes import FakeMotion, FakeWorld, fake_plan, fake_services, hanging_wire
+from tests.fakes import (
+    FailingLines,
+    FakeMotion,
+    FakeWorld,
+    fake_plan,
+    fake_services,
+    hanging_wire,
+)
 
 
 class RootGrab:
@@ -449,15 +455,9 @@ def test_after_the_short_extraction_the_target_is_carried_home_before_the_releas
     assert world.services.motion.calls.count(f"{target}:home") == 0  # full extraction
     keys.reset_mission_keys()
 
-    class NoFullExtraction(FakeMotion):
-        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
-            step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
-            plan = super().line(side, q, T_world_goal, scene, **kw)
-            if abs(float(np.linalg.norm(step)) - world.ctx.params.extract_m) < 1e-9:
-                return dataclasses.replace(plan, ok=False, reason="line collides")
-            return plan
-
-    services, _ = fake_services(motion=NoFullExtraction())
+    extract_m = world.ctx.params.extract_m
+    services, _ = fake_services(motion=FailingLines(
+        fails=lambda step: abs(float(np.linalg.norm(step)) - extract_m) < 1e-9))
     short = FakeWorld(services)
     result = run(short, tmp_path)
     assert result.success, result.reason
@@ -501,15 +501,8 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     total = sum(kind == "trajectory" for kind, _ in sent)
     keys.reset_mission_keys()
 
-    class NoUnload(FakeMotion):
-        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
-            plan = super().line(side, q, T_world_goal, scene, **kw)
-            d = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
-            if np.allclose(d, want, atol=1e-12):
-                return dataclasses.replace(plan, ok=False, reason="line collides")
-            return plan
-
-    services, _ = fake_services(motion=NoUnload())
+    services, _ = fake_services(motion=FailingLines(
+        fails=lambda step: bool(np.allclose(step, want, atol=1e-12))))
     world = FakeWorld(services)
     result = run(world, tmp_path)
     assert result.success, result.reason
