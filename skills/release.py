@@ -1,6 +1,7 @@
-"""release: take the held wire back part of its move, open the gripper of the arm holding it,
-then back off along the tool's approach axis (each best effort: once the fingers are open the
-wire is released; a move that cannot be planned or stops short is only reported).
+"""release: take the held wire back part of its move, then open the gripper of the arm holding
+it; a release that knows no move (nothing to take back) backs off along the tool's approach axis
+instead (each best effort: once the fingers are open the wire is released; a move that cannot
+be planned or stops short is only reported).
 `sides` given explicitly (safe abort) opens those grippers whatever they hold.
 
 Why the wire goes back first (`unload`): released where the move left it, the wire springs back
@@ -11,11 +12,12 @@ limit is 10 N). Re-run without the back-off, 0.5 in #9 peaked at 1.9 N instead o
 0.5 in #5 the drag moved to the next move home (8.8 N). Taken back part of its move (toward its
 rest) the wire stops pressing on the finger (0.5 in #5: 4.1 N instead of 7.5 N); all the way back
 (the joints it was grasped with) was in collision with the other arm, which then holds the part
-where the wire arm was. When the take-back cannot be made, there is no back-off either: the
-fingers leave the wire on the way home (0.375 in #8: 1.8 N instead of 19.5 N). Over a full run
-(9ffaa85 against abdab1d, 89 trials) the median peak tension fell from 1.65 to 1.29 N and the
-trials above 5 N from 15 to 7, but not those above 10 N (4 -> 5): in 0.5 in #1 and #20 a
-take-back that was made, then the back-off, pulled the wire to 12 and 27 N. Open."""
+where the wire arm was. After a take-back, made or not, there is no back-off: the fingers leave
+the wire on the way home. Without the back-off 0.375 in #8 peaked at 1.8 N instead of 19.5 N;
+over a full run with the back-off after a take-back that was made (9ffaa85 against abdab1d, 89
+trials) the median peak fell from 1.65 to 1.29 N and the trials above 5 N from 15 to 7, but in
+0.5 in #1 and #20 that back-off pulled the wire to 12 and 27 N; re-run without it they peaked
+at 2.2 and 2.9 N (0.5 in #5 and #18: 4.1 and 2.4 N)."""
 
 from __future__ import annotations
 
@@ -101,18 +103,24 @@ class Release(Skill):
             run_plan(self.ctx, side, self.results["plan unload"], "unload"),
             lambda: self._near(side, "plan unload")))
 
-    def _unload_skipped(self) -> bool:
-        return isinstance(self.results.get("unload"), str)
+    def _no_back_off(self) -> str | None:
+        """Why this release makes no back-off, or None: after a take-back was tried (made or
+        not) the fingers leave the wire on the way home instead (the back-off dragged it)."""
+        if "unload" in self.results or "plan unload" in self.results:
+            return ("not made: after the take-back the fingers leave the wire on the way home "
+                    "(a back-off then dragged it: 12 and 27 N in 0.5 in #1 and #20, 2.2 and "
+                    "2.9 N without)")
+        return None
 
     def _plan_op(self, side: Side) -> Op:
-        if self._unload_skipped():
+        if self._no_back_off():
             return DoneOp()
         return compute(self.ctx, "plan back off", self._plan_back_off, side)
 
     def _back_off_op(self, side: Side) -> Op:
-        if self._unload_skipped():  # the fingers leave the wire on the way home instead
-            return DoneOp("not made: the wire was not taken back first (backing off then "
-                          "dragged it: 9.0 N, against 1.9 N without, in 0.5 in #9)")
+        why = self._no_back_off()
+        if why:
+            return DoneOp(why)
         return BestEffortOp(lambda: NearGoalOp(
             run_plan(self.ctx, side, self.results[f"plan back off {side}"], "back off"),
             lambda: self._near(side, f"plan back off {side}")))

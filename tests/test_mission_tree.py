@@ -471,8 +471,8 @@ def test_after_the_short_extraction_the_target_is_carried_home_before_the_releas
 def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     """Released where the move left it, the wire springs against a finger and the next move
     drags it: the wire arm first takes the tool back unload_m along the wire move reversed,
-    then opens, then backs off; a take-back that cannot be planned is skipped (best effort)
-    and the wire is still let go."""
+    then opens and goes home with no back-off; a take-back that cannot be planned is skipped
+    (best effort) and the wire is still let go."""
     steps: list[tuple[str, np.ndarray, float | None]] = []
 
     class Recording(FakeMotion):
@@ -496,9 +496,10 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     sent = world.arms[side].sent
     last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
     kinds = [kind for kind, _ in sent[last_open - 1:last_open + 2]]
-    assert kinds == ["trajectory", "open", "trajectory"], kinds  # take back, open, back off
+    assert kinds == ["trajectory", "open", "trajectory"], kinds  # take back, open, home
     before_open = sum(kind == "trajectory" for kind, _ in sent[:last_open])
-    total = sum(kind == "trajectory" for kind, _ in sent)
+    # no back-off: after the open only the move home (Park the wire arm)
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
     keys.reset_mission_keys()
 
     services, _ = fake_services(motion=FailingLines(
@@ -510,10 +511,10 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     sent = world.arms[bb(keys.HELD_WIRE).side].sent
     last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
     # no take-back: one trajectory fewer before the open (the move's is the last one), and no
-    # back-off after it (the fingers leave the wire on the way home)
+    # back-off after it either (the fingers leave the wire on the way home)
     assert sum(kind == "trajectory" for kind, _ in sent[:last_open]) == before_open - 1
-    assert sum(kind == "trajectory" for kind, _ in sent) == total - 2
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     done = [x["message"] for x in lines if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
     assert done and "unload skipped: " in done[-1] and "line collides" in done[-1]
-    assert f"back off {bb(keys.HELD_WIRE).side} not made" in done[-1]
+    assert f"back off {bb(keys.HELD_WIRE).side} not made: after the take-back" in done[-1]
