@@ -132,9 +132,11 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
 
 
 def safe_abort(ctx: SkillContext) -> Sequence:
-    """Release first, then home: the wire is never left pulled taut."""
+    """Release first, then home: the wire is never left pulled taut. After a fault the wire is let
+    go where it is (no take-back: nothing moves the held wire once the mission is aborted)."""
     return Sequence("Safe abort", memory=True, children=[
-        FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, name="Let go of the wire"))),
+        FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, unload=False,
+                                                                 name="Let go of the wire"))),
         FailureIsSuccess("Best effort: grippers", timed(ctx, Release(
             ctx, sides=("left", "right"), back_off=False, name="Open both grippers"))),
         FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, "both",
