@@ -61,16 +61,7 @@ class GoHome(Skill):
         held = self.bb.get(HELD_TARGET)
         return held.side if held is not None and self.arms == "target" else None
 
-    def _let_go_by(self, side: Side) -> bool:
-        """Did `side` let go of the wire's last grasp? Released without a back-off (after a
-        take-back, skills/release.py) its open fingers may still touch the wire as it leaves:
-        measured, a home move then failed at its start ("finger in collision with the wire")."""
-        held, released = self.bb.get(HELD_WIRE), self.bb.get(RELEASED)
-        return (held is not None and released is not None and held.side == side
-                and released.grasp_id == held.grasp_id)
-
     def _plan(self, side: Side) -> PlannedMotion:
-        holder = wire_holder(self.bb) or (side if self._let_go_by(side) else None)
         return self.ctx.services.motion.joint_move(
             side, joints(self.ctx), self.ctx.home_q[side], motion_scene(self.ctx, self.bb),
-            holding_wire=holder, grasping_target=self._carrying())
+            holding_wire=wire_holder(self.bb), grasping_target=self._carrying())

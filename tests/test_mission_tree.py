@@ -475,17 +475,11 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     (best effort) and the wire is still let go."""
     steps: list[tuple[str, np.ndarray, float | None]] = []
 
-    homes: list[tuple[str, str | None]] = []
-
     class Recording(FakeMotion):
         def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
             steps.append((side, np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3],
                           kw.get("max_deviation_m")))
             return super().line(side, q, T_world_goal, scene, **kw)
-
-        def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
-            homes.append((side, kw.get("holding_wire")))
-            return super().joint_move(side, q, q_goal, scene, **kw)
 
     services, _ = fake_services(motion=Recording())
     world = FakeWorld(services)
@@ -504,10 +498,8 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     kinds = [kind for kind, _ in sent[last_open - 1:last_open + 2]]
     assert kinds == ["trajectory", "open", "trajectory"], kinds  # take back, open, home
     before_open = sum(kind == "trajectory" for kind, _ in sent[:last_open])
-    # no back-off: after the open only the move home (Park the wire arm), planned with the
-    # wire's contact allowed (the open fingers may still touch the wire they let go of)
+    # no back-off: after the open only the move home (Park the wire arm)
     assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
-    assert homes[-1] == (side, side)
     keys.reset_mission_keys()
 
     services, _ = fake_services(motion=FailingLines(
