@@ -33,7 +33,8 @@ def scenario_clearability(scenario: Any) -> Clearability:
 def clearability_dict(c: Clearability) -> dict[str, Any]:
     return {"wire_length_m": c.wire_length_m, "straight_m": c.straight_m,
             "geodesic_m": c.geodesic_m, "length_needed": c.length_needed,
-            "footprint": c.footprint, "clearable": c.clearable}
+            "footprint": c.footprint, "clearable": c.clearable,
+            "single_grasp_m": c.single_grasp_m, "single_grasp_needed": c.single_grasp_needed}
 
 
 def trial_clearability(trial: dict[str, Any]) -> dict[str, Any]:

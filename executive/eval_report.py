@@ -24,8 +24,9 @@ def _f(x: Any, fmt: str = ".3f") -> str:
 def success_section(summary: dict[str, Any]) -> list[str]:
     lines = ["| wire | trials | success (ours) | success (thesis, 30 trials) | failures: vision "
              "| failures: planning | thesis failures (vision / planning) | unclearable "
-             "| success where clearable | route > 92 % of the wire |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| success where clearable | route > 92 % of the wire "
+             "| one-grasp route > 92 % |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, v in summary["thickness"].items():
         th = v.get("thesis") or {}
         tf = th.get("failures") or {}
@@ -36,13 +37,17 @@ def success_section(summary: dict[str, Any]) -> list[str]:
                      f"| {v['failures']['vision']} | {v['failures']['planning']} | {split} "
                      f"| {_f(v.get('unclearable'), 'd')} "
                      f"| {_pct(v.get('success_rate_clearable'))} "
-                     f"| {_f(v.get('beyond_taut'), 'd')} |")
+                     f"| {_f(v.get('beyond_taut'), 'd')} "
+                     f"| {_f(v.get('beyond_taut_single'), 'd')} |")
     lines += ["", "Unclearable: the scenario's wire is shorter than the shortest route from "
               "gland to gland around the target's swept area (models.clearability), so no "
               "move of any kind can clear the path; ? where a trial has no bound recorded. "
               "Route > 92 %: even that shortest route needs more than 92 % of the wire's "
               "length, the mission's taut limit for a span (out of a single grasp's reach "
-              "within it)."]
+              "within it). One-grasp route > 92 %: the shortest route of two straight spans, "
+              "end to hand to end, with the hand 30 mm outside the area, needs more than 92 % "
+              "(models.clearability.single_grasp_route): no single grasp moved within the taut "
+              "limit clears these."]
     return lines
 
 

@@ -131,13 +131,19 @@ def clearable_counts(ts: Sequence[dict[str, Any]]) -> dict[str, Any]:
     the others (None while any trial has no bound recorded)."""
     flags = [_clearable(t) for t in ts]
     if not ts or any(f is None for f in flags):
-        return {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None}
+        return {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None,
+                "beyond_taut_single": None}
     ok = [t for t, f in zip(ts, flags, strict=True) if f]
     return {"unclearable": len(ts) - len(ok),
             # even the shortest route needs more of the wire than the mission's taut limit
             # lets a span take (skills.context.MissionParams.taut_fraction)
             "beyond_taut": sum(float(t["clearability"]["length_needed"]) > TAUT_FRACTION
                                for t in ts),
+            # ... and the route of one grasp (two straight spans, the hand outside the area)
+            "beyond_taut_single": (sum(float(t["clearability"]["single_grasp_needed"])
+                                       > TAUT_FRACTION for t in ts)
+                                   if all("single_grasp_needed" in t["clearability"]
+                                          for t in ts) else None),
             "success_rate_clearable": (sum(t["outcome"] == "success" for t in ok) / len(ok)
                                        if ok else None)}
 

@@ -58,8 +58,11 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
     found = [(trial_path(out_dir, s), obj) for s in specs
              if (obj := load_trial(trial_path(out_dir, s))) is not None]
     for path, obj in found:
-        if "clearability" not in obj and "harness_error" not in obj:
-            # a trial recorded before the bound existed gets it now (from its spec; no sim)
+        bound = obj.get("clearability") or {}
+        if "harness_error" not in obj and "error" not in bound \
+                and "single_grasp_needed" not in bound:
+            # a trial recorded before the bound (or its single-grasp route) existed gets it
+            # now (from its spec; no sim)
             obj["clearability"] = trial_clearability(obj)
             write_json_atomic(path, obj)
     results = [obj for _, obj in found]

@@ -11,11 +11,19 @@ along the plane normal (models.free_space.wire_clearance).
 The geodesic is the shortest path in a visibility graph over the obstacle's vertices: exact for
 a polygonal obstacle (the swept area is a union of rectangles; it is grown with mitred corners,
 which contains the round-cornered growth, so the route found is never too short).
+
+A single grasp makes the route two straight spans, end -> hand -> end, once the spans are taut
+(`single_grasp_route`): where the geodesic wraps two corners of the area, one grasp needs more
+of the wire than the geodesic does, and more still when the hand itself must keep out of the
+area (`HAND_MARGIN_M`). That is the bound for a planner that moves one grasp node by position
+within a taut limit (models.wire_reach): no such move clears a configuration whose single-grasp
+route exceeds the limit times the wire's length.
 """
 
 from __future__ import annotations
 
 import heapq
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -28,6 +36,11 @@ from models.errors import InputError
 
 FloatArray = NDArray[np.float64]
 _EPS_M = 1e-9
+# [m] the grasping hand's half-width in the target plane, kept out of the grown swept area on
+# top of the wire's radius: the ViperX fingers reach 21 - 57 mm from the gripper's centre line
+# and close to the wire's width, so about 30 mm of finger and pad stand beside a held wire
+HAND_MARGIN_M = 0.03
+_FAR_M = 100.0  # shadows are cast this far [m]; the rig's geometry spans under 2 m
 
 
 @dataclass(frozen=True)
@@ -36,11 +49,20 @@ class Clearability:
     straight_m: float  # end to end, projected onto the plane
     geodesic_m: float  # shortest projected route around the grown swept area
     footprint: str  # the swept area (of those given) with the shortest route
+    # shortest end -> hand -> end route in two straight spans, the hand HAND_MARGIN_M outside
+    # the grown area (`single_grasp_route`), over the footprints given; inf when none exists
+    single_grasp_m: float = float("inf")
 
     @property
     def length_needed(self) -> float:
         """geodesic / wire length: above 1, no move of the wire can clear the path."""
         return self.geodesic_m / self.wire_length_m
+
+    @property
+    def single_grasp_needed(self) -> float:
+        """single-grasp route / wire length: above a taut limit, no single grasp moved within
+        it clears the path."""
+        return self.single_grasp_m / self.wire_length_m
 
     @property
     def clearable(self) -> bool:
@@ -91,8 +113,78 @@ def geodesic_around(a_uv: Sequence[float] | FloatArray, b_uv: Sequence[float] | 
     return float("inf")
 
 
+def _shadow(eye: FloatArray, obstacle: Polygon) -> shapely.Geometry:
+    """Points g whose segment from `eye` enters the obstacle: the obstacle and, for each edge,
+    the quadrilateral between the edge and its projection away from the eye."""
+    quads = [obstacle]
+    rings = [obstacle] if isinstance(obstacle, Polygon) else list(getattr(obstacle, "geoms", []))
+    for ring in rings:
+        pts = np.asarray(ring.exterior.coords, dtype=float)
+        for p, q in zip(pts[:-1], pts[1:], strict=True):
+            dp, dq = p - eye, q - eye
+            if np.linalg.norm(dp) < _EPS_M or np.linalg.norm(dq) < _EPS_M:
+                continue
+            quad = Polygon([p, q, q + _FAR_M * dq / np.linalg.norm(dq),
+                            p + _FAR_M * dp / np.linalg.norm(dp)])
+            if quad.is_valid and quad.area > 0:
+                quads.append(quad)
+    return shapely.union_all(quads)
+
+
+def _min_on_segment(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    """min over g on [p, q] of |a - g| + |g - b| (convex along the segment: golden section)."""
+    def f(t: float) -> float:
+        g = p + t * (q - p)
+        return float(np.linalg.norm(a - g) + np.linalg.norm(g - b))
+    lo, hi, r = 0.0, 1.0, (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(60):
+        m1, m2 = hi - r * (hi - lo), lo + r * (hi - lo)
+        if f(m1) <= f(m2):
+            hi = m2
+        else:
+            lo = m1
+    return min(f(0.0), f(1.0), f((lo + hi) / 2.0))
+
+
+def single_grasp_route(a_uv: Sequence[float] | FloatArray, b_uv: Sequence[float] | FloatArray,
+                       obstacle: Polygon, keepout: Polygon | None = None) -> float:
+    """Length [m] of the shortest route a -> g -> b of two straight segments that do not enter
+    `obstacle`, with g outside `keepout` (default: the obstacle). inf if none exists.
+
+    The length is convex in g, so when the straight line a -> b is blocked the best g lies on
+    the boundary of the feasible region (the plane minus the keepout and both ends' shadows):
+    each boundary edge is searched exactly for its minimum."""
+    a = np.asarray(a_uv, dtype=float)
+    b = np.asarray(b_uv, dtype=float)
+    if a.shape != (2,) or b.shape != (2,) or not (np.all(np.isfinite(a))
+                                                  and np.all(np.isfinite(b))):
+        raise InputError("single_grasp_route.ends", (a_uv, b_uv), "two finite (u, v) points")
+    inner = obstacle.buffer(-1e-7, join_style="mitre")
+    if obstacle.is_empty or _visible(a, b, inner):
+        return float(np.linalg.norm(b - a))
+    if any(shapely.contains_xy(inner, *p) for p in (a, b)):
+        return float("inf")
+    banned = shapely.union_all([obstacle if keepout is None else keepout,
+                                _shadow(a, inner), _shadow(b, inner)])
+    span = float(np.linalg.norm(b - a)) + 4.0 * math.sqrt(obstacle.envelope.area) + 1.0
+    c = (a + b) / 2.0
+    feasible = Polygon([c + span * np.array(v) for v in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+                       ).difference(banned)
+    best = float("inf")
+    parts = [feasible] if isinstance(feasible, Polygon) else list(getattr(feasible, "geoms", []))
+    for part in parts:
+        if not isinstance(part, Polygon) or part.is_empty:
+            continue
+        for ring in [part.exterior, *part.interiors]:
+            pts = np.asarray(ring.coords, dtype=float)
+            for p, q in zip(pts[:-1], pts[1:], strict=True):
+                best = min(best, _min_on_segment(p, q, a, b))
+    return best
+
+
 def clearability(end_a_uv: Sequence[float], end_b_uv: Sequence[float], wire_length_m: float,
-                 radius_m: float, swept: dict[str, Polygon]) -> Clearability:
+                 radius_m: float, swept: dict[str, Polygon],
+                 hand_margin_m: float = HAND_MARGIN_M) -> Clearability:
     """The bound for a wire with ends at end_a/end_b (projected onto the target plane, [m]),
     against each swept area in `swept` (e.g. fixed and rolled gripper): the best one counts,
     since the mission may use either."""
@@ -100,10 +192,16 @@ def clearability(end_a_uv: Sequence[float], end_b_uv: Sequence[float], wire_leng
         raise InputError("clearability.wire_length_m", wire_length_m, "a length > 0 [m]")
     if not (np.isfinite(radius_m) and radius_m >= 0):
         raise InputError("clearability.radius_m", radius_m, "a radius >= 0 [m]")
+    if not (np.isfinite(hand_margin_m) and hand_margin_m >= 0):
+        raise InputError("clearability.hand_margin_m", hand_margin_m, "a margin >= 0 [m]")
     if not swept:
         raise InputError("clearability.swept", swept, "at least one named swept polygon")
     a = np.asarray(end_a_uv, dtype=float)
     b = np.asarray(end_b_uv, dtype=float)
-    best = min(((geodesic_around(a, b, poly.buffer(radius_m, join_style="mitre")), name)
-                for name, poly in swept.items()), key=lambda t: t[0])
-    return Clearability(float(wire_length_m), float(np.linalg.norm(b - a)), best[0], best[1])
+    grown = {name: poly.buffer(radius_m, join_style="mitre") for name, poly in swept.items()}
+    best = min(((geodesic_around(a, b, g), name) for name, g in grown.items()),
+               key=lambda t: t[0])
+    single = min(single_grasp_route(a, b, g, g.buffer(hand_margin_m, join_style="mitre"))
+                 for g in grown.values())
+    return Clearability(float(wire_length_m), float(np.linalg.norm(b - a)), best[0], best[1],
+                        single)

@@ -199,20 +199,28 @@ def test_gate_auto_runs_the_thesis_method_as_the_thesis_did():
 def test_success_where_clearable_leaves_out_only_unclearable_trials():
     from executive.eval_summary import clearable_counts
 
-    def trial(outcome: str, clearable: bool | None, needed: float = 0.9) -> dict:
-        t = {"outcome": outcome}
+    def trial(outcome: str, clearable: bool | None, needed: float = 0.9,
+              single: float | None = 0.9) -> dict:
+        t: dict = {"outcome": outcome}
         if clearable is not None:
             t["clearability"] = {"clearable": clearable, "length_needed": needed}
+            if single is not None:
+                t["clearability"]["single_grasp_needed"] = single
         return t
 
-    ts = [trial("success", True), trial("planning", True, 0.95), trial("planning", False, 1.1),
-          trial("success", True)]
+    # the second's geodesic is within the taut limit, its one-grasp route is not
+    ts = [trial("success", True), trial("planning", True, 0.91, 0.95),
+          trial("planning", False, 1.1, 1.2), trial("success", True)]
     assert clearable_counts(ts) == {"unclearable": 1, "success_rate_clearable": 2 / 3,
-                                    "beyond_taut": 2}
+                                    "beyond_taut": 1, "beyond_taut_single": 2}
+    # a trial recorded before the one-grasp route: the other counts stand, that one is unknown
+    old = clearable_counts([*ts, trial("success", True, 0.95, None)])
+    assert old["beyond_taut"] == 2 and old["beyond_taut_single"] is None
     # one trial without a bound (or with an error recorded): no figure rather than a wrong one
     assert clearable_counts([*ts, trial("success", None)])["success_rate_clearable"] is None
     assert clearable_counts([{"outcome": "success", "clearability": {"error": "x"}}]) == \
-        {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None}
+        {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None,
+         "beyond_taut_single": None}
 
 
 def test_the_reports_taut_fraction_is_the_missions():

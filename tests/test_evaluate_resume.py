@@ -9,6 +9,8 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
 from executive.eval_plan import TrialSpec, plan_trials
 from executive.eval_runner import Progress, is_done, run_trials, trial_path
 
@@ -82,8 +84,22 @@ def test_resuming_adds_the_clearability_bound_to_trials_recorded_without_it(
     assert rec["geodesic_m"] >= rec["straight_m"] > 0.1
     assert rec["clearable"] == (rec["geodesic_m"] <= rec["wire_length_m"])
     assert rec["length_needed"] == rec["geodesic_m"] / rec["wire_length_m"]
+    # one grasp's two straight spans are never shorter than the geodesic (1 um: the geodesic
+    # runs on the area's edge, the spans 0.1 um off it)
+    assert rec["single_grasp_m"] >= rec["geodesic_m"] - 1e-6
+    assert rec["single_grasp_needed"] == rec["single_grasp_m"] / rec["wire_length_m"]
     row = ev.summary["thickness"]["0.5in"]
     assert row["unclearable"] == (0 if rec["clearable"] else 1)
+    assert row["beyond_taut_single"] == int(rec["single_grasp_needed"] > 0.92)
+    # a trial recorded before the one-grasp route gets it on resume; its geodesic is kept
+    old = {k: v for k, v in rec.items() if not k.startswith("single_grasp")}
+    trial = json.loads(spec_path.read_text())
+    spec_path.write_text(json.dumps({**trial, "clearability": old}))
+    evaluate(tmp_path, trials=1, thicknesses_in=(0.5,), layouts=("horizontal",), seed=3,
+             method="robust", launcher=CountingLauncher(), progress=None)
+    again = json.loads(spec_path.read_text())["clearability"]
+    assert again["single_grasp_m"] == pytest.approx(rec["single_grasp_m"], rel=1e-12)
+    assert again["geodesic_m"] == pytest.approx(rec["geodesic_m"], rel=1e-12)
 
 
 def test_a_snapshot_run_launches_trials_in_an_archive_of_head(tmp_path: pathlib.Path):
@@ -92,7 +108,6 @@ def test_a_snapshot_run_launches_trials_in_an_archive_of_head(tmp_path: pathlib.
     from executive.eval_code import PACKAGE_ROOT, code_identity, snapshot_head
 
     if not (PACKAGE_ROOT / ".git").exists():
-        import pytest
         pytest.fail("the tests run from a git checkout (CI clones the repository)")
     code = snapshot_head(tmp_path / "code")
     ident = code_identity(code)
