@@ -133,20 +133,24 @@ class NearGoalOp(Op):
         self.inner.cancel()
 
 
+SKIPPED = "skipped: "  # the value (and message) of a BestEffortOp whose op did not succeed
+
+
 class BestEffortOp(Op):
-    """An op whose failure is reported but does not fail the skill."""
+    """An op whose failure is reported but does not fail the skill: its value is then
+    SKIPPED + the reason."""
 
     def __init__(self, start: Callable[[], Op]) -> None:
         try:
             self.inner: Op = start()
         except WireclearError as exc:
-            self.inner = DoneOp(f"skipped: {exc}")
+            self.inner = DoneOp(f"{SKIPPED}{exc}")
 
     def poll(self) -> OpResult:
         result = self.inner.poll()
         if result.status is OpStatus.FAILURE:
-            return OpResult(OpStatus.SUCCESS, f"skipped: {result.message}", f"skipped: "
-                            f"{result.message}")
+            return OpResult(OpStatus.SUCCESS, f"{SKIPPED}{result.message}",
+                            f"{SKIPPED}{result.message}")
         return result
 
     def cancel(self) -> None:

@@ -12,12 +12,16 @@ limit is 10 N). Re-run without the back-off, 0.5 in #9 peaked at 1.9 N instead o
 0.5 in #5 the drag moved to the next move home (8.8 N). Taken back part of its move (toward its
 rest) the wire stops pressing on the finger (0.5 in #5: 4.1 N instead of 7.5 N); all the way back
 (the joints it was grasped with) was in collision with the other arm, which then holds the part
-where the wire arm was. After a take-back, made or not, there is no back-off: the fingers leave
+where the wire arm was. After a take-back that was made there is no back-off: the fingers leave
 the wire on the way home. Without the back-off 0.375 in #8 peaked at 1.8 N instead of 19.5 N;
 over a full run with the back-off after a take-back that was made (9ffaa85 against abdab1d, 89
 trials) the median peak fell from 1.65 to 1.29 N and the trials above 5 N from 15 to 7, but in
 0.5 in #1 and #20 that back-off pulled the wire to 12 and 27 N; re-run without it they peaked
-at 2.2 and 2.9 N (0.5 in #5 and #18: 4.1 and 2.4 N)."""
+at 2.2 and 2.9 N (0.5 in #5 and #18: 4.1 and 2.4 N). A take-back that could not be made leaves
+the wire pressing on a finger, and the back-off still comes first: without it (99b8a63, full
+run) the move home pulled the wire to 106 N in 0.5 in #26 (9.4 N with the back-off, 9ffaa85) and
+6.5 N in 0.25 in #24 (2.9 N); the other 11 trials whose take-back was skipped peaked within
+0.5 N of the run with the back-off."""
 
 from __future__ import annotations
 
@@ -40,7 +44,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
-from skills.ops import AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
+from skills.ops import SKIPPED, AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
 
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
@@ -104,9 +108,12 @@ class Release(Skill):
             lambda: self._near(side, "plan unload")))
 
     def _no_back_off(self) -> str | None:
-        """Why this release makes no back-off, or None: after a take-back was tried (made or
-        not) the fingers leave the wire on the way home instead (the back-off dragged it)."""
-        if "unload" in self.results or "plan unload" in self.results:
+        """Why this release makes no back-off, or None: after a take-back that was made the
+        fingers leave the wire on the way home instead (the back-off dragged it). A take-back
+        skipped (best effort: not planned, or stopped away from its goal) leaves the wire
+        against a finger, so the back-off is made."""
+        made = self.results.get("unload", SKIPPED)
+        if not (isinstance(made, str) and made.startswith(SKIPPED)):
             return ("not made: after the take-back the fingers leave the wire on the way home "
                     "(a back-off then dragged it: 12 and 27 N in 0.5 in #1 and #20, 2.2 and "
                     "2.9 N without)")

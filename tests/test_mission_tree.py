@@ -472,7 +472,7 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     """Released where the move left it, the wire springs against a finger and the next move
     drags it: the wire arm first takes the tool back unload_m along the wire move reversed,
     then opens and goes home with no back-off; a take-back that cannot be planned is skipped
-    (best effort) and the wire is still let go."""
+    (best effort), the wire is still let go, and the fingers back off it before going home."""
     steps: list[tuple[str, np.ndarray, float | None]] = []
 
     class Recording(FakeMotion):
@@ -510,11 +510,11 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     assert bb(keys.RELEASED) is not None
     sent = world.arms[bb(keys.HELD_WIRE).side].sent
     last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
-    # no take-back: one trajectory fewer before the open (the move's is the last one), and no
-    # back-off after it either (the fingers leave the wire on the way home)
+    # no take-back: one trajectory fewer before the open (the move's is the last one); the
+    # wire still presses on a finger, so the back-off comes before the move home
     assert sum(kind == "trajectory" for kind, _ in sent[:last_open]) == before_open - 1
-    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 2
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     done = [x["message"] for x in lines if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
     assert done and "unload skipped: " in done[-1] and "line collides" in done[-1]
-    assert f"back off {bb(keys.HELD_WIRE).side} not made: after the take-back" in done[-1]
+    assert "not made: after the take-back" not in done[-1]
