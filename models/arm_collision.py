@@ -211,10 +211,18 @@ class ArmCollisionChecker:
         return found
 
     def check(self, q: dict[Side, npt.NDArray[np.float64]], holding_wire: Side | None = None,
-              grasping_target: Side | None = None) -> CollisionResult:
+              grasping_target: Side | None = None,
+              moving: Side | None = None) -> CollisionResult:
+        """`moving`: only that arm's contacts with the scene and the wire count (and arm-arm,
+        and the carried target's): the other arm stands still, so a contact of its own (open
+        fingers still around a released wire) is the same at every sample and says nothing
+        about the moving arm's path. A left arm was refused every move home while the right
+        arm's open fingers touched the wire estimate (robust 99b8a63, 0.5 in #20)."""
         self._place(q)
         hits: set[tuple[str, str]] = set()
         for s in SIDES:
+            if moving is not None and s != moving:
+                continue
             for link, obj in self._collide(self._mgr[s], self.env.manager(), self.env):
                 if obj == "target" and s == grasping_target and \
                         link.split("_", 1)[1] in GRIPPER_LINKS:
@@ -243,7 +251,8 @@ class ArmCollisionChecker:
                    q_other: npt.NDArray[np.float64], holding_wire: Side | None = None,
                    grasping_target: Side | None = None,
                    max_step_m: float = 0.01) -> tuple[bool, int, CollisionResult | None]:
-        """(ok, index of the first colliding sample or -1, that sample's result).
+        """(ok, index of the first colliding sample or -1, that sample's result), for `side`
+        moving along `q_path` while the other arm stands at `q_other` (`check(moving=side)`).
 
         Consecutive samples are subdivided so no arm point moves more than max_step_m."""
         other: Side = "right" if side == "left" else "left"
@@ -257,7 +266,8 @@ class ArmCollisionChecker:
                 n = max(int(math.ceil(bound / max_step_m)), 1)
                 subs = [prev + (q - prev) * (k / n) for k in range(1, n + 1)]
             for qs in subs:
-                r = self.check({side: qs, other: q_other}, holding_wire, grasping_target)
+                r = self.check({side: qs, other: q_other}, holding_wire, grasping_target,
+                               moving=side)
                 if not r.ok:
                     return False, i, r
             prev = q

@@ -61,7 +61,7 @@ class JointPathPlanner:
         hw, gt = holding_wire, grasping_target
         for name, q in (("start", qs), ("goal", qg)):
             other: Side = "right" if side == "left" else "left"
-            res = self.checker.check({side: q, other: qo}, hw, gt)
+            res = self.checker.check({side: q, other: qo}, hw, gt, moving=side)
             if not res.ok:
                 return JointPath(np.stack([qs, qg]), False, "failed",
                                  f"{name} in collision: {res.hits[:3]}", 0)

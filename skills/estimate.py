@@ -58,8 +58,14 @@ class Estimate(Skill):
     reach them: while an arm holds the wire a half hidden by the arm is completed through the
     gripper (skills.wire_completion); an estimate that reaches no anchor is poor."""
 
-    def __init__(self, ctx: SkillContext, name: str = "Estimate wire") -> None:
+    def __init__(self, ctx: SkillContext, name: str = "Estimate wire",
+                 after_release: bool = False) -> None:
+        """`after_release`: the look at a wire just let go of. The open hand still hides the
+        stretch it held, so the estimate is completed through its gripper as if it held it,
+        and a poor estimate does not replace a good one (the moves that follow plan on the
+        last good estimate; the poor one is reported)."""
         super().__init__(name, ctx)
+        self.after_release = after_release
         self.bb = BB(self, reads=(FRAME, ESTIMATE, ANCHORS, HELD_WIRE, RELEASED),
                      writes=(ESTIMATE, ANCHORS))
         self._frame_index = -1
@@ -67,10 +73,21 @@ class Estimate(Skill):
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         return [("estimate", self._estimate)]
 
+    def _through(self) -> Side | None:
+        """The arm the estimate is completed through: the holder, or after a release the arm
+        that let go."""
+        holder = wire_holder(self.bb)
+        if holder is not None or not self.after_release:
+            return holder
+        held, released = self.bb.get(HELD_WIRE), self.bb.get(RELEASED)
+        if held is not None and released is not None and released.grasp_id == held.grasp_id:
+            return held.side
+        return None
+
     def _estimate(self) -> Op:
         captured = self.bb.require(FRAME)
         self._frame_index = captured.index
-        holder = wire_holder(self.bb)
+        holder = self._through()
         q = self.ctx.rig.joint_state() if holder is not None else None
         return compute(self.ctx, "estimate", self._run, captured.frame, holder, q)
 
@@ -90,7 +107,7 @@ class Estimate(Skill):
         if not np.all(np.isfinite(nodes)):
             raise StepFailed("estimate returned non-finite nodes")
         anchors = self.bb.get(ANCHORS)
-        holder = wire_holder(self.bb)
+        holder = self._through()
         good, quality = judge(est.confidence, self.ctx.params, held=holder is not None)
         previous = self.bb.get(ESTIMATE)
         index = 0 if previous is None else previous.index + 1
@@ -110,6 +127,9 @@ class Estimate(Skill):
             self.bb.set(ANCHORS, WireAnchors(end_a=nodes[0].copy(), end_b=nodes[-1].copy(),
                                              estimate_index=index))
         nodes.setflags(write=False)
+        if self.after_release and not good and previous is not None and previous.good:
+            self.feedback_message = f"{quality}; kept estimate {previous.index}"
+            return
         self.bb.set(ESTIMATE, WireEstimateEntry(
             estimate=est, frame_index=self._frame_index, nodes=nodes,
             confidence=scalar_confidence(est.confidence), good=good, quality=quality,

@@ -1,12 +1,27 @@
 """go_home: the given arms (both by default), one after the other, back to the home pose: the
 pose they started the mission in, unless the mission parameters name one. One at a time, so each
-plan sees the other arm where it really is."""
+plan sees the other arm where it really is.
+
+`retreat_if_stuck`: the arm that let go of the wire may have its open fingers still around the
+wire estimate, and a home move from there is refused (its start collides). It then first backs
+off along its approach axis, its fingers allowed to touch the wire, pauses, and goes home
+around the wire (one trajectory). The mission looks at the released wire first
+(trees.common.look_after_release), so both plan against where the wire is: a home move planned
+on the stale estimate with that contact allowed dragged the wire (38 N, 67a89d3). Without this
+the arm stayed: before a retry it stayed in view, the next estimates were judged occluded and
+the mission ran out of time (robust 99b8a63, 0.5 in #20), and the final park left the wire arm
+in the rack in 56 of that run's 90 trials. Re-run with both (8 trials whose park had been
+refused, 0.5 in #20 among them): every park made, every peak tension as before (1.6 - 4.1 N,
+reached earlier in the mission), #20 a success."""
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Literal
+
+import numpy as np
 
 from devices.interfaces import SIDES, Side
 from skills.arm_ops import compute, joints, motion_scene, run_plan
@@ -14,17 +29,38 @@ from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, ESTIMATE, HELD_TARGET, HELD_WIRE, PLAN, RELEASED, wire_holder
 from skills.context import SkillContext
 from skills.ops import DoneOp, Op
+from skills.release import APPROACH_AXIS_TOOL
 from skills.services import PlannedMotion
 
 Arms = Literal["both", "target", "wire"]
+RETREAT_DWELL_S = 0.2  # [s] pause between the back-off and the move home
+
+
+@dataclass(frozen=True)
+class ChainedMotion:
+    """Two planned motions of one arm, the second starting where the first ends."""
+
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    ok: bool
+    reason: str
+
+
+def chain(first: PlannedMotion, second: PlannedMotion, dwell_s: float) -> ChainedMotion:
+    t1, q1 = np.asarray(first.t_s, dtype=float), np.asarray(first.q_rad, dtype=float)
+    t2, q2 = np.asarray(second.t_s, dtype=float), np.asarray(second.q_rad, dtype=float)
+    t2 = t2 - t2[0] + t1[-1] + dwell_s
+    return ChainedMotion(np.concatenate([t1, t2]), np.vstack([q1, q2]), True, "")
 
 
 class GoHome(Skill):
     """`arms`: both, or the arm that took the target, or the one that last grasped the wire."""
 
-    def __init__(self, ctx: SkillContext, arms: Arms = "both", name: str | None = None) -> None:
+    def __init__(self, ctx: SkillContext, arms: Arms = "both", name: str | None = None,
+                 retreat_if_stuck: bool = False) -> None:
         super().__init__(name or f"Go home ({arms} arm{'s' if arms == 'both' else ''})", ctx)
         self.arms = arms
+        self.retreat_if_stuck = retreat_if_stuck
         self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED, HELD_TARGET))
         self.sides: tuple[Side, ...] = ()
 
@@ -61,7 +97,29 @@ class GoHome(Skill):
         held = self.bb.get(HELD_TARGET)
         return held.side if held is not None and self.arms == "target" else None
 
+    def _let_go(self, side: Side) -> bool:
+        """Did `side` hold the wire and let go of it?"""
+        held, released = self.bb.get(HELD_WIRE), self.bb.get(RELEASED)
+        return (held is not None and released is not None and held.side == side
+                and released.grasp_id == held.grasp_id)
+
     def _plan(self, side: Side) -> PlannedMotion:
-        return self.ctx.services.motion.joint_move(
-            side, joints(self.ctx), self.ctx.home_q[side], motion_scene(self.ctx, self.bb),
-            holding_wire=wire_holder(self.bb), grasping_target=self._carrying())
+        motion = self.ctx.services.motion
+        q = joints(self.ctx)
+        scene = motion_scene(self.ctx, self.bb)
+        holder, carrying = wire_holder(self.bb), self._carrying()
+        home = motion.joint_move(side, q, self.ctx.home_q[side], scene, holding_wire=holder,
+                                 grasping_target=carrying)
+        if home.ok or not self.retreat_if_stuck or not self._let_go(side):
+            return home
+        T = np.array(motion.tool_pose(side, q), dtype=float)
+        T[:3, 3] -= self.ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
+        back = motion.line(side, q, T, scene, holding_wire=side)
+        if not back.ok:
+            return home
+        q_back = {**q, side: np.asarray(back.q_rad, dtype=float)[-1]}
+        rest = motion.joint_move(side, q_back, self.ctx.home_q[side], scene,
+                                 holding_wire=holder, grasping_target=carrying)
+        if not rest.ok:
+            return home
+        return chain(back, rest, RETREAT_DWELL_S)

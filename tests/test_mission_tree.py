@@ -518,3 +518,121 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     done = [x["message"] for x in lines if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
     assert done and "unload skipped: " in done[-1] and "line collides" in done[-1]
     assert "not made: after the take-back" not in done[-1]
+
+
+class StuckHome(FakeMotion):
+    """The wire arm's home move is refused (its open fingers touch the wire estimate) until it
+    has planned a back-off straight out along its approach axis (retreat_m along -x_tool: the
+    fake's tool frame is the world's)."""
+
+    def __init__(self, side: str, retreat_m: float) -> None:
+        super().__init__()
+        self.side, self.retreat_m, self.backed_off = side, retreat_m, False
+        self.lines: list[tuple[str, np.ndarray, str | None]] = []
+
+    def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+        self.lines.append((side, step, kw.get("holding_wire")))
+        if side == self.side and np.allclose(step, [-self.retreat_m, 0.0, 0.0], atol=1e-12):
+            self.backed_off = True
+        return super().line(side, q, T_world_goal, scene, **kw)
+
+    def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        plan = super().joint_move(side, q, q_goal, scene, **kw)
+        if side == self.side and not self.backed_off:
+            return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "start in collision")
+        return plan
+
+
+def test_an_arm_stuck_on_the_released_wire_backs_off_then_goes_home(tmp_path):
+    """Before a retry the arm that let go of the wire must leave the view, and at the end it is
+    parked: when its move home is refused it backs off along its approach axis (fingers allowed
+    on the wire), pauses, and goes home in one trajectory. An arm that never held the wire
+    does not back off."""
+    retreat = FakeWorld().ctx.params.retreat_m
+    side = ""
+    for wire_side in ("right", "left"):  # whichever arm the allocation gives the wire
+        motion = StuckHome(wire_side, retreat)
+        services, _ = fake_services(motion=motion, clear=[False, True, False, True])
+        world = FakeWorld(services)
+        tries = world.ctx.params.target_grasp_attempts
+        target_side = "left" if wire_side == "right" else "right"
+        world.arms[target_side].close_script.extend(["miss"] * tries + ["hold"])
+        result = run(world, tmp_path)
+        side = bb(keys.HELD_WIRE).side
+        keys.reset_mission_keys()
+        if side == wire_side:
+            break
+    assert side == wire_side, "no run had the stuck arm hold the wire"
+    assert result.success, result.reason
+    backs = [(s, h) for s, step, h in motion.lines
+             if np.allclose(step, [-retreat, 0.0, 0.0], atol=1e-12)]
+    assert backs == [(side, side)]  # one back-off, the stuck arm's, fingers allowed on the wire
+    chained = [tr for kind, tr in world.arms[side].sent if kind == "trajectory"
+               and len(tr.t_s) == 4]
+    assert len(chained) == 1
+    np.testing.assert_allclose(chained[0].t_s, [0.0, 1.0, 1.2, 2.2], atol=1e-12)
+
+    # no retry: the stuck wire arm is parked at the end the same way
+    keys.reset_mission_keys()
+    motion = StuckHome(side, retreat)
+    services, _ = fake_services(motion=motion)
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert bb(keys.HELD_WIRE).side == side
+    assert result.success, result.reason
+    assert motion.backed_off and not leaf_failures(result, "GoHome")
+    assert [tr for kind, tr in world.arms[side].sent if kind == "trajectory"][-1].t_s.size == 4
+    # the arm that takes the target never held the wire: its refused home is not a back-off
+    keys.reset_mission_keys()
+    other = "left" if side == "right" else "right"
+    motion = StuckHome(other, retreat)
+    services, _ = fake_services(motion=motion, clear=[False, True, False, True])
+    world = FakeWorld(services)
+    world.arms[other].close_script.extend(["miss"] * tries + ["hold"])
+    result = run(world, tmp_path)
+    assert bb(keys.HELD_WIRE).side == side
+    assert not motion.backed_off
+    assert any("start in collision" in m for m in leaf_failures(result, "GoHome"))
+
+
+class SceneRecorder(FakeMotion):
+    """Records the wire each home move was planned against."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.home_wires: list[tuple[str, np.ndarray]] = []
+
+    def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        self.home_wires.append((side, np.asarray(scene["nodes"], dtype=float)))
+        return super().joint_move(side, q, q_goal, scene, **kw)
+
+
+def test_the_released_wire_is_looked_at_before_the_park_and_a_poor_look_is_not_kept(tmp_path):
+    """After the release the camera looks once more: the park plans against that estimate
+    (completed through the open gripper) when it is good; a poor one (depth 10 %) leaves the
+    last good estimate in place, and the mission still succeeds."""
+    wire = hanging_wire()
+    sprung = wire.copy()
+    sprung[5:15, 0] -= 0.01  # the released wire, 10 mm further out of the panel
+    for confidence, want in ((0.9, sprung), (0.1, wire)):
+        motion = SceneRecorder()
+        services, _ = fake_services(motion=motion, nodes=[wire, wire, sprung],
+                                    confidences=[0.9, 0.9, confidence])
+        world = FakeWorld(services)
+        result = run(world, tmp_path)
+        assert result.success, result.reason
+        assert world.camera.requests == 3  # before, after the move, after the release
+        side = bb(keys.HELD_WIRE).side
+        parks = [w for s, w in motion.home_wires if s == side]
+        assert parks, "the wire arm was never parked"
+        np.testing.assert_allclose(parks[-1], want, atol=1e-12)
+        est = bb(keys.ESTIMATE)
+        assert est.good and est.index == (2 if confidence > 0.5 else 1)
+        if confidence < 0.5:
+            lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text()
+                     .splitlines()]
+            looks = [x["message"] for x in lines if x.get("kind") == "Estimate"
+                     and x["to"] == "SUCCESS" and "kept estimate 1" in x["message"]]
+            assert looks, "the poor look was not reported"
+        keys.reset_mission_keys()

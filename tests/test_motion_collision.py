@@ -184,3 +184,24 @@ def test_arms_closer_than_the_clearance_are_rejected(kin: DualArmKinematics) -> 
     assert not res.ok
     far = chk.check({"left": left, "right": right(0.0)})
     assert far.ok and far.min_arm_arm_distance_m > ARM_ARM_CLEARANCE_M
+
+
+def test_only_the_moving_arms_contacts_with_the_wire_count(kin: DualArmKinematics) -> None:
+    """The right arm's open fingers around a released wire: the left arm may still move (its
+    path and its start are judged on its own contacts), while the right arm may not."""
+    chk = ArmCollisionChecker(kin, _env(None))
+    q = np.array([0.0, 0.2, 0.0, 0.0, 0.4, 0.0])
+    p = kin.fk("right", q)[:3, 3]
+    nodes = np.column_stack([np.full(11, p[0]), p[1] + np.linspace(-0.3, 0.3, 11),
+                             np.full(11, p[2])])  # through the right arm's pinch point
+    chk.set_wire(nodes, 0.0047625)
+    both = chk.check({"right": q, "left": HOME})
+    assert not both.ok and all(link.startswith("right_") for link, _o in both.hits)
+    assert chk.check({"right": q, "left": HOME}, moving="left").ok
+    assert not chk.check({"right": q, "left": HOME}, moving="right").ok
+    q_left = HOME + np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert chk.check_path("left", np.stack([HOME, q_left]), q)[0]
+    plan = JointPathPlanner(chk, PlannerParams(seed=0)).plan("left", HOME, q_left, q)
+    assert plan.ok and plan.method == "direct", plan.reason
+    stuck = JointPathPlanner(chk, PlannerParams(seed=0)).plan("right", q, q + 0.1, HOME)
+    assert not stuck.ok and "start in collision" in stuck.reason

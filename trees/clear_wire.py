@@ -10,14 +10,15 @@
                                 the same estimate until a candidate has an arm assignment,
                                 grasp wire (retry, then swap arms),
                                 move wire and verify (re-sense, path clear)
-                                or put back (release, back off, arm out of the camera's
-                                view so the re-sense sees the whole wire) and fail
+                                or put back (release, look at the wire, arm out of the
+                                camera's view so the re-sense sees the whole wire) and fail
           take the target: grasp target (Retry through the grasp repository)
-                           or put the wire back (release, back off, both arms home) and
-                           fail
+                           or put the wire back (release, look at the wire, both arms
+                           home) and fail
         extract target (0.22 m, else a shorter line and then carry the target home, best
-        effort: out of the wire's swing back), release the wire, park the wire arm (best
-        effort); the target arm keeps the part
+        effort: out of the wire's swing back), release the wire, look at it (best effort:
+        the park plans against where it is), park the wire arm (best effort); the target
+        arm keeps the part
       safe abort: let go of the wire (open, back off), open both grippers, home both arms,
                   FAILURE (each step best effort)
 """
@@ -42,7 +43,7 @@ from skills.path_clear import PathClear
 from skills.release import Release
 from skills.simulate import Simulate
 from skills.was_halted import WasHalted
-from trees.common import guarded, perceive, timed, with_safe_abort
+from trees.common import guarded, look_after_release, perceive, timed, with_safe_abort
 
 HALT_WAIT_S = 10.0  # [s] mission clock: how long a halted mission waits for its devices
 DOC = "the mission: perceive, clear the wire, extract the target, with retries and safe abort"
@@ -62,8 +63,9 @@ def clear_path(ctx: SkillContext) -> Sequence:
         ]),
         Sequence("Put back", memory=True, children=[
             timed(ctx, Release(ctx)),
+            look_after_release(ctx, "Look at the put-back wire"),
             FailureIsSuccess("Best effort: out of view", timed(ctx, GoHome(
-                ctx, "wire", name="Wire arm out of the view"))),
+                ctx, "wire", name="Wire arm out of the view", retreat_if_stuck=True))),
             Failure("Try the next candidate"),
         ]),
     ])
@@ -81,8 +83,9 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
         Sequence("Wire in the way", memory=True, children=[
             timed(ctx, Release(ctx, name="Put the wire back")),
+            look_after_release(ctx, "Look at the wire put back"),
             FailureIsSuccess("Best effort: out of view ", timed(ctx, GoHome(
-                ctx, "both", name="Both arms out of the view"))),
+                ctx, "both", name="Both arms out of the view", retreat_if_stuck=True))),
             Failure("Try another candidate"),
         ]),
     ])
@@ -109,8 +112,9 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
             ]),
         ]),
         timed(ctx, Release(ctx, name="Release the wire")),
+        look_after_release(ctx, "Look at the released wire"),
         FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
-            ctx, "wire", name="Park the wire arm"))),
+            ctx, "wire", name="Park the wire arm", retreat_if_stuck=True))),
     ])
     body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission, safe_abort(ctx)))
     # After the guard halted it (a device gone, an e-stop): once every device is back and the

@@ -22,17 +22,37 @@ def timed(ctx: SkillContext, child: py_trees.behaviour.Behaviour,
     return ClockTimeout(f"Timeout {budget:g}s: {child.name}", child, budget, ctx.clock)
 
 
-def perceive(ctx: SkillContext, name: str = "Perceive") -> py_trees.behaviour.Behaviour:
-    """Let the wire settle, sense, estimate, and re-sense while the estimate is poor (up to
-    resense_attempts)."""
-    once = Sequence(f"{name}: sense and estimate", memory=True, children=[
+def sense_once(ctx: SkillContext, name: str) -> Sequence:
+    """Let the wire settle, sense and estimate once; fails on a poor estimate."""
+    return Sequence(f"{name}: sense and estimate", memory=True, children=[
         timed(ctx, Settle(ctx), ctx.params.motion_timeout_s),
         timed(ctx, SenseWire(ctx), ctx.params.capture_timeout_s),
         Estimate(ctx),
         EstimateGood(ctx),
     ])
-    return py_trees.decorators.Retry(f"{name} (re-sense on poor estimate)", once,
-                                     ctx.params.resense_attempts)
+
+
+def perceive(ctx: SkillContext, name: str = "Perceive") -> py_trees.behaviour.Behaviour:
+    """Let the wire settle, sense, estimate, and re-sense while the estimate is poor (up to
+    resense_attempts)."""
+    return py_trees.decorators.Retry(f"{name} (re-sense on poor estimate)",
+                                     sense_once(ctx, name), ctx.params.resense_attempts)
+
+
+def look_after_release(ctx: SkillContext, name: str) -> py_trees.behaviour.Behaviour:
+    """One best-effort look at the wire just let go of, so the moves that follow plan against
+    where it is: the estimate they had was seen while the wire was held, before the take-back
+    and the spring-back (up to the 40 mm take-back and more), and the moves home planned on it
+    dragged the wire (34.7 N in 0.5 in #20 on re-run; its open fingers were judged to touch the
+    stale wire in the final park of 56 of the 90 trials of the 99b8a63 run, which left the arm
+    in the rack). The estimate is completed through the open gripper, and kept only if good
+    (skills.estimate, after_release)."""
+    look = Sequence(name, memory=True, children=[
+        timed(ctx, Settle(ctx), ctx.params.motion_timeout_s),
+        timed(ctx, SenseWire(ctx), ctx.params.capture_timeout_s),
+        Estimate(ctx, name="Estimate the released wire", after_release=True),
+    ])
+    return py_trees.decorators.FailureIsSuccess(f"Best effort: {name}", look)
 
 
 def guarded(ctx: SkillContext, name: str, body: py_trees.behaviour.Behaviour) -> Sequence:
