@@ -143,13 +143,18 @@ ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, ANCHORS, PLAN, CANDIDATE, ALL
                                   GRASP_POSES, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED)
 
 
+def released_by(bb: BB) -> Side | None:
+    """The arm that let go of the wire: the last grasp's, if it was released since."""
+    held, released = bb.get(HELD_WIRE), bb.get(RELEASED)
+    if held is None or released is None or released.grasp_id != held.grasp_id:
+        return None
+    return held.side
+
+
 def wire_holder(bb: BB) -> Side | None:
     """The arm holding the wire now: the last grasp, unless it was released since."""
     held = bb.get(HELD_WIRE)
-    if held is None:
-        return None
-    released = bb.get(RELEASED)
-    if released is not None and released.grasp_id == held.grasp_id:
+    if held is None or released_by(bb) is not None:
         return None
     return held.side
 

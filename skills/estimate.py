@@ -20,6 +20,7 @@ from skills.blackboard import (
     RELEASED,
     WireAnchors,
     WireEstimateEntry,
+    released_by,
     wire_holder,
 )
 from skills.context import MissionParams, SkillContext
@@ -79,10 +80,7 @@ class Estimate(Skill):
         holder = wire_holder(self.bb)
         if holder is not None or not self.after_release:
             return holder
-        held, released = self.bb.get(HELD_WIRE), self.bb.get(RELEASED)
-        if held is not None and released is not None and released.grasp_id == held.grasp_id:
-            return held.side
-        return None
+        return released_by(self.bb)
 
     def _estimate(self) -> Op:
         captured = self.bb.require(FRAME)

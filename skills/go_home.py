@@ -26,10 +26,19 @@ import numpy as np
 from devices.interfaces import SIDES, Side
 from skills.arm_ops import compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn
-from skills.blackboard import BB, ESTIMATE, HELD_TARGET, HELD_WIRE, PLAN, RELEASED, wire_holder
+from skills.blackboard import (
+    BB,
+    ESTIMATE,
+    HELD_TARGET,
+    HELD_WIRE,
+    PLAN,
+    RELEASED,
+    released_by,
+    wire_holder,
+)
 from skills.context import SkillContext
 from skills.ops import DoneOp, Op
-from skills.release import APPROACH_AXIS_TOOL
+from skills.release import back_off_line
 from skills.services import PlannedMotion
 
 Arms = Literal["both", "target", "wire"]
@@ -97,12 +106,6 @@ class GoHome(Skill):
         held = self.bb.get(HELD_TARGET)
         return held.side if held is not None and self.arms == "target" else None
 
-    def _let_go(self, side: Side) -> bool:
-        """Did `side` hold the wire and let go of it?"""
-        held, released = self.bb.get(HELD_WIRE), self.bb.get(RELEASED)
-        return (held is not None and released is not None and held.side == side
-                and released.grasp_id == held.grasp_id)
-
     def _plan(self, side: Side) -> PlannedMotion:
         motion = self.ctx.services.motion
         q = joints(self.ctx)
@@ -110,11 +113,9 @@ class GoHome(Skill):
         holder, carrying = wire_holder(self.bb), self._carrying()
         home = motion.joint_move(side, q, self.ctx.home_q[side], scene, holding_wire=holder,
                                  grasping_target=carrying)
-        if home.ok or not self.retreat_if_stuck or not self._let_go(side):
+        if home.ok or not self.retreat_if_stuck or released_by(self.bb) != side:
             return home
-        T = np.array(motion.tool_pose(side, q), dtype=float)
-        T[:3, 3] -= self.ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
-        back = motion.line(side, q, T, scene, holding_wire=side)
+        back = back_off_line(self.ctx, side, q, scene)
         if not back.ok:
             return home
         q_back = {**q, side: np.asarray(back.q_rad, dtype=float)[-1]}

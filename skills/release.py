@@ -26,7 +26,8 @@ run) the move home pulled the wire to 106 N in 0.5 in #26 (9.4 N with the back-o
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +46,7 @@ from skills.blackboard import (
 )
 from skills.context import SkillContext
 from skills.ops import SKIPPED, AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
+from skills.services import PlannedMotion
 
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
@@ -139,12 +141,8 @@ class Release(Skill):
         q_now = np.asarray(arm_state(self.ctx, side).q_rad, dtype=float)
         return float(np.max(np.abs(q_now - q_goal))) <= self.ctx.params.loaded_tolerance_rad
 
-    def _plan_back_off(self, side: Side) -> object:
-        motion = self.ctx.services.motion
-        q = joints(self.ctx)
-        T = np.array(motion.tool_pose(side, q), dtype=float)
-        T[:3, 3] -= self.ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
-        return motion.line(side, q, T, motion_scene(self.ctx, self.bb), holding_wire=side)
+    def _plan_back_off(self, side: Side) -> PlannedMotion:
+        return back_off_line(self.ctx, side, joints(self.ctx), motion_scene(self.ctx, self.bb))
 
     def finish(self) -> None:
         held = self.bb.get(HELD_WIRE)
@@ -154,3 +152,13 @@ class Release(Skill):
                  if k.startswith(("back off", "unload")) and isinstance(v, str)]
         self.feedback_message = (f"released {', '.join(self._released) or 'nothing'}"
                                  + (f" ({'; '.join(notes)})" if notes else ""))
+
+
+def back_off_line(ctx: SkillContext, side: Side, q: Mapping[Side, np.ndarray],
+                  scene: Any) -> PlannedMotion:
+    """A straight line of `side`'s tool retreat_m back along its approach axis, its open
+    fingers allowed on the wire (they leave it on the way)."""
+    motion = ctx.services.motion
+    T = np.array(motion.tool_pose(side, q), dtype=float)
+    T[:3, 3] -= ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
+    return motion.line(side, q, T, scene, holding_wire=side)

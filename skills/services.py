@@ -18,12 +18,19 @@ Array = npt.NDArray[np.float64]
 
 
 class PlannedMotion(Protocol):
-    """models.motion.TrajectoryPlan's shape."""
+    """models.motion.TrajectoryPlan's shape (read-only: frozen results satisfy it)."""
 
-    t_s: Array  # (M,)
-    q_rad: Array  # (M, 6)
-    ok: bool
-    reason: str
+    @property
+    def t_s(self) -> Array: ...  # (M,)
+
+    @property
+    def q_rad(self) -> Array: ...  # (M, 6)
+
+    @property
+    def ok(self) -> bool: ...
+
+    @property
+    def reason(self) -> str: ...
 
 
 @dataclass(frozen=True)

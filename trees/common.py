@@ -22,21 +22,19 @@ def timed(ctx: SkillContext, child: py_trees.behaviour.Behaviour,
     return ClockTimeout(f"Timeout {budget:g}s: {child.name}", child, budget, ctx.clock)
 
 
-def sense_once(ctx: SkillContext, name: str) -> Sequence:
-    """Let the wire settle, sense and estimate once; fails on a poor estimate."""
-    return Sequence(f"{name}: sense and estimate", memory=True, children=[
-        timed(ctx, Settle(ctx), ctx.params.motion_timeout_s),
-        timed(ctx, SenseWire(ctx), ctx.params.capture_timeout_s),
-        Estimate(ctx),
-        EstimateGood(ctx),
-    ])
+def settle_and_sense(ctx: SkillContext) -> list[py_trees.behaviour.Behaviour]:
+    """Let the wire settle, then capture a frame (each under its timeout)."""
+    return [timed(ctx, Settle(ctx), ctx.params.motion_timeout_s),
+            timed(ctx, SenseWire(ctx), ctx.params.capture_timeout_s)]
 
 
 def perceive(ctx: SkillContext, name: str = "Perceive") -> py_trees.behaviour.Behaviour:
     """Let the wire settle, sense, estimate, and re-sense while the estimate is poor (up to
     resense_attempts)."""
-    return py_trees.decorators.Retry(f"{name} (re-sense on poor estimate)",
-                                     sense_once(ctx, name), ctx.params.resense_attempts)
+    once = Sequence(f"{name}: sense and estimate", memory=True,
+                    children=[*settle_and_sense(ctx), Estimate(ctx), EstimateGood(ctx)])
+    return py_trees.decorators.Retry(f"{name} (re-sense on poor estimate)", once,
+                                     ctx.params.resense_attempts)
 
 
 def look_after_release(ctx: SkillContext, name: str) -> py_trees.behaviour.Behaviour:
@@ -48,10 +46,8 @@ def look_after_release(ctx: SkillContext, name: str) -> py_trees.behaviour.Behav
     in the rack). The estimate is completed through the open gripper, and kept only if good
     (skills.estimate, after_release)."""
     look = Sequence(name, memory=True, children=[
-        timed(ctx, Settle(ctx), ctx.params.motion_timeout_s),
-        timed(ctx, SenseWire(ctx), ctx.params.capture_timeout_s),
-        Estimate(ctx, name="Estimate the released wire", after_release=True),
-    ])
+        *settle_and_sense(ctx),
+        Estimate(ctx, name="Estimate the released wire", after_release=True)])
     return py_trees.decorators.FailureIsSuccess(f"Best effort: {name}", look)
 
 
