@@ -5,10 +5,17 @@ the arm: a move that stops within MissionParams.loaded_tolerance_rad of its goal
 
 Slip is also watched *during* the move (SlipWatchOp): fingers closed past the grasp check's
 minimum opening, or a squeeze under its effort floor for SLIP_HOLD_S of mission clock, stops
-the move at once (the goal is cancelled) and fails the skill: the tree puts the wire back."""
+the move at once (the goal is cancelled) and fails the skill: the tree puts the wire back.
+
+The pull is watched too (PullStopOp): the force on the hand from the arm's joint efforts
+(models.hand_wrench). A pull above MissionParams.max_pull_N (an overload limit) for PULL_HOLD_S
+stops the move where it is and the step succeeds: the wire goes no farther without being pulled
+harder, and PathClear judges the wire seen there. The peak pull of each move is in the skill's
+message ("done; peak pull 8.5 N")."""
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -30,6 +37,8 @@ from skills.context import SkillContext
 from skills.ops import DoneOp, NearGoalOp, Op, OpResult, OpStatus
 
 SLIP_HOLD_S = 0.2  # [s] a low squeeze must last this long to count as slip (not a transient)
+PULL_HOLD_S = 0.1  # [s] a (filtered) pull above the limit must last this long to stop the move
+PULL_WINDOW_S = 0.1  # [s] the pull is the median of the samples of this last stretch
 
 
 class SlipWatchOp(Op):
@@ -60,12 +69,63 @@ class SlipWatchOp(Op):
         self.inner.cancel()
 
 
+class PullStopOp(Op):
+    """Runs `inner` (a move holding the wire) until the pull [N] (`pull()`, the median of the
+    samples of the last `window_s` of mission clock) stays above `limit_N` for `hold_s`: then
+    the move is cancelled where it is and the op succeeds, naming the pull. The servos' torques
+    ripple with their control updates (the rig low-passes them, as a servo's current sense
+    does; unfiltered, a 0.25 in wire's move read 2 and 9 N on alternate samples); the median
+    over a window takes out what is left. The peak of the filtered pull is kept (`peak_N`)
+    and named in the result."""
+
+    def __init__(self, inner: Op, pull: Callable[[], float], limit_N: float,
+                 clock: Callable[[], float], hold_s: float = PULL_HOLD_S,
+                 window_s: float = PULL_WINDOW_S) -> None:
+        self.inner, self.pull, self.limit_N, self.clock = inner, pull, limit_N, clock
+        self.hold_s, self.window_s = hold_s, window_s
+        self.peak_N = 0.0
+        self._samples: deque[tuple[float, float]] = deque()
+        self._since: float | None = None
+
+    def _filtered(self, now: float) -> float:
+        self._samples.append((now, float(self.pull())))
+        while self._samples[0][0] < now - self.window_s:
+            self._samples.popleft()
+        return float(np.median([p for _, p in self._samples]))
+
+    def poll(self) -> OpResult:
+        result = self.inner.poll()
+        now = self.clock()
+        pull = self._filtered(now)
+        self.peak_N = max(self.peak_N, pull)
+        if result.status is not OpStatus.RUNNING:
+            return OpResult(result.status, f"{result.message} (peak pull {self.peak_N:.1f} N)",
+                            result.value)
+        if pull <= self.limit_N:
+            self._since = None
+            return result
+        self._since = now if self._since is None else self._since
+        if now - self._since < self.hold_s:
+            return result
+        self.inner.cancel()
+        return OpResult(OpStatus.SUCCESS, f"stopped with the wire taut: pull {pull:.1f} N "
+                                          f"(limit {self.limit_N:.1f} N)", PULL_STOPPED)
+
+    def cancel(self) -> None:
+        self.inner.cancel()
+
+
+PULL_STOPPED = "pull stopped"  # the value of a move PullStopOp stopped
+
+
 class MoveWire(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Move wire") -> None:
         super().__init__(name, ctx)
         self.bb = BB(self, reads=(GRASP_POSES, HELD_WIRE, RELEASED, ESTIMATE, PLAN))
+        self._pull_op: PullStopOp | None = None
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
+        self._pull_op = None
         side = wire_holder(self.bb)
         if side is None:
             raise StepFailed("no arm holds the wire")
@@ -78,13 +138,37 @@ class MoveWire(Skill):
             ("plan move", lambda: compute(self.ctx, "plan move", motion.move_wire, holder,
                                           joints(self.ctx), grasp, scene)),
             ("move", lambda: SlipWatchOp(
-                NearGoalOp(run_plan(self.ctx, holder, self.results["plan move"], "move",
-                                    self.ctx.params.wire_slowdown),
-                           lambda: self._near(holder)),
+                self._pull_watched(holder, NearGoalOp(
+                    run_plan(self.ctx, holder, self.results["plan move"], "move",
+                             self.ctx.params.wire_slowdown),
+                    lambda: self._near(holder))),
                 lambda: self._slipping(holder, force), self.ctx.clock)),
             ("check", lambda: DoneOp(check_grip(self.ctx, holder, self.ctx.params.wire_check,
                                                 force, "wire after the move (slip?)"))),
         ]
+
+    def _pull_watched(self, side: Side, move: Op) -> Op:
+        estimate = self.ctx.services.hand_wrench
+        if estimate is None:
+            return move
+
+        def pull() -> float:
+            state = arm_state(self.ctx, side)
+            return float(estimate(side, np.asarray(state.q_rad, dtype=float),
+                                  np.asarray(state.effort_Nm, dtype=float)).pull_N)
+
+        self._pull_op = PullStopOp(move, pull, self.ctx.params.max_pull_N, self.ctx.clock)
+        return self._pull_op
+
+    def finish(self) -> None:
+        watch = self._pull_op
+        if watch is None:
+            return
+        if self.results.get("move") == PULL_STOPPED:
+            self.feedback_message = (f"stopped with the wire taut (pull above "
+                                     f"{watch.limit_N:.1f} N); peak pull {watch.peak_N:.1f} N")
+        else:
+            self.feedback_message = f"done; peak pull {watch.peak_N:.1f} N"
 
     def _slipping(self, side: Side, force_N: float) -> str | None:
         state, check = arm_state(self.ctx, side), self.ctx.params.wire_check

@@ -81,6 +81,9 @@ class Services:
     allocate: Callable[[Array, Array, float, Array], Any]  # -> Allocation
     wire_grasp: Callable[[Array, int, Array, float], Any]  # nodes, index, push, move -> WireGrasp
     motion: MotionService
+    # side, q [rad], effort [N m] -> the wrench on that hand (models.hand_wrench.HandWrench);
+    # None: the moves of the wire are not watched for a taut wire
+    hand_wrench: Callable[[Side, Array, Array], Any] | None = None
 
 
 def scalar_confidence(confidence: Any) -> float:
@@ -133,6 +136,7 @@ def default_services(method: str = "robust", motion: MotionService | None = None
     """Bind the real perception, planner and motion modules (imported here, lazily).
     `world_model` gives perception the known panel plane and the wire's end fixtures."""
     from models import allocation, planner, scene, wire_grasp  # noqa: PLC0415
+    from models.hand_wrench import HandWrenchEstimator  # noqa: PLC0415
     from perception import estimate as perception_estimate  # noqa: PLC0415
 
     def make_scene(world: Mapping[str, Any], nodes: Array, radius_m: float) -> Any:
@@ -171,6 +175,7 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         wire_grasp=lambda nodes, index, push, move_m: wire_grasp.plan_wire_grasp(
             nodes, index, push, params=wire_grasp.GraspParams(move_distance_m=move_m)),
         motion=motion,
+        hand_wrench=HandWrenchEstimator().estimate,
     )
 
 

@@ -636,3 +636,77 @@ def test_the_released_wire_is_looked_at_before_the_park_and_a_poor_look_is_not_k
                      and x["to"] == "SUCCESS" and "kept estimate 1" in x["message"]]
             assert looks, "the poor look was not reported"
         keys.reset_mission_keys()
+
+
+def _pulling(world: FakeWorld, pull_N: float):  # noqa: ANN202
+    """A hand-wrench service: `pull_N` on an arm moving while it holds the wire, else 0.3 N."""
+    from models.hand_wrench import HandWrench
+
+    def wrench(side, q, effort):  # noqa: ANN001, ANN202
+        arm = world.arms[side]
+        moving = arm.holding and any(g.kind == "trajectory" for g in arm.goals)
+        return HandWrench(np.array([0.0, 0.0, pull_N if moving else 0.3]), np.zeros(3), 0.0)
+    return wrench
+
+
+def _leaf_messages(tmp_path: pathlib.Path, kind: str, to: str = "SUCCESS") -> list[str]:
+    trace = next(tmp_path.glob("*/trace.jsonl"))
+    events = [json.loads(line) for line in trace.read_text().splitlines()]
+    return [e["message"] for e in events if e.get("kind") == kind and e.get("to") == to]
+
+
+def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp_path):
+    import dataclasses
+
+    services, _ = fake_services(clear=[False, True])
+    world = FakeWorld(services)
+    over = 2.0 * world.ctx.params.max_pull_N
+    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, over))
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert not leaf_failures(result, "MoveWire")
+    moves = _leaf_messages(tmp_path, "MoveWire")
+    assert len(moves) == 1 and moves[0].startswith("stopped with the wire taut"), moves
+    holder = bb(keys.ALLOCATION).wire_arm
+    assert any("trajectory" in g for g in world.arms[holder].cancelled)
+    assert bb(keys.CANDIDATE).attempt == 0  # stopped is not failed: no put-back, no retry
+
+
+def test_a_move_under_the_pull_limit_runs_to_its_end(tmp_path):
+    import dataclasses
+
+    services, _ = fake_services(clear=[False, True])
+    world = FakeWorld(services)
+    below = 0.9 * world.ctx.params.max_pull_N
+    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, below))
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert _leaf_messages(tmp_path, "MoveWire") == [f"done; peak pull {below:.1f} N"]
+    assert not any("trajectory" in g for arm in world.arms.values() for g in arm.cancelled)
+
+
+def test_the_pull_must_last_its_hold_time_to_stop_the_move():
+    from skills.move_wire import PULL_HOLD_S, PULL_STOPPED, PullStopOp
+    from skills.ops import Op, OpResult, OpStatus
+    from tests.fakes import FakeClock
+
+    class Running(Op):
+        cancelled = False
+
+        def poll(self) -> OpResult:
+            return OpResult(OpStatus.RUNNING, "moving")
+
+        def cancel(self) -> None:
+            self.cancelled = True
+
+    clock, inner = FakeClock(), Running()
+    pulls = iter([5.0, 1.0, 5.0, 5.0, 5.0])
+    op = PullStopOp(inner, lambda: next(pulls), 4.0, clock)
+    times = [0.0, 0.01, 0.02, 0.02 + 0.5 * PULL_HOLD_S, 0.02 + 1.01 * PULL_HOLD_S]
+    statuses = []
+    for t in times:
+        clock.t_s = t
+        statuses.append(op.poll())
+    assert [r.status for r in statuses[:4]] == [OpStatus.RUNNING] * 4  # the spike at 0 reset
+    assert statuses[4].status is OpStatus.SUCCESS and statuses[4].value == PULL_STOPPED
+    assert inner.cancelled and op.peak_N == 5.0

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from devices.interfaces import GoalStatus, JointTrajectory
-from devices.rig.arms import GOAL_TOLERANCE_RAD, HOME_Q
+from devices.rig.arms import EFFORT_FILTER_S, GOAL_TOLERANCE_RAD, HOME_Q
 from devices.rig.mj_ik import ArmIK, joint_move
 from devices.rig.scenario import generate
 from devices.rig.settle import rod_points
@@ -54,7 +54,10 @@ def test_trajectory_reaches_goal_within_tolerance(rig: SimRig) -> None:
     assert np.max(np.abs(state.q_rad - sol.q)) <= GOAL_TOLERANCE_RAD
     pinch = ik.fk(state.q_rad)[:3, 3]
     assert np.linalg.norm(pinch - goal_T[:3, 3]) < 0.003
-    # holding still against gravity: the servo effort is the gravity torque, within the limits
+    # holding still against gravity: the servo effort (low-passed, EFFORT_FILTER_S) is the
+    # gravity torque, within the limits
+    rig.step(5 * EFFORT_FILTER_S)
+    state = rig.arm_state("right")
     assert np.all(np.abs(state.effort_Nm) <= [10, 20, 15, 2, 5, 1])
     gravity = rig.data.qfrc_bias[rig.arms["right"].dadr]
     np.testing.assert_allclose(state.effort_Nm, gravity, atol=0.03)

@@ -27,6 +27,7 @@ VELOCITY_LIMIT_RAD_S = math.pi
 LIMIT_SLACK_RAD = 1e-6
 MAX_POINTS = 100_000
 CHECK_EVERY = 3  # servo ticks between tolerance checks during a goal
+EFFORT_FILTER_S = 0.02  # [s] time constant of the reported joint torques' low-pass
 HOME_Q = np.array([0.0, -1.5, 1.4, 0.0, 0.5, 0.0])  # folded low, below the camera, no self-contact
 
 
@@ -54,6 +55,7 @@ class ArmDriver:
         self._zero = np.zeros(6)
         self._ticks = 0
         self.hold = np.zeros(6)
+        self._effort: np.ndarray | None = None
         self.hung = False
         self.estop = False
 
@@ -65,11 +67,26 @@ class ArmDriver:
         return np.array(data.qvel[self.dadr])
 
     def effort(self, data: mujoco.MjData) -> np.ndarray:
-        return np.array(data.qfrc_actuator[self.dadr])
+        """The servos' torques [N m], low-passed (EFFORT_FILTER_S) as a servo's current sense
+        is; before the first `sense_effort`, the instantaneous ones."""
+        if self._effort is None:
+            return np.array(data.qfrc_actuator[self.dadr])
+        return np.array(self._effort)
+
+    def sense_effort(self, data: mujoco.MjData, dt_s: float) -> None:
+        """Fold the torques of the last `dt_s` of physics into the filtered effort. Read at a
+        control update's phase, single values ripple: a 0.25 in wire's move read 2 and 9 N at
+        the hand on alternate samples."""
+        raw = np.asarray(data.qfrc_actuator[self.dadr], dtype=float)
+        if self._effort is None:
+            self._effort = raw.copy()
+            return
+        self._effort += (1.0 - math.exp(-dt_s / EFFORT_FILTER_S)) * (raw - self._effort)
 
     def set_home(self, data: mujoco.MjData, q: np.ndarray = HOME_Q) -> None:
         data.qpos[self.qadr] = q
         data.qvel[self.dadr] = 0.0
+        self._effort = None
         self.hold = np.array(q, dtype=float)
         data.ctrl[self.act] = q
 

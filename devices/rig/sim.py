@@ -104,6 +104,8 @@ class SimRig:
                 self.arms[s].control(self.data, now)
                 self.grippers[s].control(self.data, now)
             mujoco.mj_step(self.model, self.data, k)
+            for s in SIDES:
+                self.arms[s].sense_effort(self.data, k * ts)
             self.tracker.update(self.data, self.time_s, self.data.flexvert_xpos)
             n -= k
 

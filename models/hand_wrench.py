@@ -1,0 +1,101 @@
+"""hand_wrench: the force and torque something exerts on a hand, from the arm's joint efforts.
+
+The arms are position controlled, but their servos report the torque they apply (Dynamixel
+present current; the rig's `effort_Nm`). Held still or moved slowly, an arm's joint torques
+balance gravity and whatever pushes on it:
+
+    effort = g(q) - J(q)^T W
+
+with g the arm's gravity torques (the URDF's inertials, the same ones the rig's model is built
+from), J the tool point's 6 x 6 Jacobian (linear rows first, world-aligned axes at the tool
+point) and W = [F; M] the wrench on the hand at the tool point. The estimate solves that for W
+(least squares, so a near-singular arm gives the smallest wrench that explains the torques).
+
+What it leaves out: inertia and Coriolis torques (small at the speeds a wire is moved: the arm
+is not accelerating much) and friction. `residual_Nm` is the part of the torques no wrench
+explains (none for a non-singular arm); a servo at its effort limit under-reports.
+
+Holding a wire, the hand feels both spans' tension, the wire's weight, its resistance to
+bending and the fingers' pressure on it: on the rig's moves 2 - 8.5 N, and 16 N with the tool
+turned about a 0.25 in wire whose tension stayed at 0.4 N. skills/move_wire.py stops a move
+when the pull passes MissionParams.max_pull_N.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import placo
+
+from models.arm_side import SIDES, Side, check_side
+from models.errors import InputError
+from models.kinematics import ARM_JOINTS, DEFAULT_URDF, tool_frame
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class HandWrench:
+    force_N: Array  # (3,) on the hand at the tool point, world axes [N]
+    torque_Nm: Array  # (3,) about the tool point, world axes [N m]
+    residual_Nm: float  # norm of the joint torques no wrench explains [N m]
+
+    @property
+    def pull_N(self) -> float:
+        """The magnitude of the force on the hand [N]."""
+        return float(np.linalg.norm(self.force_N))
+
+
+class HandWrenchEstimator:
+    """Owns its own placo model (the planner's is used from other threads)."""
+
+    def __init__(self, urdf_path: str | os.PathLike[str] | None = None) -> None:
+        path = Path(urdf_path) if urdf_path is not None else DEFAULT_URDF
+        if not path.is_file():
+            raise InputError("urdf_path", str(path), "an existing URDF file")
+        self._robot = placo.RobotWrapper(str(path.resolve()), 0)
+        self._q_idx = {s: np.array([self._robot.get_joint_offset(f"{s}_{j}")
+                                    for j in ARM_JOINTS]) for s in SIDES}
+        self._v_idx = {s: np.array([self._robot.get_joint_v_offset(f"{s}_{j}")
+                                    for j in ARM_JOINTS]) for s in SIDES}
+
+    def _set(self, side: Side, q_rad: Array) -> None:
+        state = self._robot.state.q
+        state[self._q_idx[side]] = q_rad
+        self._robot.state.q = state
+        self._robot.update_kinematics()
+
+    def gravity_Nm(self, side: Side, q_rad: npt.ArrayLike) -> Array:
+        """(6,) the torques [N m] that hold `side`'s arm still against gravity at `q_rad`."""
+        check_side(side)
+        self._set(side, _vector("q_rad", q_rad))
+        return np.asarray(self._robot.generalized_gravity(), dtype=float)[self._v_idx[side]]
+
+    def jacobian(self, side: Side, q_rad: npt.ArrayLike) -> Array:
+        """(6, 6) the tool point's Jacobian (linear rows first, world axes) at `q_rad`."""
+        check_side(side)
+        self._set(side, _vector("q_rad", q_rad))
+        J = self._robot.frame_jacobian(tool_frame(side), "local_world_aligned")
+        return np.asarray(J, dtype=float)[:, self._v_idx[side]]
+
+    def estimate(self, side: Side, q_rad: npt.ArrayLike, effort_Nm: npt.ArrayLike) -> HandWrench:
+        """The wrench on `side`'s hand that, with gravity, the reported `effort_Nm` balances."""
+        tau = _vector("effort_Nm", effort_Nm)
+        g = self.gravity_Nm(side, q_rad)
+        J = self.jacobian(side, q_rad)
+        external = g - tau  # = J^T W
+        W, *_ = np.linalg.lstsq(J.T, external, rcond=1e-6)
+        residual = float(np.linalg.norm(J.T @ W - external))
+        return HandWrench(force_N=np.array(W[:3]), torque_Nm=np.array(W[3:]),
+                          residual_Nm=residual)
+
+
+def _vector(field: str, value: npt.ArrayLike) -> Array:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (6,) or not np.all(np.isfinite(arr)):
+        raise InputError(field, value, "a finite (6,) vector in ARM_JOINTS order")
+    return arr
