@@ -655,15 +655,21 @@ def _leaf_messages(tmp_path: pathlib.Path, kind: str, to: str = "SUCCESS") -> li
     return [e["message"] for e in events if e.get("kind") == kind and e.get("to") == to]
 
 
-def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp_path):
+def _run_pulling(tmp_path: pathlib.Path, limits: float) -> tuple[FakeWorld, MissionResult]:
+    """A mission whose wire moves pull the hand with `limits` x MissionParams.max_pull_N."""
     import dataclasses
 
     services, _ = fake_services(clear=[False, True])
     world = FakeWorld(services)
-    over = 2.0 * world.ctx.params.max_pull_N
-    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, over))
+    pull = limits * world.ctx.params.max_pull_N
+    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, pull))
     result = run(world, tmp_path)
     assert result.success, result.reason
+    return world, result
+
+
+def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp_path):
+    world, result = _run_pulling(tmp_path, 2.0)
     assert not leaf_failures(result, "MoveWire")
     moves = _leaf_messages(tmp_path, "MoveWire")
     assert len(moves) == 1 and moves[0].startswith("stopped with the wire taut"), moves
@@ -673,14 +679,8 @@ def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp
 
 
 def test_a_move_under_the_pull_limit_runs_to_its_end(tmp_path):
-    import dataclasses
-
-    services, _ = fake_services(clear=[False, True])
-    world = FakeWorld(services)
+    world, _ = _run_pulling(tmp_path, 0.9)
     below = 0.9 * world.ctx.params.max_pull_N
-    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, below))
-    result = run(world, tmp_path)
-    assert result.success, result.reason
     assert _leaf_messages(tmp_path, "MoveWire") == [f"done; peak pull {below:.1f} N"]
     assert not any("trajectory" in g for arm in world.arms.values() for g in arm.cancelled)
 
