@@ -16,9 +16,9 @@ is not accelerating much) and friction. `residual_Nm` is the part of the torques
 explains (none for a non-singular arm); a servo at its effort limit under-reports.
 
 Holding a wire, the hand feels both spans' tension, the wire's weight, its resistance to
-bending and the fingers' pressure on it: on the rig's moves 2 - 8.5 N, and 16 N with the tool
-turned about a 0.25 in wire whose tension stayed at 0.4 N. skills/move_wire.py stops a move
-when the pull passes MissionParams.max_pull_N.
+bending and the fingers' pressure on it: on the rig's moves of the 0.5 in wire a median peak of
+10.7 N and up to 38 N, while the wire's tension stayed at 1 - 12 N. skills/move_wire.py reports
+each move's peak, and stops a move when it passes MissionParams.max_pull_N (if set).
 """
 
 from __future__ import annotations

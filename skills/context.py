@@ -98,13 +98,13 @@ class MissionParams:
         """The move limits above as the planner's reach search takes them (models.wire_reach)."""
         return ReachLimits(self.max_move_m, self.taut_fraction, self.move_strain_budget)
 
-    # a move of the wire stops where the wire pulls the hand harder than this [N]
-    # (models.hand_wrench, from the joint efforts; skills.move_wire.PullStopOp). An overload
-    # limit, not a taut detector: the hand's wrench holds the wire's bending and the fingers'
-    # pressure too. Measured on 6 successful moves: peaks 2.0 - 8.5 N, 16.3 N on a 0.25 in
-    # wire moved with the tool swung 30 deg (its tension 0.4 N); a taut wire against a
-    # position servo climbs to the servo's limits (106 N once, on a move home)
-    max_pull_N: float = 20.0
+    # a move of the wire stops where the force on the hand passes this [N] (models.hand_wrench,
+    # from the joint efforts; skills.move_wire.PullStopOp). None (the default): no stop, the
+    # peak is only reported. The force's size does not tell a taut wire from a stiff one being
+    # bent: in a full run with 20 N (8fafe68, stopped after 17 trials) 4 of the first 16 moves
+    # were stopped at 26 - 38 N, 3 of them in trials that had succeeded, while the wire's
+    # tension stayed at 0.8 - 11.5 N; the 0.5 in wire's moves peaked at 10.7 N median
+    max_pull_N: float | None = None
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)

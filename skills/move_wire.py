@@ -8,13 +8,14 @@ minimum opening, or a squeeze under its effort floor for SLIP_HOLD_S of mission 
 the move at once (the goal is cancelled) and fails the skill: the tree puts the wire back.
 
 The pull is watched too (PullStopOp): the force on the hand from the arm's joint efforts
-(models.hand_wrench). A pull above MissionParams.max_pull_N (an overload limit) for PULL_HOLD_S
-stops the move where it is and the step succeeds: the wire goes no farther without being pulled
-harder, and PathClear judges the wire seen there. The peak pull of each move is in the skill's
-message ("done; peak pull 8.5 N")."""
+(models.hand_wrench). Its peak over each move is in the skill's message ("done; peak pull
+8.5 N"). With MissionParams.max_pull_N set (it is not by default: the force's size does not
+tell a taut wire from a stiff one being bent), a pull above it for PULL_HOLD_S stops the move
+where it is and the step succeeds: PathClear judges the wire seen there."""
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable, Sequence
 
@@ -157,7 +158,9 @@ class MoveWire(Skill):
             return float(estimate(side, np.asarray(state.q_rad, dtype=float),
                                   np.asarray(state.effort_Nm, dtype=float)).pull_N)
 
-        self._pull_op = PullStopOp(move, pull, self.ctx.params.max_pull_N, self.ctx.clock)
+        limit = self.ctx.params.max_pull_N
+        self._pull_op = PullStopOp(move, pull, math.inf if limit is None else float(limit),
+                                   self.ctx.clock)
         return self._pull_op
 
     def finish(self) -> None:

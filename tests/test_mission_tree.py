@@ -655,21 +655,26 @@ def _leaf_messages(tmp_path: pathlib.Path, kind: str, to: str = "SUCCESS") -> li
     return [e["message"] for e in events if e.get("kind") == kind and e.get("to") == to]
 
 
-def _run_pulling(tmp_path: pathlib.Path, limits: float) -> tuple[FakeWorld, MissionResult]:
-    """A mission whose wire moves pull the hand with `limits` x MissionParams.max_pull_N."""
+PULL_LIMIT_N = 20.0
+
+
+def _run_pulling(tmp_path: pathlib.Path, pull_N: float,
+                 limit_N: float | None = PULL_LIMIT_N) -> tuple[FakeWorld, MissionResult]:
+    """A mission whose wire moves pull the hand with `pull_N`, stopped above `limit_N`."""
     import dataclasses
 
+    from skills.context import MissionParams
+
     services, _ = fake_services(clear=[False, True])
-    world = FakeWorld(services)
-    pull = limits * world.ctx.params.max_pull_N
-    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, pull))
+    world = FakeWorld(services, params=MissionParams(max_pull_N=limit_N))
+    world.ctx.services = dataclasses.replace(services, hand_wrench=_pulling(world, pull_N))
     result = run(world, tmp_path)
     assert result.success, result.reason
     return world, result
 
 
 def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp_path):
-    world, result = _run_pulling(tmp_path, 2.0)
+    world, result = _run_pulling(tmp_path, 2.0 * PULL_LIMIT_N)
     assert not leaf_failures(result, "MoveWire")
     moves = _leaf_messages(tmp_path, "MoveWire")
     assert len(moves) == 1 and moves[0].startswith("stopped with the wire taut"), moves
@@ -678,10 +683,11 @@ def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp
     assert bb(keys.CANDIDATE).attempt == 0  # stopped is not failed: no put-back, no retry
 
 
-def test_a_move_under_the_pull_limit_runs_to_its_end(tmp_path):
-    world, _ = _run_pulling(tmp_path, 0.9)
-    below = 0.9 * world.ctx.params.max_pull_N
-    assert _leaf_messages(tmp_path, "MoveWire") == [f"done; peak pull {below:.1f} N"]
+@pytest.mark.parametrize(("pull_N", "limit_N"), [(0.9 * PULL_LIMIT_N, PULL_LIMIT_N),
+                                                 (5.0 * PULL_LIMIT_N, None)])
+def test_a_move_under_the_pull_limit_or_with_none_runs_to_its_end(tmp_path, pull_N, limit_N):
+    world, _ = _run_pulling(tmp_path, pull_N, limit_N)
+    assert _leaf_messages(tmp_path, "MoveWire") == [f"done; peak pull {pull_N:.1f} N"]
     assert not any("trajectory" in g for arm in world.arms.values() for g in arm.cancelled)
 
 
