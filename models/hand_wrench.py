@@ -11,14 +11,21 @@ from), J the tool point's 6 x 6 Jacobian (linear rows first, world-aligned axes 
 point) and W = [F; M] the wrench on the hand at the tool point. The estimate solves that for W
 (least squares, so a near-singular arm gives the smallest wrench that explains the torques).
 
-What it leaves out: inertia and Coriolis torques (small at the speeds a wire is moved: the arm
-is not accelerating much) and friction. `residual_Nm` is the part of the torques no wrench
-explains (none for a non-singular arm); a servo at its effort limit under-reports.
+What it leaves out: inertia, Coriolis and damping torques, and friction. It holds for an arm
+held still or moved slowly away from singular poses. While the arm moves it also reads the arm's
+own dynamics and the lag of the rig's low-passed efforts, and near a singular pose J^T is
+ill-conditioned and small torque errors become large forces: a rig arm moving with no contact
+read 5 - 12 N mid-move and 165 N as it passed near its wrist singularity (subtracting M(q) qdd
+and the non-linear terms with placo, qdd differenced from the reported qd, halved those, not
+more). `residual_Nm` is the part of the torques no wrench explains (none for a non-singular
+arm); a servo at its effort limit under-reports.
 
 Holding a wire, the hand feels both spans' tension, the wire's weight, its resistance to
-bending and the fingers' pressure on it: on the rig's moves of the 0.5 in wire a median peak of
-10.7 N and up to 38 N, while the wire's tension stayed at 1 - 12 N. skills/move_wire.py reports
-each move's peak, and stops a move when it passes MissionParams.max_pull_N (if set).
+bending and the fingers' pressure on it. skills/move_wire.py reports each move's pull at its end
+and its peak, and stops a move when it passes MissionParams.max_pull_N (if set). Over the 77
+wire moves of a full run (f9f6f42) the peaks while moving had a median of 4.7 N and reached
+110 N; in the 11 missions with a peak above 20 N the wire's tension never passed 3.9 N: those
+peaks are the arm's dynamics, not the wire.
 """
 
 from __future__ import annotations

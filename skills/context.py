@@ -103,7 +103,8 @@ class MissionParams:
     # peak is only reported. The force's size does not tell a taut wire from a stiff one being
     # bent: in a full run with 20 N (8fafe68, stopped after 17 trials) 4 of the first 16 moves
     # were stopped at 26 - 38 N, 3 of them in trials that had succeeded, while the wire's
-    # tension stayed at 0.8 - 11.5 N; the 0.5 in wire's moves peaked at 10.7 N median
+    # tension stayed at 0.8 - 11.5 N. While the arm moves the estimate reads its dynamics
+    # too (models/hand_wrench.py): a full run's 77 moves peaked at up to 110 N
     max_pull_N: float | None = None
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done

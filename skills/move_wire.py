@@ -8,10 +8,12 @@ minimum opening, or a squeeze under its effort floor for SLIP_HOLD_S of mission 
 the move at once (the goal is cancelled) and fails the skill: the tree puts the wire back.
 
 The pull is watched too (PullStopOp): the force on the hand from the arm's joint efforts
-(models.hand_wrench). Its peak over each move is in the skill's message ("done; peak pull
-8.5 N"). With MissionParams.max_pull_N set (it is not by default: the force's size does not
-tell a taut wire from a stiff one being bent), a pull above it for PULL_HOLD_S stops the move
-where it is and the step succeeds: PathClear judges the wire seen there."""
+(models.hand_wrench). The skill's message gives it at the move's end and its peak ("done; pull
+3.2 N at the end, 25.1 N peak while moving"). The estimate is a static one: while the arm
+moves it also reads the arm's own dynamics, and near a singular pose it blows up (a move with
+no contact read 165 N), so the peak is an upper bound. With MissionParams.max_pull_N set (it
+is not by default), a pull above it for PULL_HOLD_S stops the move where it is and the step
+succeeds: PathClear judges the wire seen there."""
 
 from __future__ import annotations
 
@@ -85,6 +87,7 @@ class PullStopOp(Op):
         self.inner, self.pull, self.limit_N, self.clock = inner, pull, limit_N, clock
         self.hold_s, self.window_s = hold_s, window_s
         self.peak_N = 0.0
+        self.last_N = 0.0  # the filtered pull at the last poll (the move's end, once it ended)
         self._samples: deque[tuple[float, float]] = deque()
         self._since: float | None = None
 
@@ -99,6 +102,7 @@ class PullStopOp(Op):
         now = self.clock()
         pull = self._filtered(now)
         self.peak_N = max(self.peak_N, pull)
+        self.last_N = pull
         if result.status is not OpStatus.RUNNING:
             return OpResult(result.status, f"{result.message} (peak pull {self.peak_N:.1f} N)",
                             result.value)
@@ -171,7 +175,8 @@ class MoveWire(Skill):
             self.feedback_message = (f"stopped with the wire taut (pull above "
                                      f"{watch.limit_N:.1f} N); peak pull {watch.peak_N:.1f} N")
         else:
-            self.feedback_message = f"done; peak pull {watch.peak_N:.1f} N"
+            self.feedback_message = (f"done; pull {watch.last_N:.1f} N at the end, "
+                                     f"{watch.peak_N:.1f} N peak while moving")
 
     def _slipping(self, side: Side, force_N: float) -> str | None:
         state, check = arm_state(self.ctx, side), self.ctx.params.wire_check

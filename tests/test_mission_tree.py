@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 
 import numpy as np
 import py_trees
@@ -687,7 +688,14 @@ def test_a_move_that_pulls_the_wire_taut_stops_there_and_the_mission_goes_on(tmp
                                                  (5.0 * PULL_LIMIT_N, None)])
 def test_a_move_under_the_pull_limit_or_with_none_runs_to_its_end(tmp_path, pull_N, limit_N):
     world, _ = _run_pulling(tmp_path, pull_N, limit_N)
-    assert _leaf_messages(tmp_path, "MoveWire") == [f"done; peak pull {pull_N:.1f} N"]
+    # the fake pulls only while the arm moves: 0.3 N once the move has ended, and the end's
+    # value is the median of the move's last 0.1 s
+    (message,) = _leaf_messages(tmp_path, "MoveWire")
+    got = re.fullmatch(r"done; pull ([0-9.]+) N at the end, ([0-9.]+) N peak while moving",
+                       message)
+    assert got is not None, message
+    assert float(got[2]) == pytest.approx(pull_N, abs=0.05)
+    assert 0.3 - 0.05 <= float(got[1]) < float(got[2])
     assert not any("trajectory" in g for arm in world.arms.values() for g in arm.cancelled)
 
 
