@@ -18,7 +18,9 @@ ill-conditioned and small torque errors become large forces: a rig arm moving wi
 read 5 - 12 N mid-move and 165 N as it passed near its wrist singularity (subtracting M(q) qdd
 and the non-linear terms with placo, qdd differenced from the reported qd, halved those, not
 more). `residual_Nm` is the part of the torques no wrench explains (none for a non-singular
-arm); a servo at its effort limit under-reports.
+arm); a servo at its effort limit under-reports. One estimate takes about 0.1 ms
+(`wireclear bench --only hand_wrench`), and 13 - 19 % of random arm poses are near singular
+(the tool Jacobian's smallest singular value under 0.01).
 
 Holding a wire, the hand feels both spans' tension, the wire's weight, its resistance to
 bending and the fingers' pressure on it. skills/move_wire.py reports each move's pull at its end
