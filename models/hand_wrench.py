@@ -18,7 +18,7 @@ ill-conditioned and small torque errors become large forces: a rig arm moving wi
 read 5 - 12 N mid-move and 165 N as it passed near its wrist singularity (subtracting M(q) qdd
 and the non-linear terms with placo, qdd differenced from the reported qd, halved those, not
 more). `residual_Nm` is the part of the torques no wrench explains (none for a non-singular
-arm); a servo at its effort limit under-reports. One estimate takes about 0.1 ms
+arm); a servo at its effort limit under-reports. One estimate takes about 0.06 ms
 (`wireclear bench --only hand_wrench`), and 13 - 19 % of random arm poses are near singular
 (the tool Jacobian's smallest singular value under 0.01).
 
@@ -72,31 +72,37 @@ class HandWrenchEstimator:
         self._v_idx = {s: np.array([self._robot.get_joint_v_offset(f"{s}_{j}")
                                     for j in ARM_JOINTS]) for s in SIDES}
 
-    def _set(self, side: Side, q_rad: Array) -> None:
+    def _at(self, side: Side, q_rad: npt.ArrayLike) -> None:
+        """Put `side`'s arm at `q_rad` and update the kinematics (once per query)."""
+        check_side(side)
         state = self._robot.state.q
-        state[self._q_idx[side]] = q_rad
+        state[self._q_idx[side]] = _vector("q_rad", q_rad)
         self._robot.state.q = state
         self._robot.update_kinematics()
 
+    def _gravity(self, side: Side) -> Array:
+        return np.asarray(self._robot.generalized_gravity(), dtype=float)[self._v_idx[side]]
+
+    def _jacobian(self, side: Side) -> Array:
+        J = self._robot.frame_jacobian(tool_frame(side), "local_world_aligned")
+        return np.asarray(J, dtype=float)[:, self._v_idx[side]]
+
     def gravity_Nm(self, side: Side, q_rad: npt.ArrayLike) -> Array:
         """(6,) the torques [N m] that hold `side`'s arm still against gravity at `q_rad`."""
-        check_side(side)
-        self._set(side, _vector("q_rad", q_rad))
-        return np.asarray(self._robot.generalized_gravity(), dtype=float)[self._v_idx[side]]
+        self._at(side, q_rad)
+        return self._gravity(side)
 
     def jacobian(self, side: Side, q_rad: npt.ArrayLike) -> Array:
         """(6, 6) the tool point's Jacobian (linear rows first, world axes) at `q_rad`."""
-        check_side(side)
-        self._set(side, _vector("q_rad", q_rad))
-        J = self._robot.frame_jacobian(tool_frame(side), "local_world_aligned")
-        return np.asarray(J, dtype=float)[:, self._v_idx[side]]
+        self._at(side, q_rad)
+        return self._jacobian(side)
 
     def estimate(self, side: Side, q_rad: npt.ArrayLike, effort_Nm: npt.ArrayLike) -> HandWrench:
         """The wrench on `side`'s hand that, with gravity, the reported `effort_Nm` balances."""
         tau = _vector("effort_Nm", effort_Nm)
-        g = self.gravity_Nm(side, q_rad)
-        J = self.jacobian(side, q_rad)
-        external = g - tau  # = J^T W
+        self._at(side, q_rad)
+        J = self._jacobian(side)
+        external = self._gravity(side) - tau  # = J^T W
         W, *_ = np.linalg.lstsq(J.T, external, rcond=1e-6)
         residual = float(np.linalg.norm(J.T @ W - external))
         return HandWrench(force_N=np.array(W[:3]), torque_Nm=np.array(W[3:]),

@@ -70,6 +70,7 @@ class Estimate(Skill):
         self.bb = BB(self, reads=(FRAME, ESTIMATE, ANCHORS, HELD_WIRE, RELEASED),
                      writes=(ESTIMATE, ANCHORS))
         self._frame_index = -1
+        self._holder: Side | None = None  # the arm the estimate is completed through
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         return [("estimate", self._estimate)]
@@ -85,7 +86,7 @@ class Estimate(Skill):
     def _estimate(self) -> Op:
         captured = self.bb.require(FRAME)
         self._frame_index = captured.index
-        holder = self._through()
+        holder = self._holder = self._through()
         q = self.ctx.rig.joint_state() if holder is not None else None
         return compute(self.ctx, "estimate", self._run, captured.frame, holder, q)
 
@@ -105,7 +106,7 @@ class Estimate(Skill):
         if not np.all(np.isfinite(nodes)):
             raise StepFailed("estimate returned non-finite nodes")
         anchors = self.bb.get(ANCHORS)
-        holder = self._through()
+        holder = self._holder
         good, quality = judge(est.confidence, self.ctx.params, held=holder is not None)
         previous = self.bb.get(ESTIMATE)
         index = 0 if previous is None else previous.index + 1

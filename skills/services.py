@@ -82,7 +82,7 @@ class Services:
     wire_grasp: Callable[[Array, int, Array, float], Any]  # nodes, index, push, move -> WireGrasp
     motion: MotionService
     # side, q [rad], effort [N m] -> the wrench on that hand (models.hand_wrench.HandWrench);
-    # None: the moves of the wire are not watched for a taut wire
+    # None: no pull is reported or watched on the moves of the wire
     hand_wrench: Callable[[Side, Array, Array], Any] | None = None
 
 
