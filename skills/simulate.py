@@ -2,7 +2,7 @@
 every ranked candidate on the blackboard, and choose the candidate to try.
 
 Each run chooses the best clearing candidate of its fresh plan that is unlike every candidate
-already tried in this mission (same grasp node +-1 and push within 25 degrees counts as the
+already tried in this mission (same grasp node +-1 and a hand goal within 20 mm counts as the
 same), widening the search (services.PLAN_LADDER) while there is none, or while none leaves the
 hand holding the wire clear of the target and clears on the stiff-wire limit too
 (skills/candidate_checks.py; then the best-ranked of the lowest level is taken): after a failed
@@ -24,22 +24,29 @@ from skills.candidate_checks import hand_clear, is_stiff, planned_hand, straight
 from skills.context import SkillContext
 from skills.ops import Op
 
-SAME_DIRECTION_DEG = 25.0  # a candidate this close to a tried one counts as tried
+# [m] a candidate whose wire hand ends this near a tried one's (grasping within one node of
+# it) counts as tried: about twice the tent prediction's mean node error (11.2 mm,
+# models.wire_reach), so the planner cannot tell the two moves apart. The rule was the push
+# direction (within 25 deg) until the f9f6f42 run: it counted a move of the same direction
+# going farther as tried. In 0.25 in #27 of the f9f6f42 run a level-2 move of 95 mm failed to
+# allocate, and the reach level's 107 mm move (its hand 33 mm from the first's), which
+# allocates, was never offered; the mission aborted.
+SAME_HAND_M = 0.02
 
 
-def same_action(a: Any, b: tuple[int, np.ndarray]) -> bool:
-    index, push = b
-    if abs(int(a.grasp_index) - index) > 1:
+def same_action(node: int, hand: np.ndarray, tried: tuple[int, np.ndarray]) -> bool:
+    """Is grasping node `node` and moving it to `hand` [m] the tried (node, hand) again?"""
+    index, tried_hand = tried
+    if abs(int(node) - index) > 1:
         return False
-    cos = float(np.clip(np.asarray(a.push_vector, dtype=float) @ push, -1.0, 1.0))
-    return float(np.degrees(np.arccos(cos))) < SAME_DIRECTION_DEG
+    return float(np.linalg.norm(np.asarray(hand, dtype=float) - tried_hand)) < SAME_HAND_M
 
 
 class Simulate(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Simulate pushes") -> None:
         super().__init__(name, ctx)
         self.bb = BB(self, reads=(ESTIMATE,), writes=(PLAN, CANDIDATE))
-        self.tried: list[tuple[int, np.ndarray]] = []  # (grasp node, push) tried this mission
+        self.tried: list[tuple[int, np.ndarray]] = []  # (grasp node, hand goal) tried
         self._scene: object = None
         self._estimate_index = -1
         self._nodes = np.zeros((0, 3))
@@ -79,8 +86,9 @@ class Simulate(Skill):
             for i, c in enumerate(result.candidates):
                 if c.verdict != "clears":
                     continue
-                tried = any(same_action(c, t) for t in self.tried)
-                rank = self._rank(result, c, stiff=not tried)
+                hand = planned_hand(self._nodes, c, self.ctx.params, self._scene)
+                tried = any(same_action(c.grasp_index, hand, t) for t in self.tried)
+                rank = self._rank(result, c, hand, stiff=not tried)
                 if rank < 0:
                     unexecutable += 1
                     continue
@@ -95,15 +103,15 @@ class Simulate(Skill):
             return last, None, level, unexecutable
         return (*best[1:], unexecutable)
 
-    def _rank(self, result: Any, cand: Any, stiff: bool = True) -> int:
+    def _rank(self, result: Any, cand: Any, hand: np.ndarray, stiff: bool = True) -> int:
         """-1: the move as Allocate will make it (capped, never taut, within the bending
         budget) is too short or its scaled prediction clears by less than
         MissionParams.executed_clearance_m: never offered (skills.allocate.executed_clearance);
         2: the wire hand ends clear of the target and, for a stiff wire (perception's radius
         estimate), the stiff limit of the moved wire (straight spans) clears too; 1: the hand
-        is clear (or `stiff` is False: not asked); 0: neither (skills/candidate_checks.py)."""
+        is clear (or `stiff` is False: not asked); 0: neither (skills/candidate_checks.py).
+        `hand`: where the wire hand ends (`planned_hand`)."""
         world, p = self.ctx.rig.world_model, self.ctx.params
-        hand = planned_hand(self._nodes, cand, p, self._scene)
         made = float(np.linalg.norm(hand - np.asarray(cand.grasp_point, dtype=float)))
         if made < p.min_move_m:
             return -1
@@ -139,4 +147,5 @@ class Simulate(Skill):
         self.feedback_message = (f"attempt {len(self.tried)}: candidate {index} of "
                                  f"{len(result.candidates)} ({clearing} clear, search level "
                                  f"{levels - 1})")
-        self.tried.append((int(cand.grasp_index), np.asarray(cand.push_vector, dtype=float)))
+        self.tried.append((int(cand.grasp_index),
+                           planned_hand(self._nodes, cand, self.ctx.params, self._scene)))

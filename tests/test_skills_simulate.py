@@ -54,10 +54,10 @@ def test_tried_candidates_are_skipped_and_the_search_widens_when_none_is_new():
     choice = sim.bb.get(keys.CANDIDATE)
     assert (choice.index, choice.attempt, levels) == (1, 1, [0, 1, 2, 0, 1, 2])
     assert "search level 1" in sim.feedback_message
-    assert run(sim, world) == Status.SUCCESS
-    assert sim.bb.get(keys.CANDIDATE).index == 2
-    assert run(sim, world) == Status.FAILURE  # all three tried, no level 2
-    assert "no clearing candidate left: 3 tried" in sim.failure
+    # level 1's third candidate pushes 34 deg farther round, but the taut limit cuts its move
+    # to 59 mm, which ends its hand 19.5 mm from the second's: the same action
+    assert run(sim, world) == Status.FAILURE
+    assert "no clearing candidate left: 2 tried" in sim.failure
 
 
 def _grasping_node_3(cand):  # noqa: ANN001, ANN202
@@ -69,13 +69,38 @@ def _grasping_node_3(cand):  # noqa: ANN001, ANN202
     return dataclasses.replace(cand, grasp_index=3, grasp_point=grasp_point, final_nodes=nodes)
 
 
-def test_same_action_is_node_and_direction():
-    c = fake_plan().candidates[0]
-    push = np.asarray(c.push_vector)
-    assert same_action(c, (10, push)) and same_action(c, (11, push))
-    assert not same_action(c, (12, push))
-    tilt = np.array([0.0, -np.sin(0.1 + 0.5), np.cos(0.1 + 0.5)])  # 28.6 degrees away
-    assert not same_action(c, (10, tilt))
+def test_same_action_is_node_and_hand_goal():
+    hand = np.array([0.40, 0.05, 0.30])
+    assert same_action(10, hand, (10, hand)) and same_action(11, hand, (10, hand))
+    assert not same_action(12, hand, (10, hand))  # two nodes away
+    assert same_action(10, hand + [0.0, 0.0, 0.019], (10, hand))
+    assert not same_action(10, hand + [0.0, 0.0, 0.021], (10, hand))  # SAME_HAND_M = 20 mm
+
+
+def test_a_farther_move_the_same_way_is_a_new_candidate():
+    """Level 0's candidate moves node 10 by 80 mm; level 1's moves it 50 mm farther the same
+    way. Once the first is tried, the second is offered: its hand ends elsewhere (the push
+    direction alone used to count it as tried)."""
+    first = fake_plan(n_clear=1, n_collide=0)
+    c0 = first.candidates[0]
+    final = np.asarray(c0.final_nodes, dtype=float).copy()
+    final[10] += 0.05 * np.asarray(c0.push_vector)
+    farther = dataclasses.replace(first, candidates=(dataclasses.replace(c0, final_nodes=final),))
+
+    def plan(scene, level):  # noqa: ANN001, ANN202
+        return [first, farther][level] if level < 2 else None
+
+    services, _ = fake_services()
+    world = FakeWorld(dataclasses.replace(services, plan=plan))
+    sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
+    assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
+    assert run(sim, world) == Status.SUCCESS
+    first_hand = sim.tried[0][1]
+    assert run(sim, world) == Status.SUCCESS, sim.failure
+    choice = sim.bb.get(keys.CANDIDATE)
+    assert choice.attempt == 1 and "search level 1" in sim.feedback_message
+    assert np.linalg.norm(sim.tried[1][1] - first_hand) > 0.02
+    assert run(sim, world) == Status.FAILURE  # both tried
 
 
 @pytest.mark.parametrize(("radius_m", "stiff_clears"), [(0.00635, True), (0.00635, False),
