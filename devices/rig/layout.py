@@ -45,17 +45,8 @@ SOCKET_CLEARANCE = 0.0015
 EXTRACT_MARGIN = 0.02  # beyond the full cube depth, for the verdict
 TARGET_Y = (-0.10, 0.10)
 TARGET_Z = (0.28, 0.52)
-# the footprint a scenario's wire must cross to obstruct the target (devices/rig/obstruction.py):
-# it defines the scenario set, so it stays as the evaluations were drawn with [m]
-END_EFFECTOR_WIDTH = 0.12  # across the grasp axis, along y
+END_EFFECTOR_WIDTH = 0.12  # gripper footprint across the grasp axis [m]
 END_EFFECTOR_HEIGHT = 0.06
-# the footprint the world model declares to the planner: it must hold the gripper's silhouette
-# along its approach (tests/test_rig_footprint.py). The gripper link's box is 0.13 m across
-# the fingers' axis and 0.045 m thick (models/robot/generate_urdf.py); the open fingers stand
-# 0.098 x 0.024 m. Until the f9f6f42 run it was the 0.12 m above: a wire seen 5 mm outside
-# that rectangle met the gripper link on the approach (0.5 in #19 of that run).
-PLANNING_EE_WIDTH = 0.13
-PLANNING_EE_HEIGHT = 0.06
 
 # Camera (rig.md): depth origin (left imager) at the stand point, RGB 15 mm to its right.
 CAMERA_POS = np.array([-0.3556, 0.0, 0.4064])

@@ -305,5 +305,5 @@ def world_model_dict(scenario: Scenario) -> dict[str, Any]:
         "target": {"position": list(scenario.target_position_m),
                    "quat_wxyz": list(scenario.target_quat_wxyz),
                    "size": [L.CUBE_SIZE] * 3, "grasp_axis": [1.0, 0.0, 0.0]},
-        "end_effector": {"width": L.PLANNING_EE_WIDTH, "height": L.PLANNING_EE_HEIGHT},
+        "end_effector": {"width": L.END_EFFECTOR_WIDTH, "height": L.END_EFFECTOR_HEIGHT},
     }
