@@ -354,6 +354,14 @@ class ClearingPlanner:
         timing["total"] = (t4 - t0) * 1e3
         return self._result(action, ranked, False, current, timing)
 
+    def current_clearance(self) -> float:
+        """[m] the scene's wire's clearance from the swept area (with the rolled footprint,
+        the better): > 0 clear, < 0 minus its depth inside, as PlanResult.current_clearance_m,
+        without planning."""
+        wire = _wire(self.scene)
+        uv = self.plane.to_2d(np.asarray(wire.nodes_m, dtype=float))
+        return float(self._clearance(uv[None], wire.radius_m)[0])
+
     def _clearance(self, wires_uv: FloatArray, radius_m: float) -> FloatArray:
         """(K,) wire clearance from the swept area; with the rolled footprint, the better."""
         out = wire_clearance(wires_uv, radius_m, self.swept)

@@ -89,6 +89,9 @@ class MissionParams:
     # predicted 0 - 5 mm into it, 3 did (one of them a success); of 73 predicted clear, 71 did.
     # A 15 mm margin, tried, passed over moves that had succeeded.
     executed_clearance_m: float = -0.005
+    # after a move that leaves the wire seen at most this far inside the target's path [m],
+    # the motion planner looks for the target arm's way past it in 3D (skills/target_reachable)
+    near_miss_m: float = 0.015
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
     move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move

@@ -9,6 +9,8 @@ actually made) keeps it clear too.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import py_trees
 from py_trees.common import Status
@@ -17,6 +19,20 @@ from models.errors import WireclearError
 from skills.allocate import grasp_displacement, scaled_prediction
 from skills.blackboard import BB, CANDIDATE, ESTIMATE, GRASP_POSES, PLAN
 from skills.context import SkillContext
+
+
+def moved_prediction(plan: Any, choice: Any, poses: Any) -> np.ndarray | None:
+    """The chosen candidate's predicted wire (blackboard PLAN, CANDIDATE), scaled to the move
+    made (GRASP_POSES); None if any is unknown."""
+    if plan is None or choice is None or poses is None:
+        return None
+    nodes = np.asarray(plan.nodes, dtype=float)
+    final = np.asarray(choice.candidate.final_nodes, dtype=float)
+    if final.shape != nodes.shape or np.linalg.norm(grasp_displacement(choice.candidate)) \
+            < 1e-9:
+        return None
+    made = float(np.linalg.norm(np.asarray(poses.move_vector_m, dtype=float)))
+    return scaled_prediction(nodes, choice.candidate, made)
 
 
 class PathClear(py_trees.behaviour.Behaviour):
@@ -32,18 +48,8 @@ class PathClear(py_trees.behaviour.Behaviour):
         return bool(self.ctx.services.path_clear(scene))
 
     def _predicted(self) -> np.ndarray | None:
-        """The candidate's predicted wire, scaled to the move made; None if unknown."""
-        plan, choice = self.bb.get(PLAN), self.bb.get(CANDIDATE)
-        poses = self.bb.get(GRASP_POSES)
-        if plan is None or choice is None or poses is None:
-            return None
-        nodes = np.asarray(plan.nodes, dtype=float)
-        final = np.asarray(choice.candidate.final_nodes, dtype=float)
-        if final.shape != nodes.shape or np.linalg.norm(grasp_displacement(choice.candidate)) \
-                < 1e-9:
-            return None
-        made = float(np.linalg.norm(np.asarray(poses.move_vector_m, dtype=float)))
-        return scaled_prediction(nodes, choice.candidate, made)
+        return moved_prediction(self.bb.get(PLAN), self.bb.get(CANDIDATE),
+                                self.bb.get(GRASP_POSES))
 
     def update(self) -> Status:
         est = self.bb.get(ESTIMATE)

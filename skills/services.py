@@ -84,6 +84,9 @@ class Services:
     # side, q [rad], effort [N m] -> the wrench on that hand (models.hand_wrench.HandWrench);
     # None: no pull is reported or watched on the moves of the wire
     hand_wrench: Callable[[Side, Array, Array], Any] | None = None
+    # Scene -> the wire's clearance [m] from the target's swept area (> 0 clear, < 0 its depth
+    # inside); None: not known, and no arm looks for a way past a wire just inside
+    clearance: Callable[[Any], float] | None = None
 
 
 def scalar_confidence(confidence: Any) -> float:
@@ -163,6 +166,10 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         return bool(planner.plan_clearing(s, planner.PlannerParams(
             **MISSION_PLANNING)).already_clear)
 
+    def clearance(s: Any) -> float:
+        return planner.ClearingPlanner(s, planner.PlannerParams(
+            **MISSION_PLANNING)).current_clearance()
+
     if motion is None:
         from skills.motion_adapter import RealMotion  # noqa: PLC0415
         motion = RealMotion()
@@ -176,6 +183,7 @@ def default_services(method: str = "robust", motion: MotionService | None = None
             nodes, index, push, params=wire_grasp.GraspParams(move_distance_m=move_m)),
         motion=motion,
         hand_wrench=HandWrenchEstimator().estimate,
+        clearance=clearance,
     )
 
 

@@ -3,9 +3,11 @@ retry and fallback branch, the safe abort, and the guard (e-stop, liveliness los
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 import re
+from dataclasses import dataclass, field
 
 import numpy as np
 import py_trees
@@ -724,3 +726,87 @@ def test_the_pull_must_last_its_hold_time_to_stop_the_move():
     assert [r.status for r in statuses[:4]] == [OpStatus.RUNNING] * 4  # the spike at 0 reset
     assert statuses[4].status is OpStatus.SUCCESS and statuses[4].value == PULL_STOPPED
     assert inner.cancelled and op.peak_N == 5.0
+
+
+@dataclass
+class _RecordingMotion(FakeMotion):
+    """A FakeMotion that keeps the wire of the target-grasp plan asked right after a clearance
+    query (`armed`), and finds none for it when `refuse`."""
+
+    refuse: bool = False
+    armed: bool = False
+    past: list = field(default_factory=list)
+
+    def target_grasp(self, side, q, skip, scene, moved_wire_nodes):  # noqa: ANN001, ANN201
+        if self.armed:
+            self.armed = False
+            self.past.append(moved_wire_nodes)
+            if self.refuse:
+                return None
+        return super().target_grasp(side, q, skip, scene, moved_wire_nodes)
+
+
+@pytest.mark.parametrize(("clearance_m", "reachable", "put_back"),
+                         [(-0.008, True, False), (-0.008, False, True), (-0.030, True, True)])
+def test_a_wire_seen_just_inside_the_path_after_the_move_is_passed_if_the_arm_can(
+        tmp_path, clearance_m, reachable, put_back):
+    """Blocked, moved, seen still blocked (Path clear? says no): 8 mm inside the path, the
+    motion planner is asked for the target arm's grasp past the wire as seen; if it finds one
+    the mission takes the target with no put-back. None found, or 30 mm inside (beyond
+    near_miss_m: not asked), the wire is put back and the next candidate tried."""
+    motion = _RecordingMotion(refuse=not reachable)
+    services, scripts = fake_services(motion=motion, clear=[False, False, False, True])
+    asked: list = []
+
+    def clearance(scene):  # noqa: ANN001, ANN202
+        asked.append(np.asarray(scene["nodes"]))
+        motion.armed = True
+        return clearance_m
+
+    world = FakeWorld(dataclasses.replace(services, clearance=clearance))
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    released = [f for f in result.failures if f["kind"] == "Failure"
+                and "Try the next candidate" in f["path"]]
+    assert len(released) == (1 if put_back else 0)
+    assert bb(keys.HELD_WIRE).grasp_id == (1 if put_back else 0)
+    assert scripts["clear"].calls == (4 if put_back else 2)
+    assert len(asked) == 1  # asked once, after the first move (the second is seen clear)
+    near = clearance_m >= -world.ctx.params.near_miss_m
+    # 8 mm inside: planned past the wire as seen (the plan that came next, by the wire arm's
+    # other arm); 30 mm: none asked by it (the next plan recorded is another skill's)
+    assert len(motion.past) == 1
+    if near:
+        assert np.array_equal(np.asarray(motion.past[0]), asked[0])
+    if not put_back:
+        messages = _leaf_messages(tmp_path, "TargetReachable")
+        assert messages and "8 mm inside the path" in messages[0]
+    else:
+        failures = leaf_failures(result, "TargetReachable")
+        assert failures and ("30 mm inside" in failures[0] if not near
+                             else "no feasible target grasp" in failures[0])
+
+
+def test_past_a_completed_estimate_the_planners_prediction_is_checked_too(tmp_path):
+    """The wire seen after the move is completed through the gripper (a stretch bridged by a
+    straight line): the plan past it is checked against that estimate and the planner's
+    prediction of the moved wire, both as obstacles."""
+    whole = hanging_wire()
+    motion = _RecordingMotion()
+    services, _ = fake_services(motion=motion, nodes=[whole, whole[:11]], clear=[False, False])
+
+    def clearance(scene):  # noqa: ANN001, ANN202
+        motion.armed = True
+        return -0.005
+
+    world = FakeWorld(dataclasses.replace(services, clearance=clearance))
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    est = bb(keys.ESTIMATE)
+    assert est.completed
+    chains = motion.past[0]
+    assert isinstance(chains, list) and len(chains) == 2
+    assert np.array_equal(chains[0], est.nodes)
+    predicted = np.asarray(bb(keys.CANDIDATE).candidate.final_nodes)
+    assert np.allclose(chains[1][0], predicted[0]) and chains[1].shape == predicted.shape
+    assert not np.allclose(chains[1], est.nodes)

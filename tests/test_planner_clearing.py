@@ -406,3 +406,40 @@ def test_reach_directions_must_split_over_the_tilts() -> None:
 
     with pytest.raises(InputError, match="directions"):  # 8 is not a multiple of 3 tilts
         plan_clearing(scene_of(BLOCKING[0]), PlannerParams(directions=8, reach=ReachLimits()))
+
+
+@pytest.mark.parametrize("offset_m", [0.045, 0.10])
+def test_current_clearance_is_the_plans_without_planning(offset_m: float) -> None:
+    """`ClearingPlanner.current_clearance`: the scene's wire's clearance, as the plan reports
+    it. A straight vertical wire at `offset_m` across the fixed 0.12 m footprint (its half
+    width 0.06 m plus the radius): 0.045 m is 15 mm + r inside, 0.10 m is 40 mm - r clear."""
+    scene = scene_of("vertical_blocking")
+    r = scene.wire.radius_m
+    plane = target_plane(scene.target)
+    uv = np.column_stack([np.full(21, offset_m), np.linspace(-0.3, 0.3, 21)])  # one at v = 0
+    nodes = plane.from_2d(uv) + 0.02 * plane.normal
+    moved = dataclasses.replace(scene, wire=dataclasses.replace(scene.wire, nodes_m=nodes))
+    planner = ClearingPlanner(moved)
+    expected = offset_m - scene.end_effector.width_m / 2 - r  # outside: distance - r
+    if offset_m < scene.end_effector.width_m / 2:  # inside: -(deepest node's depth + r)
+        expected = -(scene.end_effector.width_m / 2 - offset_m) - r
+    assert planner.current_clearance() == pytest.approx(expected, abs=1e-9)
+    assert planner.current_clearance() == pytest.approx(
+        ClearingPlanner(moved).plan().current_clearance_m, abs=1e-12)
+
+
+@pytest.mark.parametrize(("name", "clear"), [("vertical_blocking", False), ("already_clear", True)])
+def test_the_mission_services_bind_the_clearance_its_path_check_uses(name: str,
+                                                                     clear: bool) -> None:
+    """`default_services().clearance` (asked by skills/target_reachable.py) is the mission's
+    path check as a number: > 0 exactly where `path_clear` says clear."""
+    from skills.services import default_services
+
+    services = default_services("robust", motion=object())  # type: ignore[arg-type]
+    scene = scene_of(name)
+    assert services.clearance is not None
+    clearance = services.clearance(scene)
+    assert services.path_clear(scene) is clear
+    assert (clearance > 0) is clear
+    assert clearance == pytest.approx(
+        plan_clearing(scene, PlannerParams(rolled_footprint=True)).current_clearance_m, abs=1e-12)

@@ -42,6 +42,7 @@ from skills.no_estop import NoEstop
 from skills.path_clear import PathClear
 from skills.release import Release
 from skills.simulate import Simulate
+from skills.target_reachable import TargetReachable
 from skills.was_halted import WasHalted
 from trees.common import guarded, look_after_release, perceive, timed, with_safe_abort
 
@@ -59,7 +60,10 @@ def clear_path(ctx: SkillContext) -> Sequence:
         Sequence("Move and verify", memory=True, children=[
             timed(ctx, MoveWire(ctx)),
             perceive(ctx, "Re-sense"),
-            PathClear(ctx, name="Clear after the move?"),
+            Selector("Clear, or the target reachable past it", memory=True, children=[
+                PathClear(ctx, name="Clear after the move?"),
+                timed(ctx, TargetReachable(ctx)),
+            ]),
         ]),
         Sequence("Put back", memory=True, children=[
             timed(ctx, Release(ctx)),
