@@ -11,8 +11,9 @@ path is clear for that arm. A completed estimate (a stretch hidden by the grippe
 straight line) is checked together with the planner's prediction of the moved wire, both as
 obstacles.
 
-Measured on the f9f6f42 run: 7 of the moves after which the wire was seen blocked left it 6 -
-12 mm inside the area, and those missions then failed with no candidate left.
+Measured on the f9f6f42 run: in the 4 failed missions whose moves left the wire seen blocked,
+8 moves had left it 4 - 12 mm inside; the 2978c73 run passed 4 such wires (4 - 8 mm inside),
+and all 4 missions succeeded by the rig's verdict.
 """
 
 from __future__ import annotations
