@@ -162,13 +162,14 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         return planner.plan_clearing(s, planner.PlannerParams(**ladder[level],
                                                               **MISSION_PLANNING))
 
-    def path_clear(s: Any) -> bool:
-        return bool(planner.plan_clearing(s, planner.PlannerParams(
-            **MISSION_PLANNING)).already_clear)
-
     def clearance(s: Any) -> float:
         return planner.ClearingPlanner(s, planner.PlannerParams(
             **MISSION_PLANNING)).current_clearance()
+
+    def path_clear(s: Any) -> bool:
+        # a plan's already_clear is its current clearance > 0; asking for the clearance alone
+        # skips the search a blocked wire would start (PathClear asks inside a tick)
+        return clearance(s) > 0
 
     if motion is None:
         from skills.motion_adapter import RealMotion  # noqa: PLC0415

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from skills.arm_ops import compute, joints
+from skills.arm_ops import compute, joints, motion_scene
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
     BB,
@@ -57,7 +57,7 @@ class TargetReachable(Skill):
         if holder is None:
             raise StepFailed("no arm holds the wire")
         est = self.bb.require(ESTIMATE)
-        scene = ctx.services.make_scene(ctx.rig.world_model, est.nodes, p.wire_radius_m)
+        scene = motion_scene(ctx, self.bb)  # the world model with this estimate
         self.clearance_m = float(ctx.services.clearance(scene))
         if self.clearance_m < -p.near_miss_m:
             raise StepFailed(f"the wire is {-1e3 * self.clearance_m:.0f} mm inside the path "
