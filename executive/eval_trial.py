@@ -226,6 +226,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         "reason": result.reason, "verdict": result.verdict, "record": str(result.record),
         "estimates": watcher.estimates, "planned_on": watcher.planned_on,
         "stages": stage_times(pathlib.Path(result.record) / "trace.jsonl"),
+        "motion_plans": result.extra.get("motion_plans"),
         "launch_s": round(launch_s, 3), "mission_wall_s": round(result.wall_s, 3),
         "sim_s": round(result.sim_s, 3), "ticks": result.ticks,
         "wall_s": round(time.monotonic() - t0, 3), "inch_m": INCH_M,

@@ -114,9 +114,12 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         except Exception as exc:  # noqa: BLE001 - the rig may be the thing that died
             verdict = {"error": f"ground truth unavailable: {exc}"} if verdict_required \
                 else None
+    counts = getattr(ctx.services.motion, "plan_counts", None)
+    extra = {} if counts is None else {"motion_plans": {**counts,
+                                                        "total": sum(counts.values())}}
     result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                            wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
-                           failures=tuple(record.failures), verdict=verdict)
+                           failures=tuple(record.failures), verdict=verdict, extra=extra)
     payload = result.to_json()
     payload["failures"] = list(record.failures)
     if outcome.error:

@@ -26,6 +26,12 @@ class RealMotion:
         self.kin = kinematics if kinematics is not None else DualArmKinematics()
         self._planners: dict[bytes, Any] = {}
         self._last: Any = None
+        # motion plans asked for, by kind: the mission record reports them (a plan made once
+        # and executed as planned counts once)
+        self.plan_counts: dict[str, int] = {}
+
+    def _count(self, kind: str) -> None:
+        self.plan_counts[kind] = self.plan_counts.get(kind, 0) + 1
 
     def planner(self, scene: Any) -> Any:
         from models.motion import MotionPlanner  # noqa: PLC0415
@@ -51,6 +57,7 @@ class RealMotion:
     def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Any, *,
              holding_wire: Side | None = None, grasping_target: Side | None = None,
              max_deviation_m: float | None = None) -> PlannedMotion:
+        self._count("line")
         planner = self.planner(scene)
         limits = None if max_deviation_m is None else dataclasses.replace(
             planner.line_limits, max_deviation_m=max(planner.line_limits.max_deviation_m,
@@ -61,11 +68,13 @@ class RealMotion:
     def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
                    holding_wire: Side | None = None,
                    grasping_target: Side | None = None) -> PlannedMotion:
+        self._count("joint_move")
         return self.planner(scene).joint_move(side, dict(q), q_goal, holding_wire=holding_wire,
                                               grasping_target=grasping_target)
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                           scene: Any) -> tuple[PlannedMotion, PlannedMotion, Any]:
+        self._count("wire_grasp")
         motion = self.planner(scene).plan_wire_grasp_motion(side, dict(q), grasp)
         stages = dict(motion.stages)
         reach = stages["reach"]
@@ -77,10 +86,12 @@ class RealMotion:
 
     def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: Any,
                   scene: Any) -> PlannedMotion:
+        self._count("move_wire")
         return self.planner(scene).plan_move_wire(side, dict(q), grasp)
 
     def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Any,
                      moved_wire_nodes: Array | None) -> TargetGraspChoice | None:
+        self._count("target_grasp")
         planner = self.planner(scene)
         kwargs: dict[str, Any] = {}
         if skip:
