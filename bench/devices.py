@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from devices.fake_rig import FakeRig
-from devices.interfaces import GoalHandle, GoalStatus, JointTrajectory
-from devices.server import DeviceServer
-from devices.session import free_endpoint, open_connecting, open_listening
-from devices.zenoh_clients import ZenohCameraClient
-from executive.launch import connect, start_sim
+from devices.client.interfaces import GoalHandle, GoalStatus, JointTrajectory
+from devices.client.zenoh_clients import ZenohCameraClient
+from devices.protocol.session import free_endpoint, open_connecting, open_listening
+from devices.server.fake_rig import FakeRig
+from devices.server.process import DeviceServer
+from executive.runtime.launch import connect, start_sim
 
 NAME = "devices"
 SCENARIO = "seed=7,thickness=0.375in,layout=horizontal"

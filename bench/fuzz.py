@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from devices import fuzz as F
-from devices import fuzz_driver as D
-from executive.launch import start_sim
+from devices.fuzz import cases as F
+from devices.fuzz import driver as D
+from executive.runtime.launch import start_sim
 
 NAME = "fuzz"
 SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"

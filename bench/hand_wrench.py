@@ -1,4 +1,5 @@
-"""Hand-wrench benchmark: the cost of one estimate from the joint efforts (models.hand_wrench),
+"""Hand-wrench benchmark: the cost of one estimate from the joint efforts
+(models.robot.hand_wrench),
 which `Move wire` makes on every tick of a move, and how often a random arm pose is near enough
 a singular one for the estimate to blow up.
 
@@ -17,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from models.hand_wrench import HandWrenchEstimator
-from models.kinematics import DualArmKinematics
+from models.robot.hand_wrench import HandWrenchEstimator
+from models.robot.kinematics import DualArmKinematics
 
 NAME = "hand_wrench"
 NEAR_SINGULAR = 0.01  # smallest singular value of the 6 x 6 tool Jacobian

@@ -33,7 +33,7 @@ def _stats_s(values: list[float]) -> dict[str, float]:
 
 def run(quick: bool) -> dict[str, Any]:
     try:
-        from executive.cmd_mission import RigUnavailable, run_on_rig  # noqa: PLC0415
+        from executive.cli.mission import RigUnavailable, run_on_rig  # noqa: PLC0415
     except ImportError as exc:
         return {"skipped": f"the launcher is not available: {exc}"}
     specs = SCENARIOS[:1] if quick else SCENARIOS

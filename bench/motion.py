@@ -25,17 +25,17 @@ from typing import Any
 
 import numpy as np
 
-from models.allocation import allocate
-from models.arm_collision import ArmCollisionChecker
-from models.cartesian import cartesian_line
-from models.collision import CollisionGroup
-from models.kinematics import DualArmKinematics, IKParams, rotation_angle
-from models.motion import MotionPlanner
-from models.path_planner import JointPathPlanner, PlannerParams
-from models.planner import plan_clearing
-from models.scene import load_scene
-from models.trajectory import joint_trajectory
-from models.wire_grasp import GraspParams, plan_wire_grasp, tnb_at_node
+from models.geometry.collision import CollisionGroup
+from models.geometry.scene import load_scene
+from models.motion.arm_collision import ArmCollisionChecker
+from models.motion.cartesian import cartesian_line
+from models.motion.path_planner import JointPathPlanner, PlannerParams
+from models.motion.planner import MotionPlanner
+from models.motion.trajectory import joint_trajectory
+from models.planning.allocation import allocate
+from models.planning.planner import plan_clearing
+from models.planning.wire_grasp import GraspParams, plan_wire_grasp, tnb_at_node
+from models.robot.kinematics import DualArmKinematics, IKParams, rotation_angle
 
 NAME = "motion"
 SCENES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"

@@ -3,7 +3,7 @@
 Times `plan_clearing` end to end (planner built each call: polygons, FCL managers) with the
 default solver (quasi-static equilibrium) and with the batched dynamics (`dynamic_*`, the same
 physics as the reference), a reused `ClearingPlanner` (FCL wire manager updated in place), and
-the literal reference (`models.planner_reference`, Algorithm 2 and per-candidate loops) in the same
+the literal reference (`models.planning.reference`, Algorithm 2 and per-candidate loops) in the same
 run, so the speed-up is a ratio of medians measured side by side. Targets (issue 2): 8
 candidates <= 20 ms median, 48 <= 60 ms, batched >= 20x faster than the reference.
 Nothing here asserts on time.
@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from models.planner import ClearingPlanner, PlannerParams, PlanResult, plan_clearing
-from models.planner_reference import plan_reference
-from models.scene import Scene, load_scene
+from models.geometry.scene import Scene, load_scene
+from models.planning.planner import ClearingPlanner, PlannerParams, PlanResult, plan_clearing
+from models.planning.reference import plan_reference
 
 NAME = "planner"
 SCENES = pathlib.Path(__file__).resolve().parent.parent / "examples" / "scenes"

@@ -22,7 +22,7 @@ WIRE_M = 0.375 * 0.0254
 def _scene_obj(seed: int, layout: str) -> dict[str, Any]:
     from devices.rig.scenario import generate  # noqa: PLC0415 (MuJoCo only when run)
     from devices.rig.sim import SimRig  # noqa: PLC0415
-    from models.resample import resample_arc_length  # noqa: PLC0415
+    from models.geometry.resample import resample_arc_length  # noqa: PLC0415
 
     scenario = generate(seed, WIRE_M, layout)  # type: ignore[arg-type]
     rig = SimRig(scenario)
@@ -35,8 +35,8 @@ def _scene_obj(seed: int, layout: str) -> dict[str, Any]:
 
 
 def run(quick: bool) -> dict[str, Any]:
-    from models.planner import PlannerParams, plan_clearing  # noqa: PLC0415
-    from models.scene import parse_scene  # noqa: PLC0415
+    from models.geometry.scene import parse_scene  # noqa: PLC0415
+    from models.planning.planner import PlannerParams, plan_clearing  # noqa: PLC0415
 
     seeds = range(3 if quick else 10)
     counts: dict[str, dict[str, int]] = {}

@@ -21,7 +21,7 @@ import msgspec
 import mujoco
 import numpy as np
 
-from devices.interfaces import JointTrajectory
+from devices.client.interfaces import JointTrajectory
 from devices.rig.camera_model import DEPTH_INTRINSICS
 from devices.rig.d435_noise import DepthNoiseParams, apply_depth_noise, rgb_noise
 from devices.rig.scenario import generate

@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from models.bezier import BezierCurve
-from models.frenet import curve_frames
-from models.wire_dynamics import (
+from models.geometry.bezier import BezierCurve
+from models.geometry.frenet import curve_frames
+from models.wire.dynamics import (
     SimResult,
     WireParams,
     equilibrium_batch,

@@ -3,7 +3,7 @@
 
 `mode="thesis"` takes every fifth sample (indices 0, 5, ..., 95: equal in t, far end missed);
 `mode="arc_length"` resamples the curve into nodes with equal spacing, both ends kept
-(errata 9). Both come from models.resample.curve_to_nodes.
+(errata 9). Both come from models.geometry.resample.curve_to_nodes.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from models.bezier import BezierCurve
-from models.resample import arc_length, curve_to_nodes, resample_arc_length
+from models.geometry.bezier import BezierCurve
+from models.geometry.resample import arc_length, curve_to_nodes, resample_arc_length
 
 F64 = npt.NDArray[np.float64]
 NodeMode = Literal["thesis", "arc_length"]

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from models.bezier import BezierCurve
-from models.resample import resample_arc_length
+from models.geometry.bezier import BezierCurve
+from models.geometry.resample import resample_arc_length
 from models.units import INCH_M
 from perception.confidence import point_to_polyline
 

@@ -1,7 +1,8 @@
-"""allocate: which arm moves the wire and which takes the target (models.allocation, then checked:
+"""allocate: which arm moves the wire and which takes the target (models.planning.allocation, then
+checked:
 the target arm must have a feasible target grasp with the wire moved, else the roles swap), how
 far the wire is moved (toward the planner's predicted rest, never pulled taut) and the wire
-grasp poses for the chosen candidate (models.wire_grasp)."""
+grasp poses for the chosen candidate (models.planning.wire_grasp)."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from models.errors import InputError, WireclearError
-from models.wire_reach import taut_limited
-from models.wire_strain import strain_limited
+from models.wire.reach import taut_limited
+from models.wire.strain import strain_limited
 from skills.arm_ops import compute, joints
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
@@ -62,7 +63,7 @@ def capped_move(nodes: np.ndarray, cand: Any, params: Any,
     toward the panel: they stop at ReachLimits.depth_floor_m in front of the target."""
     move = grasp_displacement(cand)
     # reach candidates were planned within the limits, toward the panel only down to the
-    # depth floor (models.wire_reach.longest_move): their move is kept as planned there
+    # depth floor (models.wire.reach.longest_move): their move is kept as planned there
     if out_axis is not None and getattr(cand, "solver", "") != "tent":
         n = np.asarray(out_axis, dtype=float)
         n = n / max(float(np.linalg.norm(n)), 1e-12)
@@ -215,7 +216,7 @@ class Allocate(Skill):
         return True
 
     def _within_strain(self, plan: Any, cand: Any, move: np.ndarray) -> np.ndarray:
-        """The move cut to the bending budget at the glands and fingers (models.wire_strain)."""
+        """The move cut to the bending budget at the glands and fingers (models.wire.strain)."""
         p, i = self.ctx.params, int(cand.grasp_index)
         limited = strain_limited(plan.nodes, i, move, p.wire_radius_m, p.move_strain_budget)
         full, cut = float(np.linalg.norm(move)), float(np.linalg.norm(limited))
@@ -272,7 +273,7 @@ class Allocate(Skill):
             # with the wire arm where the move leaves it, holding the wire there. No extra arm
             # margin: 15 mm, tried on a full run, rejected candidates whose target grasp then
             # succeeded; the IK's arm-arm margin at execution is met by the target lines'
-            # tolerance (models.motion.TARGET_LINE_DEVIATION_M)
+            # tolerance (models.motion.planner.TARGET_LINE_DEVIATION_M)
             try:
                 motion.target_grasp(target_arm, q_moved, 0, plan.scene, moved)
             except WireclearError as exc:

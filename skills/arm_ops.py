@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from devices.interfaces import ArmState, JointTrajectory, Side
+from devices.client.interfaces import ArmState, JointTrajectory, Side
 from skills.base import StepFailed
 from skills.blackboard import BB, ESTIMATE, PLAN
 from skills.context import GraspCheck, SkillContext

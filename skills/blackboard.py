@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 import py_trees
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from perception.frame import RGBDFrame
 
 T = TypeVar("T")
@@ -64,17 +64,17 @@ class WireAnchors:
 
 @dataclass(frozen=True)
 class PlanEntry:
-    result: Any  # models.planner.PlanResult: action, ranked candidates, already_clear
+    result: Any  # models.planning.planner.PlanResult: action, ranked candidates, already_clear
     estimate_index: int  # the WireEstimateEntry it was planned on
     nodes: npt.NDArray[np.float64]  # (N, 3) the estimated wire that was planned [m]
-    scene: Any  # models.scene.Scene that was planned (world model + estimated wire)
+    scene: Any  # models.geometry.scene.Scene that was planned (world model + estimated wire)
 
 
 @dataclass(frozen=True)
 class CandidateChoice:
     index: int  # into PlanEntry.result.candidates
     attempt: int  # 0 for the first candidate tried in this mission, 1 for the next, ...
-    candidate: Any  # models.planner.Candidate
+    candidate: Any  # models.planning.planner.Candidate
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ class WireGraspPoses:
     T_world_postgrasp: npt.NDArray[np.float64]  # (4, 4)
     push_vector: npt.NDArray[np.float64]  # (3,) unit, world
     move_vector_m: npt.NDArray[np.float64]  # (3,) grasp node's predicted displacement [m]
-    grasp: Any  # models.wire_grasp.WireGrasp as planned
+    grasp: Any  # models.planning.wire_grasp.WireGrasp as planned
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ class HeldWire:
     side: Side  # the arm that holds the wire
     opening_m: float  # gripper opening after closing [m]
     effort_N: float  # squeeze measured after closing [N]
-    grasp: Any = None  # models.wire_grasp.WireGrasp as motion planned it (maybe shallower)
+    grasp: Any = None  # models.planning.wire_grasp.WireGrasp as motion planned it (maybe shallower)
 
 
 @dataclass(frozen=True)

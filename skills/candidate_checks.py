@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from models.errors import WireclearError
-from models.wire_strain import strain_limited
+from models.wire.strain import strain_limited
 from skills.allocate import capped_move, panel_out, target_position
 from skills.wire_completion import resample
 

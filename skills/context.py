@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from devices.interfaces import SIDES, ArmClient, ArmState, CameraClient, Side
+from devices.client.interfaces import SIDES, ArmClient, ArmState, CameraClient, Side
 from models.errors import InputError
-from models.wire_reach import ReachLimits
+from models.wire.reach import ReachLimits
 from skills.services import Services
 
 
@@ -94,14 +94,15 @@ class MissionParams:
     near_miss_m: float = 0.015
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
-    move_strain_budget: float = 0.16  # models.wire_strain's predicted bending strain of a move
+    move_strain_budget: float = 0.16  # models.wire.strain's predicted bending strain of a move
     # (with the 0.5 in radius) at most this: the rig measured 1.5-1.7x less than predicted,
     # so ~0.10 real against the 0.125 damage limit (docs/mission.md, "Strain budget")
     def reach_limits(self) -> ReachLimits:
-        """The move limits above as the planner's reach search takes them (models.wire_reach)."""
+        """The move limits above as the planner's reach search takes them (models.wire.reach)."""
         return ReachLimits(self.max_move_m, self.taut_fraction, self.move_strain_budget)
 
-    # a move of the wire stops where the force on the hand passes this [N] (models.hand_wrench,
+    # a move of the wire stops where the force on the hand passes this [N]
+    # (models.robot.hand_wrench,
     # from the joint efforts; skills.move_wire.PullStopOp). None (the default): no stop, the
     # peak is only reported. The force's size does not tell a taut wire from a stiff one being
     # bent: in a full run with 20 N (8fafe68, stopped after 17 trials) 4 of the first 16 moves
@@ -115,7 +116,7 @@ class MissionParams:
     carry_slowdown: float = 3.0  # the target is carried home at 1/3 of the planned speed
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
     unload_m: float = 0.04  # before it: the wire taken back this far of its move (skills.release)
-    unload_deviation_m: float = 0.006  # off its line [m], as models.motion's wire move line
+    unload_deviation_m: float = 0.006  # off its line [m], as models.motion.planner's wire move line
     extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth
                              # and clear of where the wire springs back when released
     extract_short_m: float = 0.12  # the fallback when that line cannot be planned or stops

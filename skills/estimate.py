@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (

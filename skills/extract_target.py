@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from models.errors import InputError
 from skills.arm_ops import check_grip, compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn

@@ -23,7 +23,7 @@ from typing import Literal
 
 import numpy as np
 
-from devices.interfaces import SIDES, Side
+from devices.client.interfaces import SIDES, Side
 from skills.arm_ops import compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (

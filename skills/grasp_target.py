@@ -1,5 +1,5 @@
 """grasp_target: grasp the target with the arm that does not hold the wire, using the grasp
-repository (models.motion): the n-th run on the same wire estimate takes the n-th feasible
+repository (models.motion.planner): the n-th run on the same wire estimate takes the n-th feasible
 repository grasp, so the tree's Retry walks the repository; once the wire has been moved and
 seen again (a new estimate), the walk starts over. A failed attempt opens the gripper and backs
 off."""
@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from skills.allocate import target_position
 from skills.arm_ops import check_grip, compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Literal
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from skills.arm_ops import check_grip, compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
 from skills.blackboard import (

@@ -1,4 +1,5 @@
-"""The real MotionService: models.kinematics + models.motion behind the skills' motion seam.
+"""The real MotionService: models.robot.kinematics + models.motion.planner behind the skills'
+motion seam.
 
 One DualArmKinematics for the mission (loading placo is the slow part); a MotionPlanner per
 scene, cached on the wire estimate it was built with. Calls arrive one at a time from the
@@ -14,14 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from models.errors import PlanningError
 from skills.services import Array, PlannedMotion, TargetGraspChoice
 
 
 class RealMotion:
     def __init__(self, kinematics: Any = None) -> None:
-        from models.kinematics import DualArmKinematics  # noqa: PLC0415
+        from models.robot.kinematics import DualArmKinematics  # noqa: PLC0415
 
         self.kin = kinematics if kinematics is not None else DualArmKinematics()
         self._planners: dict[bytes, Any] = {}
@@ -34,7 +35,7 @@ class RealMotion:
         self.plan_counts[kind] = self.plan_counts.get(kind, 0) + 1
 
     def planner(self, scene: Any) -> Any:
-        from models.motion import MotionPlanner  # noqa: PLC0415
+        from models.motion.planner import MotionPlanner  # noqa: PLC0415
 
         if scene is None:
             if self._last is None:

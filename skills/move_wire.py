@@ -8,7 +8,7 @@ minimum opening, or a squeeze under its effort floor for SLIP_HOLD_S of mission 
 the move at once (the goal is cancelled) and fails the skill: the tree puts the wire back.
 
 The pull is watched too (PullStopOp): the force on the hand from the arm's joint efforts
-(models.hand_wrench). The skill's message gives it at the move's end and its peak ("done; pull
+(models.robot.hand_wrench). The skill's message gives it at the move's end and its peak ("done; pull
 3.2 N at the end, 25.1 N peak while moving"). The estimate is a static one: while the arm
 moves it also reads the arm's own dynamics, and near a singular pose it blows up (a move with
 no contact read 165 N), so the peak is an upper bound. With MissionParams.max_pull_N set (it
@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from skills.allocate import with_move
 from skills.arm_ops import arm_state, check_grip, compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFailed, StepFn

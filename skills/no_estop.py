@@ -5,7 +5,7 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Status
 
-from devices.interfaces import SIDES
+from devices.client.interfaces import SIDES
 from skills.context import SkillContext
 
 

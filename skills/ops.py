@@ -9,7 +9,7 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
 
-from devices.interfaces import GoalHandle, GoalStatus
+from devices.client.interfaces import GoalHandle, GoalStatus
 from models.errors import WireclearError
 
 

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from devices.interfaces import SIDES, Side
+from devices.client.interfaces import SIDES, Side
 from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
 from skills.blackboard import (

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from devices.interfaces import GoalHandle
+from devices.client.interfaces import GoalHandle
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, FRAME, CapturedFrame
 from skills.context import SkillContext

@@ -11,14 +11,14 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from devices.interfaces import Side
+from devices.client.interfaces import Side
 from perception.frame import RGBDFrame
 
 Array = npt.NDArray[np.float64]
 
 
 class PlannedMotion(Protocol):
-    """models.motion.TrajectoryPlan's shape (read-only: frozen results satisfy it)."""
+    """models.motion.planner.TrajectoryPlan's shape (read-only: frozen results satisfy it)."""
 
     @property
     def t_s(self) -> Array: ...  # (M,)
@@ -81,7 +81,7 @@ class Services:
     allocate: Callable[[Array, Array, float, Array], Any]  # -> Allocation
     wire_grasp: Callable[[Array, int, Array, float], Any]  # nodes, index, push, move -> WireGrasp
     motion: MotionService
-    # side, q [rad], effort [N m] -> the wrench on that hand (models.hand_wrench.HandWrench);
+    # side, q [rad], effort [N m] -> the wrench on that hand (models.robot.hand_wrench.HandWrench);
     # None: no pull is reported or watched on the moves of the wire
     hand_wrench: Callable[[Side, Array, Array], Any] | None = None
     # Scene -> the wire's clearance [m] from the target's swept area (> 0 clear, < 0 its depth
@@ -117,7 +117,7 @@ MISSION_PLANNING: dict[str, Any] = {"rolled_footprint": True}
 # The robust method's last level: position-controlled moves (PlannerParams.reach), each grasp
 # node of 7 (every other node, nearest the target first) moved along 24 directions in the
 # target plane, each also tilted 30 and 60 deg toward the panel (72 in all), as far as
-# MissionParams' limits allow (models.wire_reach), judged on the tent prediction. The force
+# MissionParams' limits allow (models.wire.reach), judged on the tent prediction. The force
 # levels' moves are cut to those limits after planning; this level plans within them.
 # Offline on the first estimates of the 31 failed trials of a full run (5f75a5e): a clearing
 # reach candidate (hand clear of the target) in 11, 7 of them trials that had failed with no
@@ -138,8 +138,13 @@ def default_services(method: str = "robust", motion: MotionService | None = None
                      world_model: Mapping[str, Any] | None = None) -> Services:
     """Bind the real perception, planner and motion modules (imported here, lazily).
     `world_model` gives perception the known panel plane and the wire's end fixtures."""
-    from models import allocation, planner, scene, wire_grasp  # noqa: PLC0415
-    from models.hand_wrench import HandWrenchEstimator  # noqa: PLC0415
+    from models.geometry import scene  # noqa: PLC0415
+    from models.planning import (
+        allocation,  # noqa: PLC0415
+        planner,  # noqa: PLC0415
+        wire_grasp,  # noqa: PLC0415
+    )
+    from models.robot.hand_wrench import HandWrenchEstimator  # noqa: PLC0415
     from perception import estimate as perception_estimate  # noqa: PLC0415
 
     def make_scene(world: Mapping[str, Any], nodes: Array, radius_m: float) -> Any:

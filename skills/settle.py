@@ -7,7 +7,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from devices.interfaces import SIDES
+from devices.client.interfaces import SIDES
 from skills.context import SkillContext
 
 STILL_RAD_S = 0.05  # every joint slower than this counts as still

@@ -26,7 +26,7 @@ from skills.ops import Op
 
 # [m] a candidate whose wire hand ends this near a tried one's (grasping within one node of
 # it) counts as tried: about twice the tent prediction's mean node error (11.2 mm,
-# models.wire_reach), so the planner cannot tell the two moves apart. The rule was the push
+# models.wire.reach), so the planner cannot tell the two moves apart. The rule was the push
 # direction (within 25 deg) until the f9f6f42 run: it counted a move of the same direction
 # going farther as tried. In 0.25 in #27 of the f9f6f42 run a level-2 move of 95 mm failed to
 # allocate, and the reach level's 107 mm move (its hand 33 mm from the first's), which

@@ -6,7 +6,8 @@ body is 0.045 m thick, its open fingers 0.024 m, so a wire crossing a corner of 
 can leave the arm's whole path free. After a move that leaves the wire seen no more than
 `MissionParams.near_miss_m` inside, this leaf asks the motion planner for the target arm's
 grasp, approach and extraction (with the target carried) against the wire as seen, in 3D with
-the arm's own shapes, kept `models.motion.WIRE_MARGIN_M` (10 mm) from the wire: feasible, the
+the arm's own shapes, kept `models.motion.planner.WIRE_MARGIN_M` (10 mm) from the wire: feasible,
+the
 path is clear for that arm. A completed estimate (a stretch hidden by the gripper, bridged by a
 straight line) is checked together with the planner's prediction of the moved wire, both as
 obstacles.

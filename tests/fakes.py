@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from devices.interfaces import (
+from devices.client.interfaces import (
     ArmClient,
     ArmState,
     CameraClient,
@@ -269,7 +269,8 @@ class FakePlan:
     other_clearance_m: float = 0.05  # what `clearance_of` says of any other wire
 
     def clearance_of(self, nodes_m: np.ndarray, radius_m: float) -> float:
-        """As models.planner.PlanResult.clearance_of, but one scripted answer for every wire."""
+        """As models.planning.planner.PlanResult.clearance_of, but one scripted answer for every
+        wire."""
         return self.other_clearance_m
 
 
@@ -385,7 +386,10 @@ def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool
     """Services answering from scripts: each estimate takes the next depth fraction; each
     path-clear check the next boolean; each plan the next FakePlan. Allocation and the wire grasp
     are the real models (pure functions)."""
-    from models import allocation, wire_grasp  # noqa: PLC0415
+    from models.planning import (
+        allocation,  # noqa: PLC0415
+        wire_grasp,  # noqa: PLC0415
+    )
 
     scripts = {"confidence": Script(confidences), "clear": Script(clear),
                "plan": Script(plans if plans is not None else [fake_plan()]),

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 import zenoh
 
-from devices import protocol as P
-from devices.interfaces import GoalStatus, JointTrajectory
-from devices.security import Identity
-from devices.session import open_connecting
-from devices.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohSimControl
-from executive.launch import Devices
+from devices.client.interfaces import GoalStatus, JointTrajectory
+from devices.client.zenoh_clients import ZenohArmClient, ZenohCameraClient, ZenohSimControl
+from devices.protocol import messages as P
+from devices.protocol.session import open_connecting
+from devices.security.credentials import Identity
+from executive.runtime.launch import Devices
 from tests.waiting import waiters
 
 WAIT_S = 10.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from devices.interfaces import GoalHandle, GoalStatus
+from devices.client.interfaces import GoalHandle, GoalStatus
 
 
 def waiters(default_timeout_s: float, poll_s: float = 0.005) -> tuple[

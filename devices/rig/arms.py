@@ -17,7 +17,7 @@ import math
 import mujoco
 import numpy as np
 
-from devices.interfaces import ARM_JOINTS, GoalStatus, JointTrajectory
+from devices.client.interfaces import ARM_JOINTS, GoalStatus, JointTrajectory
 
 GOAL_TOLERANCE_RAD = 0.01
 SETTLED_SPEED_RAD_S = 0.05

@@ -13,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from devices.interfaces import GoalStatus
+from devices.client.interfaces import GoalStatus
 
 CLOSED_Q = 0.021
 OPEN_Q = 0.057

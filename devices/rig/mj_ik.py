@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from devices.interfaces import ARM_JOINTS, JointTrajectory
+from devices.client.interfaces import ARM_JOINTS, JointTrajectory
 
 
 @dataclass(frozen=True)

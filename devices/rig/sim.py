@@ -13,7 +13,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from devices.interfaces import SIDES, ArmState, GoalStatus, JointTrajectory
+from devices.client.interfaces import SIDES, ArmState, GoalStatus, JointTrajectory
 from devices.rig import layout as L
 from devices.rig.arms import ArmDriver
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS

@@ -15,7 +15,7 @@ import re
 
 import numpy as np
 
-from models.wire_dynamics import simulate_batch
+from models.wire.dynamics import simulate_batch
 
 OUT = pathlib.Path(__file__).resolve().parent
 IN = 0.0254

@@ -1,0 +1,323 @@
+"""DeviceServer: one Zenoh session serving the `left` arm, the `right` arm and the `camera` as
+separate devices (each with its own liveliness token), plus the sim-only keys.
+
+Threads: Zenoh delivers queries and puts on its own threads; those callbacks only decode and
+validate (cheap) and hand valid commands to the sim thread (devices/sim_loop.py) through a queue,
+so they never block. The sim thread owns the rig and answers the queued queries. A watchdog
+withdraws the liveliness tokens while the sim thread is stalled.
+
+Goal policy: PREEMPT (devices/commands.py, docs/protocol.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import queue
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from devices.client.interfaces import SIDES, GoalStatus
+from devices.protocol import messages as P
+from devices.server.commands import Command, GoalBook
+from devices.server.replay import RecordingRig
+from devices.server.sim_loop import CONTROL_DT_S, SimLoop
+from models.errors import WireclearError
+
+log = logging.getLogger("wireclear.devices.server")
+
+WATCHDOG_S = 10.0  # a sim loop silent this long withdraws the devices' liveliness tokens
+_EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest,
+             P.CommandLogRequest)
+
+
+class DeviceServer(SimLoop):
+    def __init__(self, rig: Any, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
+                 realtime: bool = False, parse_scenario: Callable[[str], Any] = str,
+                 control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S,
+                 scenario_spec: str = "") -> None:
+        self.rig = RecordingRig(rig, scenario_spec, control_dt_s)  # logs what changes the rig
+        self.session = session
+        self.keys = P.Keys(rig_id)
+        self.realtime = realtime
+        self.parse_scenario = parse_scenario
+        self.dt_s = control_dt_s
+        self._commands: queue.SimpleQueue[Command] = queue.SimpleQueue()
+        self._stop = threading.Event()
+        self._stats_lock = threading.Lock()
+        self.errors: Counter[str] = Counter()
+        self.handled = 0
+        self.goals = GoalBook(self, self.rig)
+        self._entities: list[Any] = []
+        self._tokens: list[Any] = []
+        self._thread = threading.Thread(target=self._run, name="sim-loop", daemon=True)
+        self.watchdog_s = watchdog_s
+        self._heartbeat = time.monotonic()
+        self._token_lock = threading.Lock()
+        self._watchdog = threading.Thread(target=self._watch, name="sim-watchdog", daemon=True)
+        self._rtf = 0.0
+        self._publishers = {side: session.declare_publisher(self.keys.arm(side, "state"))
+                            for side in SIDES}
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        k = self.keys
+        s = self.session
+        self._routes = {
+            "camera/capture": self._query_handler(P.CaptureRequest, self._do_capture),
+            "world": self._query_handler(P.WorldRequest, self._do_world),
+            "diagnostics": self._query_handler(P.DiagnosticsRequest, self._do_diag,
+                                               in_sim_thread=False),
+            "sim/reset": self._query_handler(P.ResetRequest, self._do_reset),
+            "sim/ground_truth": self._query_handler(P.GroundTruthRequest, self._do_truth),
+            "sim/fault": self._query_handler(P.FaultRequest, self._do_fault),
+            "sim/estop": self._query_handler(P.EstopRequest, self._do_estop),
+            "sim/log": self._query_handler(P.CommandLogRequest, self._do_log),
+        }
+        # One queryable and one subscriber for the whole rig prefix, dispatching by key, so a
+        # query to a device or key nobody serves still gets an error reply naming it.
+        self._entities += [
+            s.declare_queryable(k.everything(), self._on_query),
+            s.declare_subscriber(k.everything(), self._on_put,
+                                 allowed_origin=zenoh.Locality.REMOTE),
+        ]
+        self._heartbeat = time.monotonic()
+        self._thread.start()
+        self._set_alive(True)
+        self._watchdog.start()
+        log.info("serving %s (realtime=%s)", k.root, self.realtime)
+
+    def _set_alive(self, alive: bool) -> None:
+        """Declare (or withdraw) the three devices' liveliness tokens."""
+        with self._token_lock:
+            if alive and not self._tokens:
+                self._tokens = [self.session.liveliness().declare_token(self.keys.alive(d))
+                                for d in P.DEVICES]
+            elif not alive:
+                for token in self._tokens:
+                    token.undeclare()
+                self._tokens = []
+
+    def alive(self) -> bool:
+        with self._token_lock:
+            return bool(self._tokens)
+
+    def _watch(self) -> None:
+        """A stalled sim loop (stuck physics, deadlock) must look dead to the clients."""
+        while not self._stop.wait(0.05):
+            silent_s = time.monotonic() - self._heartbeat
+            if silent_s > self.watchdog_s and self.alive():
+                log.error("sim loop silent for %.1f s: withdrawing the devices", silent_s)
+                self._set_alive(False)
+            elif silent_s <= self.watchdog_s and not self.alive():
+                log.warning("sim loop running again: devices back")
+                self._set_alive(True)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._set_alive(False)
+        if self._watchdog.is_alive():
+            self._watchdog.join(timeout=2.0)
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+        while not self._commands.empty():
+            command = self._commands.get_nowait()
+            if command.query is not None:
+                self.reply_error(command.query, P.ProtocolError("rejected", "shutting down"))
+        for entity in self._entities:
+            entity.undeclare()
+        self._entities = []
+
+    def wait(self, stop: threading.Event) -> None:
+        while not stop.wait(0.2):
+            if not self._thread.is_alive():
+                log.error("sim loop ended unexpectedly")
+                return
+
+    # --- error accounting ------------------------------------------------------------------
+    def count_error(self, code: str) -> None:
+        with self._stats_lock:
+            self.errors[code] += 1
+
+    def reply_error(self, query: zenoh.Query, exc: Exception, goal_id: str | None = None,
+                    ) -> None:
+        if isinstance(exc, P.ProtocolError):
+            err = exc
+        elif isinstance(exc, WireclearError):
+            err = P.ProtocolError("invalid", str(exc))
+        else:
+            err = P.ProtocolError("internal", f"{type(exc).__name__}: {exc}")
+        self.count_error(err.code)
+        try:
+            query.reply_err(P.error_bytes(err, goal_id))
+            query.drop()  # finalize now: the querier's get ends at once, not at GC time
+        except Exception:  # the querier may be gone; never let that kill a handler
+            log.exception("could not send the error reply")
+
+    def reply(self, query: zenoh.Query, msg: Any) -> None:
+        """The one reply to a query, then finalize it (each query gets exactly one reply)."""
+        query.reply(query.key_expr, P.encode(msg))
+        query.drop()
+        with self._stats_lock:
+            self.handled += 1
+
+    def publish(self, key: str, msg: Any, critical: bool = False) -> None:
+        """Feedback may be dropped under congestion; results (critical) block instead."""
+        congestion = zenoh.CongestionControl.BLOCK if critical else zenoh.CongestionControl.DROP
+        self.session.put(key, P.encode(msg), congestion_control=congestion)
+
+    # --- callbacks (Zenoh threads: decode, validate, enqueue; never block) ------------------
+    def _payload(self, query: zenoh.Query, expect: type) -> Any:
+        data = b"" if query.payload is None else query.payload.to_bytes()
+        if not data:
+            if expect in _EMPTY_OK:
+                return expect()
+            raise P.ProtocolError("malformed", "empty payload")
+        return P.decode(data, expect)
+
+    def _query_handler(self, expect: type, action: Callable[[zenoh.Query, Any], None],
+                       in_sim_thread: bool = True) -> Callable[[zenoh.Query], None]:
+        def handler(query: zenoh.Query) -> None:
+            try:
+                msg = self._payload(query, expect)
+                if in_sim_thread:
+                    self._commands.put(Command(action, query, msg))
+                else:
+                    action(query, msg)
+            except WireclearError as exc:
+                log.debug("rejected query on %s: %s", query.key_expr, exc)
+                self.reply_error(query, exc)
+            except Exception as exc:  # every failure becomes an error reply
+                log.exception("query handler failed on %s", query.key_expr)
+                self.reply_error(query, exc)
+        return handler
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        key = str(query.key_expr)
+        relative = self.keys.relative(key)
+        if relative is not None and relative.startswith("arm/"):
+            self._on_arm_query(query)
+            return
+        handler = self._routes.get(relative or "")
+        if handler is not None:
+            handler(query)
+            return
+        self.reply_error(query, P.ProtocolError(
+            "unknown_device", f"key {key[:80]!r}; accepted: {self.keys.root}/arm/<left|right>/"
+            f"..., {', '.join(f'{self.keys.root}/{r}' for r in self._routes)}"))
+
+    def _on_arm_query(self, query: zenoh.Query) -> None:
+        goal_id = None
+        try:
+            side, leaf = self.keys.split_arm_key(str(query.key_expr))
+            side = P.check_side(side)
+            if leaf == "goal/trajectory":
+                goal = self._payload(query, P.TrajectoryGoal)
+                goal_id = goal.goal_id
+                t, q = P.trajectory_arrays(goal)
+                self._commands.put(Command(self.goals.start_trajectory, query, (side, goal, t, q)))
+            elif leaf == "goal/gripper":
+                goal = self._payload(query, P.GripperGoal)
+                goal_id = goal.goal_id
+                P.check_gripper(goal)
+                self._commands.put(Command(self.goals.start_gripper, query, (side, goal)))
+            elif leaf == "status":
+                req = self._payload(query, P.StatusRequest)
+                self._commands.put(Command(self.goals.status, query, (side, req.goal_id)))
+            elif leaf == "cancel":
+                req = self._payload(query, P.CancelGoal)
+                self._commands.put(Command(self.goals.cancel, query, (side, req.goal_id)))
+            else:
+                raise P.ProtocolError("unknown_device", f"arm key leaf {leaf[:40]!r}; accepted: "
+                                      "goal/trajectory, goal/gripper, cancel, status")
+        except WireclearError as exc:
+            log.debug("rejected arm query on %s: %s", query.key_expr, exc)
+            self.reply_error(query, exc, goal_id)
+        except Exception as exc:  # every failure becomes an error reply
+            log.exception("arm query handler failed on %s", query.key_expr)
+            self.reply_error(query, exc, goal_id)
+
+    def _on_put(self, sample: zenoh.Sample) -> None:
+        """Puts are accepted on <arm>/cancel only; anything else is logged and counted."""
+        key = str(sample.key_expr)
+        try:
+            side, leaf = self.keys.split_arm_key(key)
+            side = P.check_side(side)
+            if leaf != "cancel":
+                raise P.ProtocolError("unknown_device", f"put on {key[:80]!r}; accepted: "
+                                      "<arm>/cancel (goals are queries)")
+            req = P.decode(sample.payload.to_bytes(), P.CancelGoal)
+            self._commands.put(Command(self.goals.cancel, None, (side, req.goal_id)))
+        except P.ProtocolError as exc:
+            self.count_error(exc.code)
+            log.warning("bad put on %s: %s", key, exc)
+        except Exception:
+            self.count_error("internal")
+            log.exception("put handler failed on %s", key)
+
+    # --- actions (sim thread) ----------------------------------------------------------------
+    def _do_capture(self, query: zenoh.Query, req: P.CaptureRequest) -> None:
+        self.reply(query, P.capture_reply(self.rig.capture(), req.request_id))
+
+    def _do_world(self, query: zenoh.Query, _req: P.WorldRequest) -> None:
+        world = dict(self.rig.world_model())
+        world.pop("wire", None)
+        self.reply(query, P.WorldReply(world=world))
+
+    def _do_diag(self, query: zenoh.Query, _req: P.DiagnosticsRequest) -> None:
+        with self._stats_lock:
+            errors, handled = dict(self.errors), self.handled
+        self.reply(query, P.DiagnosticsReply(errors=errors, handled=handled,
+                                             sim_time_s=float(self.rig.time_s),
+                                             real_time_factor=self._rtf, realtime=self.realtime))
+
+    def _do_reset(self, query: zenoh.Query, req: P.ResetRequest) -> None:
+        scenario = self.parse_scenario(req.scenario)
+        self.goals.abort_all("reset to a new scenario")
+        self.rig.reset(scenario, spec=req.scenario)
+        world = dict(self.rig.world_model())
+        world.pop("wire", None)
+        self.reply(query, P.SimReply(data={"scenario": _plain(scenario), "world": world,
+                                           "time_s": float(self.rig.time_s)}))
+
+    def _do_truth(self, query: zenoh.Query, _req: P.GroundTruthRequest) -> None:
+        self.reply(query, P.SimReply(data=_plain(self.rig.ground_truth())))
+
+    def _do_fault(self, query: zenoh.Query, req: P.FaultRequest) -> None:
+        out = self.rig.set_fault(req.name, dict(req.params))
+        self.reply(query, P.SimReply(data=_plain(out) if isinstance(out, dict)
+                                     else {"name": req.name, "applied": True}))
+
+    def _do_log(self, query: zenoh.Query, _req: P.CommandLogRequest) -> None:
+        self.reply(query, P.SimReply(data=self.rig.log()))
+
+    def _do_estop(self, query: zenoh.Query, req: P.EstopRequest) -> None:
+        self.rig.estop(bool(req.on))
+        if req.on:
+            self.goals.abort_all("e-stop")
+        self.reply(query, P.SimReply(data={"estop": bool(req.on)}))
+
+
+def _plain(obj: Any) -> Any:
+    """Dataclasses and numpy values -> msgpack-friendly builtins (recursively)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, GoalStatus):
+        return obj.value
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    return str(obj)

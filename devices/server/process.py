@@ -1,0 +1,130 @@
+"""The sim device process (`python -m devices.server.process`, `wireclear sim`): the SimRig (or the
+FakeRig for unit tests) served over Zenoh by DeviceServer until SIGINT or SIGTERM.
+
+Time is sim time: as fast as the machine allows while any goal runs, real time while idle, or
+always real time with `--realtime`. See docs/protocol.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+
+from devices.protocol import messages as P
+from devices.protocol.session import is_tls, open_listening
+from devices.security import credentials as security
+from devices.server.device_server import WATCHDOG_S, DeviceServer
+from devices.server.sim_loop import CONTROL_DT_S, FEEDBACK_PERIOD_S, STATE_PERIOD_S
+from models.errors import InputError, WireclearError
+
+__all__ = ["CONTROL_DT_S", "DEFAULT_SCENARIO", "FEEDBACK_PERIOD_S", "STATE_PERIOD_S",
+           "WATCHDOG_S", "DeviceServer", "main", "make_rig", "serve", "setup_logging"]
+
+DEFAULT_SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"
+log = logging.getLogger("wireclear.devices.server")
+
+
+def make_rig(backend: str, scenario_spec: str) -> tuple[Any, Callable[[str], Any]]:
+    if backend == "fake":
+        from devices.server.fake_rig import FakeRig
+
+        return FakeRig(scenario_spec), str
+    from devices.rig.scenario import parse_spec
+    from devices.rig.sim import SimRig
+
+    return SimRig(parse_spec(scenario_spec)), parse_spec
+
+
+def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
+          realtime: bool = False, backend: str = "sim",
+          ready: Callable[[str], None] | None = None, parent_watch: bool = False) -> int:
+    """Run the device process until SIGINT or SIGTERM (or, with `parent_watch`, until stdin
+    closes: the launching process died); bad input raises InputError."""
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    if parent_watch:
+        threading.Thread(target=_stop_at_stdin_eof, args=(stop,), name="parent-watch",
+                         daemon=True).start()
+    try:
+        P.Keys(rig_id)  # a bad rig id fails before anything is built
+        rig, parse = make_rig(backend, scenario_spec)
+        try:
+            session = open_listening(endpoint)
+        except zenoh.ZError as exc:
+            raise InputError("endpoint", endpoint,
+                             f"a free local port and readable credentials ({exc})") from None
+        creds = security.local()
+        log.info("access: user/password (%s) and ACL, commands for %s only%s", creds.users_file,
+                 creds.user, "; mutual TLS" if is_tls(endpoint) else "")
+        server = DeviceServer(rig, session, rig_id, realtime, parse, scenario_spec=scenario_spec)
+        server.start()
+        try:
+            if ready is not None:
+                ready(f"ready {endpoint} {server.keys.root}")
+            server.wait(stop)
+        finally:
+            server.stop()
+            session.close()
+            close = getattr(rig, "close", None)  # SimRig: free the renderers' GL contexts
+            if callable(close):
+                close()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0
+
+
+def _stop_at_stdin_eof(stop: threading.Event) -> None:
+    """The launcher holds our stdin pipe; EOF means it is gone, so no orphan keeps running."""
+    try:  # os.read on the raw fd: a buffered sys.stdin would abort the interpreter at exit
+        while os.read(0, 4096):
+            pass
+    except (OSError, ValueError):
+        log.warning("stdin unreadable; treating it as the launcher gone")
+    log.warning("launcher gone (stdin closed): shutting down")
+    stop.set()
+
+
+def setup_logging(level: str) -> None:
+    """Log wireclear's own messages at `level` to stderr; other libraries stay at WARNING."""
+    logger = logging.getLogger("wireclear")
+    if not logger.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+        logger.addHandler(handler)
+    logger.setLevel(level.upper())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m devices.server.process",
+                                     description="The simulated rig's device process.")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO)
+    parser.add_argument("--endpoint", required=True,
+                        help="listen endpoint, tcp/127.0.0.1:PORT (tls/...: mutual TLS); the "
+                             "credential directory comes from $WIRECLEAR_CREDENTIALS")
+    parser.add_argument("--rig-id", default=P.DEFAULT_RIG_ID)
+    parser.add_argument("--realtime", action="store_true")
+    parser.add_argument("--backend", choices=("sim", "fake"), default="sim")
+    parser.add_argument("--log-level", default="INFO")
+    parser.add_argument("--parent-watch", action="store_true",
+                        help="exit when stdin closes (the launcher died)")
+    args = parser.parse_args(argv)
+    setup_logging(args.log_level)
+    try:
+        return serve(args.scenario, args.endpoint, args.rig_id, args.realtime, args.backend,
+                     ready=lambda line: print(line, flush=True), parent_watch=args.parent_watch)
+    except WireclearError as exc:
+        print(f"error: {exc}", flush=True)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,121 @@
+"""The device server's sim thread: runs queued commands between steps, steps the rig in sim time
+(fast while goals run, real time while idle, or always real time with --realtime), polls goals
+and publishes arm state. Mixed into DeviceServer (devices/device_server.py), whose attributes it
+uses: rig, goals, realtime, dt_s, _commands, _stop, _heartbeat, _publishers, _rtf.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import time
+from typing import Any
+
+from devices.client.interfaces import SIDES
+from devices.protocol import messages as P
+from devices.server.commands import Command
+from models.errors import WireclearError
+
+log = logging.getLogger("wireclear.devices.server")
+
+CONTROL_DT_S = 0.005  # sim time advanced per loop iteration [s]
+STATE_PERIOD_S = 0.01  # arm state publication period in sim time [s]
+MIN_PUBLISH_WALL_S = 0.004  # at most one state message per arm per 4 ms of wall time
+FEEDBACK_PERIOD_S = 0.05  # feedback period in sim time [s]
+MAX_LAG_S = 0.25  # --realtime: re-anchor the clock when the sim falls this far behind
+
+
+class SimLoop:
+    rig: Any
+    goals: Any
+    realtime: bool
+    dt_s: float
+    _commands: queue.SimpleQueue[Command]
+    _stop: Any
+    _heartbeat: float
+    _publishers: dict[str, Any]
+    _rtf: float
+
+    def reply_error(self, query: Any, exc: Exception, goal_id: str | None = None) -> None:
+        raise NotImplementedError  # provided by DeviceServer
+
+    def count_error(self, code: str) -> None:
+        raise NotImplementedError  # provided by DeviceServer
+
+    def _run_commands(self, first: Command | None) -> None:
+        command = first
+        while command is not None:
+            try:
+                command.action(command.query, command.payload)
+            except WireclearError as exc:  # a refusal: answer it (or count it) and go on
+                log.debug("handler %s refused: %s", _name(command.action), exc)
+                self._fail(command, exc)
+            except Exception as exc:  # a failing handler answers with an error and we go on
+                log.exception("handler %s failed", _name(command.action))
+                self._fail(command, exc)
+            try:
+                command = self._commands.get_nowait()
+            except queue.Empty:
+                command = None
+
+    def _fail(self, command: Command, exc: Exception) -> None:
+        if command.query is not None:
+            self.reply_error(command.query, exc, _goal_id(command.payload))
+        else:
+            self.count_error(exc.code if isinstance(exc, P.ProtocolError) else "internal")
+
+    def _run(self) -> None:
+        wall0, sim0 = time.monotonic(), float(self.rig.time_s)
+        next_state = next_feedback = prev_sim = sim0
+        last_pub_wall = 0.0
+        rtf_wall, rtf_sim = wall0, sim0
+        while not self._stop.is_set():
+            self._heartbeat = time.monotonic()
+            try:
+                self._run_commands(None if self._commands.empty() else self._commands.get())
+                fast = not self.realtime and self.goals.any_active()
+                if not fast:
+                    wait_s = (wall0 + (float(self.rig.time_s) - sim0)) - time.monotonic()
+                    if wait_s < -MAX_LAG_S:
+                        wall0, sim0 = time.monotonic(), float(self.rig.time_s)
+                    elif wait_s > 0:
+                        try:
+                            self._run_commands(self._commands.get(timeout=wait_s))
+                        except queue.Empty:
+                            pass
+                        continue  # re-evaluate pacing after the commands
+                else:
+                    wall0, sim0 = time.monotonic(), float(self.rig.time_s)
+                self.rig.step(self.dt_s)
+                now_sim, now_wall = float(self.rig.time_s), time.monotonic()
+                if now_sim < prev_sim:  # a reset restarted sim time
+                    next_state = next_feedback = now_sim
+                    rtf_wall, rtf_sim = now_wall, now_sim
+                prev_sim = now_sim
+                if now_sim >= next_feedback:
+                    next_feedback = now_sim + FEEDBACK_PERIOD_S
+                    self.goals.poll(feedback=True)
+                else:
+                    self.goals.poll(feedback=False)
+                if now_sim >= next_state and now_wall - last_pub_wall >= MIN_PUBLISH_WALL_S:
+                    next_state, last_pub_wall = now_sim + STATE_PERIOD_S, now_wall
+                    for side in SIDES:
+                        self._publishers[side].put(P.encode(P.arm_state_msg(
+                            side, self.rig.arm_state(side))))
+                if now_wall - rtf_wall >= 1.0:
+                    self._rtf = (now_sim - rtf_sim) / (now_wall - rtf_wall)
+                    rtf_wall, rtf_sim = now_wall, now_sim
+            except Exception:  # the loop survives a failing step; count it and go on
+                self.count_error("internal")
+                log.exception("sim loop iteration failed")
+                time.sleep(0.01)
+
+
+def _name(action: Any) -> str:
+    return str(getattr(action, "__name__", type(action).__name__))
+
+
+def _goal_id(payload: Any) -> str | None:
+    if isinstance(payload, tuple) and len(payload) > 1:
+        return getattr(payload[1], "goal_id", None)
+    return None

@@ -1,0 +1,53 @@
+"""`wireclear faults [--json] [--only NAME] [--scenario SPEC]`: run the fault matrix (each row a
+whole mission on a fresh sim) and print recovered / safely-aborted / crashed counts per fault."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import click
+
+
+@click.command("faults")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--only", "only", multiple=True, metavar="NAME",
+              help="Run only these rows (repeatable).")
+@click.option("--scenario", "scenario_spec", default=None,
+              help="Sim scenario for every row (default: one where the clean mission succeeds).")
+@click.option("--runs", "runs_root", type=click.Path(file_okay=False, path_type=pathlib.Path),
+              default=pathlib.Path("runs/faults"), show_default=True, help="Where records go.")
+@click.option("--wall-limit", "wall_limit_s", type=click.FloatRange(min=30.0), default=240.0,
+              show_default=True, help="A row running longer than this is a hang (crashed).")
+def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
+           runs_root: pathlib.Path, wall_limit_s: float) -> None:
+    """Run every fault row as a mission and classify it. Exit 0 if none crashed, else 1."""
+    from devices.rig.scenario import parse_spec  # noqa: PLC0415
+    from executive.faults import matrix as fm  # noqa: PLC0415
+    from models.errors import InputError  # noqa: PLC0415
+
+    scenario = scenario_spec or fm.SCENARIO
+    parse_spec(scenario)  # bad input: exit 2 naming the field
+    for name in only:
+        if name not in fm.row_names():
+            raise InputError("--only", name, " | ".join(fm.row_names()))
+    rows = [r for r in fm.ROWS if not only or r.name in only]
+    results = []
+    for row in rows:
+        res = fm.run_row(row, scenario, runs_root, wall_limit_s)
+        results.append(res)
+        if not as_json:
+            click.echo(f"{res['fault']:<14} {res['outcome']:<15} {res['wall_s']:6.1f} s  "
+                       f"{res['why'][:90]}")
+    summary = fm.summarise(results)
+    if as_json:
+        click.echo(json.dumps({"scenario": scenario, "rows": results, **summary}))
+    else:
+        click.echo(f"{'fault':<14} {'recovered':>9} {'aborted':>8} {'crashed':>8}")
+        for name, c in summary["per_fault"].items():
+            click.echo(f"{name:<14} {c['recovered']:>9} {c['safely aborted']:>8} "
+                       f"{c['crashed']:>8}")
+        t = summary["total"]
+        click.echo(f"{'total':<14} {t['recovered']:>9} {t['safely aborted']:>8} "
+                   f"{t['crashed']:>8}")
+    raise click.exceptions.Exit(0 if summary["total"]["crashed"] == 0 else 1)

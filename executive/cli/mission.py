@@ -1,0 +1,205 @@
+"""`wireclear mission show NAME` and `wireclear mission run [NAME] [--scenario SPEC] [--rig
+ENDPOINT] [--json] [--realtime]`."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+import time
+from typing import Any
+
+import click
+
+DEFAULT_TREE = "clear_wire"
+
+
+class RigUnavailable(Exception):
+    """The rig did not come up or answer: the mission could not run."""
+DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README demo
+
+
+@click.group("mission")
+def mission() -> None:
+    """Show or run a mission tree."""
+
+
+@mission.command("show")
+@click.argument("name")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path),
+              default=pathlib.Path("runs/trees"), show_default=True,
+              help="Where NAME.dot and NAME.png go.")
+@click.option("--ascii", "as_ascii", is_flag=True, help="ASCII instead of Unicode text.")
+def show(name: str, out_dir: pathlib.Path, as_ascii: bool) -> None:
+    """Print tree NAME as text and write its picture (NAME.dot and NAME.png)."""
+    import py_trees  # noqa: PLC0415
+
+    from executive.pictures.tree_picture import offline_context, render_png, to_dot  # noqa: PLC0415
+    from trees import registry  # noqa: PLC0415
+
+    root = registry.build(name, offline_context())
+    text = (py_trees.display.ascii_tree if as_ascii else py_trees.display.unicode_tree)(root)
+    click.echo(text)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / f"{name}.dot").write_text(to_dot(root))
+    render_png(root, out_dir / f"{name}.png")
+    click.echo(f"picture: {out_dir / (name + '.png')} (dot: {out_dir / (name + '.dot')})")
+
+
+@mission.command("run")
+@click.argument("name", default=DEFAULT_TREE)
+@click.option("--scenario", "scenario_spec", default=DEFAULT_SCENARIO, show_default=True,
+              help="Sim scenario: a JSON file or seed=N,thickness=0.25in,layout=vertical.")
+@click.option("--rig", "rig_endpoint", default=None,
+              help="Connect to a running rig at this Zenoh endpoint instead of starting the sim.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--realtime", is_flag=True, help="Pace the embedded sim to the wall clock.")
+@click.option("--method", type=click.Choice(["robust", "thesis"]), default="robust",
+              show_default=True, help="Perception method.")
+@click.option("--runs", "runs_root", type=click.Path(file_okay=False, path_type=pathlib.Path),
+              default=pathlib.Path("runs"), show_default=True, help="Where records go.")
+@click.option("--max-wall", "max_wall_s", type=click.FloatRange(min=1.0), default=600.0,
+              show_default=True, help="Halt the mission after this many wall seconds.")
+@click.option("--fault", "fault_specs", multiple=True, metavar="NAME[:k=v,...]",
+              help="Inject a fault (repeatable; see docs/faults.md), e.g. "
+                   "gripper_slip:at=MoveWire or estop:delay_s=0.3.")
+def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, realtime: bool,
+        method: str, runs_root: pathlib.Path, max_wall_s: float,
+        fault_specs: tuple[str, ...] = ()) -> None:
+    """Run mission NAME on the embedded sim (started and stopped here) or on --rig ENDPOINT.
+
+    Exit code 0 on success, 1 on mission failure, 2 on bad input."""
+    from trees import registry  # noqa: PLC0415
+
+    if name not in registry.names():
+        raise click.BadParameter(f"{name!r}; accepted: {' | '.join(registry.names())}",
+                                 param_hint="NAME")
+    from executive.faults.spec import parse_fault_spec  # noqa: PLC0415
+
+    faults = [parse_fault_spec(s) for s in fault_specs]  # bad input: exit 2 naming the field
+    t0 = time.monotonic()
+    try:
+        out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
+                         runs_root=runs_root, max_wall_s=max_wall_s,
+                         live=sys.stdout.isatty() and not as_json, faults=faults)
+    except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
+        if as_json:
+            click.echo(json.dumps({"success": False, "tree": name, "reason": str(exc),
+                                   "record": None, "wall_s": round(time.monotonic() - t0, 3)}))
+        else:
+            click.echo(f"mission {name}: FAILURE ({exc})", err=True)
+        raise click.exceptions.Exit(1) from None
+    out["wall_s"] = round(time.monotonic() - t0, 3)
+    if as_json:
+        click.echo(json.dumps(out))
+    else:
+        click.echo(summary(out))
+    raise click.exceptions.Exit(0 if out["success"] else 1)
+
+
+def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realtime: bool,
+               method: str, runs_root: pathlib.Path, max_wall_s: float,
+               live: bool = False, faults: Any = ()) -> dict[str, Any]:
+    """Start the sim when no rig is given, connect, run, stop; returns the --json object."""
+    from executive.runtime import launch  # noqa: PLC0415
+
+    sim_proc = None
+    launch_s = 0.0
+    if rig_endpoint is None:
+        from devices.rig.scenario import parse_spec  # noqa: PLC0415
+
+        parse_spec(scenario_spec)  # bad input: InputError naming the field, exit 2
+    try:
+        if rig_endpoint is None:
+            t = time.monotonic()
+            sim_proc = launch.start_sim(scenario_spec, realtime=realtime)
+            launch_s = time.monotonic() - t
+            endpoint = sim_proc.endpoint
+        else:
+            endpoint = rig_endpoint
+        devices = launch.connect(endpoint, sim_control=True)
+        try:
+            result = mission_on(devices, name, scenario_spec if rig_endpoint is None else
+                                endpoint, method=method, runs_root=runs_root,
+                                max_wall_s=max_wall_s, live=live,
+                                verdict_required=rig_endpoint is None, faults=faults)
+        finally:
+            devices.close()
+    except launch.LaunchError as exc:
+        raise RigUnavailable(f"rig: {exc}") from None
+    finally:
+        if sim_proc is not None:
+            sim_proc.stop()
+    out = result.to_json()
+    out["launch_s"] = round(launch_s, 3)
+    out["mission_wall_s"] = round(result.wall_s, 3)
+    return out
+
+
+def mission_on(devices: Any, name: str, scenario: str, *, method: str,
+               runs_root: pathlib.Path, max_wall_s: float, live: bool = False,
+               verdict_required: bool = True, faults: Any = ()) -> Any:
+    """Run tree `name` on connected launch.Devices; the sim's verdict if it answers (a rig given
+    with --rig may be hardware: no answer there means no verdict)."""
+    from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
+
+    from executive.runtime.mission import run_mission  # noqa: PLC0415
+    from executive.runtime.tick import DeviceClock  # noqa: PLC0415
+    from skills.context import Rig, SkillContext  # noqa: PLC0415
+    from skills.services import default_services  # noqa: PLC0415
+
+    rig = Rig(arms=devices.arms, camera=devices.camera, world_model=devices.world_model)
+    wait_for_state(rig)
+    services, observers, header = default_services(
+        method, world_model=devices.world_model), [], {"method": method}
+    schedule = None
+    if faults:  # fault injection: wrappers and a schedule, see executive/fault_wrappers.py
+        from executive.faults.wrappers import inject  # noqa: PLC0415
+
+        rig, services, schedule = inject(rig, services, devices.sim, list(faults))
+        observers.append(schedule)
+        header["faults"] = [f.text() for f in faults]
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
+        ctx = SkillContext(rig=rig, services=services, clock=DeviceClock(rig), executor=pool)
+        result = run_mission(name, ctx, runs_root=runs_root, scenario=scenario,
+                             header=header, sim=devices.sim, live=live, observers=observers,
+                             max_wall_s=max_wall_s, verdict_required=verdict_required)
+    if schedule is not None:
+        from executive.runtime.record import write_json_atomic  # noqa: PLC0415
+
+        result.extra["faults"] = schedule.report()
+        path = result.record / "result.json"
+        saved = json.loads(path.read_text()) if path.exists() else {}
+        write_json_atomic(path, {**saved, "faults": result.extra["faults"]})
+    return result
+
+
+def wait_for_state(rig: Any, timeout_s: float = 10.0) -> None:
+    """Before the first tick (not inside one): both arms have published a state and every
+    device's liveliness token has been seen (else the guard's first tick would read "not yet
+    seen" as "lost": a race under load)."""
+    deadline = time.monotonic() + timeout_s
+    while rig.joint_state() is None or not all(d.alive() for d in rig.devices().values()):
+        if time.monotonic() > deadline:
+            dead = [n for n, d in rig.devices().items() if not d.alive()]
+            raise RigUnavailable(f"rig: no arm state within {timeout_s:g} s"
+                                 if rig.joint_state() is None else
+                                 f"rig: no liveliness from {', '.join(dead)} within "
+                                 f"{timeout_s:g} s")
+        time.sleep(0.02)
+
+
+def summary(out: dict[str, Any]) -> str:
+    lines = [f"mission {out['tree']}: {'SUCCESS' if out['success'] else 'FAILURE'}"
+             + ("" if out["success"] else f" ({out['reason']})"),
+             f"  wall {out['wall_s']:.1f} s (mission {out.get('mission_wall_s', 0):.1f} s, "
+             f"launch {out.get('launch_s', 0):.1f} s), sim {out['sim_s']:.1f} s, "
+             f"{out['ticks']} ticks"]
+    verdict = out.get("verdict")
+    if isinstance(verdict, dict):
+        failed = verdict.get("failed") or []
+        text = "success" if verdict.get("success") else (
+            f"failure ({', '.join(map(str, failed))})" if failed else json.dumps(verdict))
+        lines.append(f"  sim verdict: {text}")
+    lines.append(f"  record: {out['record']}")
+    return "\n".join(lines)

@@ -1,0 +1,50 @@
+"""The clearability bound (models.planning.clearability) of a trial's scenario, from its ground
+truth: the
+true wire length and gland tips, and the swept areas the mission plans with (fixed and, with
+MISSION_PLANNING's rolled footprint, rolled gripper). No sim is run."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from models.planning.clearability import Clearability, clearability
+
+
+def scenario_clearability(scenario: Any) -> Clearability:
+    """`scenario`: a devices.rig.scenario.Scenario."""
+    from devices.rig.sim import world_model_dict  # noqa: PLC0415
+    from models.planning.planner import ClearingPlanner, PlannerParams  # noqa: PLC0415
+    from skills.services import MISSION_PLANNING, default_services  # noqa: PLC0415
+
+    world = world_model_dict(scenario)
+    ends = np.array([scenario.end_a_m, scenario.end_b_m], dtype=float)
+    straight = ends[0] + np.linspace(0.0, 1.0, 20)[:, None] * (ends[1] - ends[0])
+    radius_m = scenario.thickness_m / 2
+    scene = default_services("robust", world_model=world).make_scene(world, straight, radius_m)
+    planner = ClearingPlanner(scene, PlannerParams(**MISSION_PLANNING))
+    swept = {"fixed": planner.swept}
+    if planner.swept_rolled is not None:
+        swept["rolled"] = planner.swept_rolled
+    uv = planner.plane.to_2d(ends)
+    return clearability(uv[0], uv[1], scenario.wire_length_m, radius_m, swept)
+
+
+def clearability_dict(c: Clearability) -> dict[str, Any]:
+    return {"wire_length_m": c.wire_length_m, "straight_m": c.straight_m,
+            "geodesic_m": c.geodesic_m, "length_needed": c.length_needed,
+            "footprint": c.footprint, "clearable": c.clearable,
+            "single_grasp_m": c.single_grasp_m, "single_grasp_needed": c.single_grasp_needed}
+
+
+def trial_clearability(trial: dict[str, Any]) -> dict[str, Any]:
+    """`clearability_dict` of a trial's scenario (its spec's `scenario`), or {"error": ...}
+    when it cannot be computed (the trial's record is still counted, without the bound)."""
+    from devices.rig.scenario import parse_spec  # noqa: PLC0415
+    from models.errors import WireclearError  # noqa: PLC0415
+
+    try:
+        return clearability_dict(scenario_clearability(parse_spec(trial["spec"]["scenario"])))
+    except (KeyError, TypeError, ValueError, WireclearError) as exc:
+        return {"error": f"{type(exc).__name__}: {exc}"}

@@ -1,0 +1,128 @@
+"""Run one mission tree against a rig and keep its record: the function behind
+`wireclear mission run`, the integration tests and the benchmark."""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TextIO
+
+import py_trees
+
+from devices.client.interfaces import SimControl
+from executive.runtime.record import MissionRecord, new_run_dir
+from executive.runtime.tick import TickLoop, TickObserver
+from skills.blackboard import reset_mission_keys
+from skills.context import SkillContext
+from trees import registry
+
+GUARD_LEAVES = ("DeviceAlive", "NoEstop")
+MARKERS = ("Failure", "Success", "WasHalted")  # leaves that only steer the tree
+
+
+@dataclass(frozen=True)
+class MissionResult:
+    success: bool
+    tree: str
+    reason: str  # why it failed ("" on success)
+    record: pathlib.Path
+    wall_s: float
+    sim_s: float
+    ticks: int
+    failures: tuple[dict[str, Any], ...]
+    verdict: dict[str, Any] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"success": self.success, "tree": self.tree,
+                               "reason": self.reason, "record": str(self.record),
+                               "wall_s": round(self.wall_s, 3), "sim_s": round(self.sim_s, 3),
+                               "ticks": self.ticks}
+        if self.verdict is not None:
+            out["verdict"] = self.verdict
+        out.update(self.extra)
+        return out
+
+
+class LiveStatus:
+    """Redraws the tree with statuses on a terminal, at most every `every_s` of wall time."""
+
+    def __init__(self, out: TextIO = sys.stdout, every_s: float = 0.25) -> None:
+        self.out = out
+        self.every_s = every_s
+        self._last = -1e9
+
+    def on_tick(self, tick: int, root: py_trees.behaviour.Behaviour, sim_s: float,
+                wall_s: float) -> None:
+        if wall_s - self._last < self.every_s:
+            return
+        self._last = wall_s
+        text = py_trees.display.unicode_tree(root, show_status=True)
+        self.out.write(f"\x1b[H\x1b[2J tick {tick}  sim {sim_s:7.2f} s  wall {wall_s:6.2f} s\n")
+        self.out.write(text + "\n")
+        self.out.flush()
+
+
+def failure_reason(failures: Sequence[dict[str, Any]], halted: str) -> str:
+    if halted:
+        return halted
+    guard = [f for f in failures if f["kind"] in GUARD_LEAVES]
+    if guard:
+        return f"halted: {guard[-1]['message']}"
+    leaves = [f for f in failures if f.get("leaf") and "Safe abort" not in f["path"]
+              and f["kind"] not in MARKERS]
+    if leaves:
+        last = leaves[-1]
+        return f"{last['path'].rsplit('/', 1)[-1]}: {last['message']}"
+    return "mission failed"
+
+
+def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
+                scenario: str = "rig", header: dict[str, Any] | None = None,
+                sim: SimControl | None = None, live: bool = False, period_s: float = 0.005,
+                before_tick: Callable[[], None] | None = None,
+                stall_timeout_s: float | None = 30.0, max_wall_s: float | None = 600.0,
+                max_ticks: int | None = None,
+                observers: Sequence[TickObserver] = (),
+                verdict_required: bool = True) -> MissionResult:
+    """Build `tree` fresh, tick it to the end, write the record; the sim's verdict is read (by
+    this evaluation step only, never by a skill) when `sim` is given."""
+    reset_mission_keys()
+    ctx.capture_home()
+    root = registry.build(tree, ctx)
+    root.setup_with_descendants()
+    run_dir = new_run_dir(runs_root, scenario)
+    record = MissionRecord(run_dir, {"tree": tree, "scenario": scenario,
+                                     "wall_clock_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                                     time.gmtime()),
+                                     **(header or {})})
+    obs: list[TickObserver] = [record, *observers]
+    if live:
+        obs.append(LiveStatus())
+    loop = TickLoop(root, ctx.clock, period_s=period_s, observers=obs, before_tick=before_tick,
+                    stall_timeout_s=stall_timeout_s, max_wall_s=max_wall_s, max_ticks=max_ticks)
+    outcome = loop.run()
+    success = outcome.status == py_trees.common.Status.SUCCESS
+    reason = "" if success else failure_reason(record.failures, outcome.halted)
+    verdict = None
+    if sim is not None:
+        try:
+            verdict = sim.ground_truth().get("verdict")
+        except Exception as exc:  # noqa: BLE001 - the rig may be the thing that died
+            verdict = {"error": f"ground truth unavailable: {exc}"} if verdict_required \
+                else None
+    counts = getattr(ctx.services.motion, "plan_counts", None)
+    extra = {} if counts is None else {"motion_plans": {**counts,
+                                                        "total": sum(counts.values())}}
+    result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
+                           wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
+                           failures=tuple(record.failures), verdict=verdict, extra=extra)
+    payload = result.to_json()
+    payload["failures"] = list(record.failures)
+    if outcome.error:
+        payload["error"] = outcome.error
+    record.finish(payload)
+    return result

@@ -1,0 +1,202 @@
+"""The mission record, in runs/<time>-<scenario>/:
+
+- trace.jsonl: one line per status change of any behaviour (tick, sim and wall time, path,
+  from, to, message), flushed to the OS line by line (a crash of the executive loses nothing)
+  and fsync'd to the disk after every tick;
+- frame_<k>.png: every capture with overlays (mask outline, estimated nodes; once planned, the
+  chosen push and the free-space polygon);
+- plan_<k>.json: every plan with all its candidates;
+- result.json: written atomically (tmp file + os.replace) at the end, with the sim's verdict for
+  sim runs.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import os
+import pathlib
+import re
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from executive.pictures.overlay import draw_overlays
+from skills.blackboard import CANDIDATE, ESTIMATE, FRAME, PLAN
+
+
+def behaviour_path(node: py_trees.behaviour.Behaviour) -> str:
+    names = []
+    cur: py_trees.behaviour.Behaviour | None = node
+    while cur is not None:
+        names.append(cur.name)
+        cur = cur.parent
+    return "/".join(reversed(names))
+
+
+def to_jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, str | int | float | bool) or value is None:
+        return value
+    return str(value)
+
+
+def write_json_atomic(path: pathlib.Path, obj: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(to_jsonable(obj), fh, indent=2)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+class TraceWriter:
+    """JSONL lines, each flushed to the OS as it is written (a killed process loses none);
+    `sync()` fsyncs them to the disk (once per tick: a power cut loses at most one tick)."""
+
+    def __init__(self, path: pathlib.Path) -> None:
+        self.path = path
+        self._fh = open(path, "a", encoding="utf-8")  # noqa: SIM115 - kept open for the run
+        self._dirty = False
+
+    def write(self, line: dict[str, Any]) -> None:
+        self._fh.write(json.dumps(to_jsonable(line), separators=(",", ":")) + "\n")
+        self._fh.flush()
+        self._dirty = True
+
+    def sync(self) -> None:
+        if self._dirty and not self._fh.closed:
+            os.fsync(self._fh.fileno())
+            self._dirty = False
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            self.sync()
+            self._fh.close()
+
+
+def new_run_dir(root: pathlib.Path, scenario: str, now: dt.datetime | None = None) -> pathlib.Path:
+    stamp = (now or dt.datetime.now(dt.UTC)).strftime("%Y%m%dT%H%M%S")
+    slug = re.sub(r"[^A-Za-z0-9.=_-]+", "_", scenario).strip("_")[:60] or "run"
+    base = root / f"{stamp}-{slug}"
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}-{n}")
+    path.mkdir(parents=True)
+    return path
+
+
+class MissionRecord:
+    """A tick observer: traces status changes and saves frames and plans as they appear."""
+
+    def __init__(self, run_dir: pathlib.Path, header: dict[str, Any] | None = None) -> None:
+        self.dir = run_dir
+        self.trace = TraceWriter(run_dir / "trace.jsonl")
+        self._last: dict[int, tuple[Status, str]] = {}
+        self._frame_index = -1
+        self._estimate_index = -1
+        self._plan_key: tuple[int, int] | None = None
+        self._bb = py_trees.blackboard.Client(name="mission record")
+        for key in (FRAME, ESTIMATE, PLAN, CANDIDATE):
+            self._bb.register_key(key=key.name, access=py_trees.common.Access.READ)
+        self.failures: list[dict[str, Any]] = []
+        self.files: list[str] = []
+        self.trace.write({"event": "start", **(header or {})})
+        self.trace.sync()
+
+    def on_tick(self, tick: int, root: py_trees.behaviour.Behaviour, sim_s: float,
+                wall_s: float) -> None:
+        for node in root.iterate():
+            key = id(node)
+            now = (node.status, node.feedback_message)
+            before = self._last.get(key, (Status.INVALID, ""))
+            if now[0] != before[0]:
+                line = {"tick": tick, "sim_s": round(sim_s, 6), "wall_s": round(wall_s, 6),
+                        "path": behaviour_path(node), "kind": type(node).__name__,
+                        "from": before[0].name, "to": now[0].name, "message": now[1],
+                        "leaf": not node.children}
+                self.trace.write(line)
+                if now[0] == Status.FAILURE:
+                    self.failures.append(line)
+            self._last[key] = now
+        self.trace.sync()
+        self._save_artifacts()
+
+    def event(self, name: str, **fields: Any) -> None:
+        self.trace.write({"event": name, **fields})
+        self.trace.sync()
+
+    def _get(self, name: str) -> Any:
+        return self._bb.get(name) if self._bb.exists(name) else None
+
+    def _save_artifacts(self) -> None:
+        frame, est, plan = self._get(FRAME.name), self._get(ESTIMATE.name), \
+            self._get(PLAN.name)
+        if frame is not None and frame.index != self._frame_index:
+            self._frame_index = frame.index
+            self._write_frame(frame, None, None)
+        if est is not None and est.index != self._estimate_index and frame is not None \
+                and est.frame_index == frame.index:
+            self._estimate_index = est.index
+            self._write_frame(frame, est, None)
+        if plan is not None and est is not None and frame is not None \
+                and (plan.estimate_index, id(plan)) != self._plan_key:
+            self._plan_key = (plan.estimate_index, id(plan))
+            self._write_plan(plan)
+            if est.index == plan.estimate_index:
+                choice = self._get(CANDIDATE.name)
+                self._write_frame(frame, est, plan,
+                                  None if choice is None else choice.candidate)
+
+    def _write_frame(self, frame: Any, est: Any, plan: Any, chosen: Any = None) -> None:
+        import cv2  # noqa: PLC0415
+
+        suffix = "" if est is None else ("_estimate" if plan is None else "_plan")
+        name = f"frame_{frame.index:03d}{suffix}.png"
+        image = draw_overlays(frame.frame, None if est is None else est.estimate,
+                              None if plan is None else plan.result, chosen,
+                              None if est is None else est.nodes)
+        cv2.imwrite(str(self.dir / name), cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
+                    [cv2.IMWRITE_PNG_COMPRESSION, 1])
+        self.files.append(name)
+
+    def _write_plan(self, plan: Any) -> None:
+        result = plan.result
+        name = f"plan_{plan.estimate_index:03d}.json"
+        obj = {"estimate_index": plan.estimate_index, "nodes": plan.nodes,
+               "already_clear": getattr(result, "already_clear", None),
+               "timing_ms": getattr(result, "timing_ms", {}),
+               "candidates": [candidate_dict(c) for c in result.candidates]}
+        write_json_atomic(self.dir / name, obj)
+        self.files.append(name)
+
+    def finish(self, result: dict[str, Any]) -> pathlib.Path:
+        self.trace.write({"event": "end", "success": result.get("success")})
+        self.trace.close()
+        path = self.dir / "result.json"
+        write_json_atomic(path, {**result, "files": sorted(set(self.files))})
+        return path
+
+
+CANDIDATE_FIELDS = ("order", "grasp_index", "grasp_point", "push_vector", "force_N", "verdict",
+                    "collides_with", "margin_m", "contained", "wire_clearance_m", "reason",
+                    "iterations", "at_rest")
+
+
+def candidate_dict(c: Any) -> dict[str, Any]:
+    out = {f: getattr(c, f) for f in CANDIDATE_FIELDS if hasattr(c, f)}
+    if hasattr(c, "final_nodes"):
+        out["final_nodes"] = c.final_nodes
+    return out

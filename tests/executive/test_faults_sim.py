@@ -1,0 +1,118 @@
+"""Every fault row against the real sim over Zenoh: each mission is `wireclear mission run
+--fault ...` as its own process with a fresh sim (executive.faults.matrix.run_row), on a
+scenario where the clean mission succeeds. Rows that do not interfere share a mission. Each
+test asserts the fault fired, the trace shows it was detected the way docs/faults.md says, and
+the outcome is recovered or safely aborted (never crashed). About 4-5 minutes on a loaded
+machine."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+from executive.faults.matrix import SCENARIO, Row, read_trace, run_row, safe_abort_ran
+
+WALL_LIMIT_S = 200.0
+
+
+def leaf_failures(record: str, kind: str | None = None) -> list[str]:
+    lines, bad = read_trace(pathlib.Path(record) / "trace.jsonl")
+    assert not bad, bad
+    return [ln["message"] for ln in lines if ln.get("to") == "FAILURE" and ln.get("leaf")
+            and (kind is None or ln.get("kind") == kind)]
+
+
+def run(tmp_path: pathlib.Path, *specs: str) -> dict:
+    res = run_row(Row("test", specs, ""), SCENARIO, tmp_path, WALL_LIMIT_S)
+    if "liveliness lost" in res["why"] and not any(s.startswith("arm_restart") for s in specs):
+        # not injected: the rig's Zenoh lease ran out on an overloaded machine (the guard
+        # halted and the safe abort ran, as it should); the row's own fault never got its
+        # chance, so run it once more (docs/faults.md, "Spurious liveliness loss")
+        res = run_row(Row("test", specs, ""), SCENARIO, tmp_path / "again", WALL_LIMIT_S)
+    assert res["outcome"] in ("recovered", "safely aborted"), res
+    fired = res["fired"] or []
+    assert all(f.get("fired", True) for f in fired), fired  # every scheduled fault fired
+    return res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_camera_drop_zeroed_depth_and_rejected_goal(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "camera_drop", "depth_corrupt:mode=zeros", "goal_rejected:at=GraspTarget")
+    msgs = leaf_failures(res["record"])
+    assert any("injected fault camera_drop" in m for m in msgs)  # re-sensed after the drop
+    poor = leaf_failures(res["record"], "EstimateGood") + leaf_failures(res["record"], "Estimate")
+    assert len(poor) >= 1, poor  # the zeroed depth never backs an estimate
+    assert any("injected fault goal_rejected" in m for m in msgs)  # retried
+    assert res["outcome"] == "recovered", res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_rgb_blackout_and_invalid_depth(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "rgb_blackout", "depth_corrupt:mode=invalid,at=capture2")
+    sense = leaf_failures(res["record"], "Estimate")
+    assert any("no pixel of the image" in m for m in sense), sense  # the black frame: re-sensed
+    # the invalid depth (half the pixels saturated, 60-65 m) is either judged poor or, when
+    # the rest of the depth still backs the wire, used: either way the mission goes on
+    assert res["outcome"] == "recovered" or leaf_failures(res["record"], "EstimateGood"), res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_missed_grasp_is_detected_from_opening_and_effort(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "missed_grasp:offset_mm=50")
+    grasp = leaf_failures(res["record"], "GraspWire")
+    assert any("nothing between them" in m or "did not close" in m or "squeeze" in m
+               for m in grasp), grasp
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_slip_during_the_move_is_detected(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "gripper_slip")
+    move = leaf_failures(res["record"], "MoveWire")
+    assert any("slip during the move" in m or "slip?" in m for m in move), move
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_estop_mid_motion_halts(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "estop")
+    assert res["outcome"] == "safely aborted" and "halted: e-stop engaged" in res["why"], res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_arm_process_restart_halts_then_aborts_safely(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "arm_restart")
+    assert "halted: liveliness lost" in res["why"], res
+    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    assert safe_abort_ran(lines)  # released and homed once the arm was back
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_ik_infeasible_target_aborts_safely_striped_depth_no_crash(
+        tmp_path: pathlib.Path) -> None:
+    # striped depth on the first capture: re-sensed or tolerated, never acted on blindly; then
+    # the unreachable target aborts the mission before anything moves
+    res = run(tmp_path, "ik_infeasible", "depth_corrupt:mode=stripes")
+    assert res["outcome"] == "safely aborted", res
+    # the long, GIL-holding search over every target grasp can starve the executive's Zenoh
+    # threads past the 1 s lease: then the guard halts first (docs/faults.md)
+    # (or every candidate's allocation found no target grasp, and the search ran out of
+    # candidates: the trace names the target as the cause)
+    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    no_grasp = any(ln.get("kind") == "Allocate" and "take the target" in
+                   str(ln.get("message") or "") for ln in lines)
+    assert "target" in res["why"] or "halted: liveliness lost" in res["why"] or no_grasp, res
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_far_off_estimate_is_judged_poor(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "estimate_off:offset_mm=80,skip=1")
+    poor = leaf_failures(res["record"], "EstimateGood")
+    assert any("fixtures" in m or "poor" in m for m in poor), poor
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_hung_arm_times_out(tmp_path: pathlib.Path) -> None:
+    res = run(tmp_path, "arm_hung", "clear:at=MoveWire,delay_s=70")
+    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    assert any(ln.get("kind") == "ClockTimeout" and "Move wire" in ln.get("path", "")
+               and ln.get("to") == "FAILURE" for ln in lines)
