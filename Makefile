@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test lint typecheck bench clean
+.PHONY: demo test test-fast lint typecheck bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -20,10 +20,14 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 typecheck: $(STAMP)
-	$(BIN)/mypy models perception
+	$(BIN)/mypy
 
 test: $(STAMP) lint typecheck
 	$(BIN)/python -m pytest -q
+
+# the inner loop: everything but the tests that run the MuJoCo rig (@pytest.mark.sim)
+test-fast: $(STAMP) lint typecheck
+	$(BIN)/python -m pytest -q -m "not sim"
 
 bench: $(STAMP)
 	$(BIN)/wireclear bench

@@ -1,6 +1,7 @@
-"""Fuzzing the real sim device process over Zenoh (devices/fuzz_driver.py): throughput and the
+"""Fuzzing the real sim device process over Zenoh (devices/fuzz/driver.py): throughput and the
 reply time of fuzzed queries (send to end of the query, up to 16 in flight), with the counts.
-Quick: 1,000 messages; full: 10,000. Nothing here asserts; tests/test_fuzz_sim_endpoints.py does.
+Quick: 1,000 messages; full: 10,000. Nothing here asserts;
+tests/devices/test_fuzz_sim_endpoints.py does.
 """
 
 from __future__ import annotations

@@ -24,6 +24,7 @@ from collections import Counter
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from models.geometry.collision import CollisionGroup
 from models.geometry.scene import load_scene
@@ -35,6 +36,7 @@ from models.motion.trajectory import joint_trajectory
 from models.planning.allocation import allocate
 from models.planning.planner import plan_clearing
 from models.planning.wire_grasp import GraspParams, plan_wire_grasp, tnb_at_node
+from models.robot.arm_side import Side
 from models.robot.kinematics import DualArmKinematics, IKParams, rotation_angle
 
 NAME = "motion"
@@ -49,27 +51,29 @@ def _stats(samples_ms: list[float]) -> dict[str, float]:
             "p95_ms": round(float(np.percentile(a, 95)), 4), "n": len(samples_ms)}
 
 
-def _poses(kin: DualArmKinematics, side: str, n: int, rng: np.random.Generator) -> list[Any]:
-    other = "right" if side == "left" else "left"
-    out = []
+def _poses(kin: DualArmKinematics, side: Side, n: int,
+           rng: np.random.Generator) -> list[npt.NDArray[np.float64]]:
+    other: Side = "right" if side == "left" else "left"
+    out: list[npt.NDArray[np.float64]] = []
     while len(out) < n:
         q = rng.uniform(kin.lower[side], kin.upper[side])
-        kin.set_configuration({side: q, other: SEED_Q})  # type: ignore[dict-item]
+        kin.set_configuration({side: q, other: SEED_Q})
         T = kin.frame_pose(f"{side}_ee_pinch")
         if T[2, 3] > 0.05 and kin.min_distance() > 0.005:
             out.append(T)
     return out
 
 
-def _ik(kin: DualArmKinematics, side: str, poses: list[Any]) -> dict[str, Any]:
-    other = "right" if side == "left" else "left"
+def _ik(kin: DualArmKinematics, side: Side,
+        poses: list[npt.NDArray[np.float64]]) -> dict[str, Any]:
+    other: Side = "right" if side == "left" else "left"
     seed = {side: SEED_Q, other: SEED_Q}
-    ok, times, reasons = 0, [], Counter()
+    ok, times, reasons = 0, [], Counter[str]()
     for T in poses:
         t0 = time.perf_counter()
-        r = kin.ik(side, T, seed)  # type: ignore[arg-type]
+        r = kin.ik(side, T, seed)
         times.append((time.perf_counter() - t0) * 1e3)
-        T2 = kin.fk(side, r.q[side])  # type: ignore[index]
+        T2 = kin.fk(side, r.q[side])
         good = (np.linalg.norm(T2[:3, 3] - T[:3, 3]) <= 1e-3
                 and rotation_angle(T2[:3, :3], T[:3, :3]) <= math.radians(1.0))
         if r.success and good:

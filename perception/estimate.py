@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -76,7 +77,7 @@ class WireEstimate:
     debug: dict[str, Any] = field(default_factory=dict)  # arrays for pictures
     radius_m: float | None = None  # estimated from the mask width and depth (robust only)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         return {"method": self.method, "nodes": self.nodes.tolist(), "length_m": self.length_m,
                 "radius_m": self.radius_m, "confidence": self.confidence.to_dict(),
                 "timing_ms": dict(self.timings_ms)}
@@ -100,9 +101,10 @@ class _Clock:
 
 def estimate_wire(frame: RGBDFrame, method: str = "thesis",
                   config: EstimateConfig = EstimateConfig(),
-                  panel: PanelPlane | dict[str, Any] | None = None) -> WireEstimate:
-    """Estimate the wire in `frame`. `panel`: the panel plane, or the rig's world model (dict)
-    to take it from (robust method only; None disables panel rejection)."""
+                  panel: PanelPlane | Mapping[str, object] | None = None) -> WireEstimate:
+    """Estimate the wire in `frame`. `panel`: the panel plane, or the rig's world model (a
+    mapping, the scene-file dict) to take it and the wire's end fixtures from (robust method
+    only; None disables panel rejection)."""
     if method not in METHODS:
         raise InputError("method", method, "'thesis' or 'robust'")
     if config.ordering not in ("nearest", "auto", "skeleton"):
@@ -159,7 +161,7 @@ def estimate_wire(frame: RGBDFrame, method: str = "thesis",
     plane: PanelPlane | None
     anchors = None
     cam = np.asarray(frame.T_world_rgb)[:3, 3]
-    if isinstance(panel, dict):
+    if isinstance(panel, Mapping):
         plane = panel_from_world_model(panel, cam)
         anchors = fixture_boxes_from_world_model(panel)
     else:

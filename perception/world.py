@@ -8,8 +8,9 @@ world-aligned boxes that bound them).
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import SupportsFloat, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -29,15 +30,16 @@ class PanelPlane:
         return np.asarray((p - self.point_world) @ self.normal_world, dtype=np.float64)
 
 
-def panel_from_world_model(world_model: dict[str, Any],
+def panel_from_world_model(world_model: Mapping[str, object],
                            camera_world: npt.ArrayLike) -> PanelPlane:
     """The face of the world model's panel box that faces the camera."""
     try:
-        panel = world_model["panel"]
+        # not checked here: a panel that is not a mapping raises TypeError below (InputError)
+        panel = cast(Mapping[str, object], world_model["panel"])
         scale = 0.0254 if world_model.get("units", "m") == "in" else 1.0
         center = np.asarray(panel["center"], dtype=np.float64) * scale
         size = np.asarray(panel["size"], dtype=np.float64) * scale
-        q = panel.get("quat_wxyz", [1.0, 0.0, 0.0, 0.0])
+        q = cast(Iterable[SupportsFloat], panel.get("quat_wxyz", [1.0, 0.0, 0.0, 0.0]))
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError("world_model.panel", world_model.get("panel") if isinstance(
             world_model, dict) else world_model, "{'center': [x,y,z], 'size': [sx,sy,sz]}"
@@ -53,12 +55,12 @@ def panel_from_world_model(world_model: dict[str, Any],
     return PanelPlane(center + normal * size[axis] / 2.0, normal)
 
 
-def fixture_boxes_from_world_model(world_model: dict[str, Any]) -> F64:
+def fixture_boxes_from_world_model(world_model: Mapping[str, object]) -> F64:
     """The wire's end fixtures in the world model: obstacles named `gland*` (this rig's cable
     glands, world-aligned boxes that bound them). (k, 2, 3): lower and upper corners."""
     scale = 0.0254 if world_model.get("units", "m") == "in" else 1.0
     out = []
-    for ob in world_model.get("obstacles", []) or []:
+    for ob in cast(Iterable[object], world_model.get("obstacles", []) or []):
         if not (isinstance(ob, dict) and str(ob.get("name", "")).startswith("gland")):
             continue
         if ob.get("type", "box") != "box" or "center" not in ob or "size" not in ob:

@@ -3,13 +3,14 @@ pollable op, submit a planning call to the executor, read both arms' joints."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from devices.client.interfaces import ArmState, JointTrajectory, Side
+from models.geometry.scene import Scene
 from skills.base import StepFailed
 from skills.blackboard import BB, ESTIMATE, PLAN
 from skills.context import GraspCheck, SkillContext
@@ -90,10 +91,22 @@ def check_grip(ctx: SkillContext, side: Side, check: GraspCheck, force_N: float,
     return opening, effort
 
 
-def motion_scene(ctx: SkillContext, bb: BB) -> Any:
+def motion_scene(ctx: SkillContext, bb: BB) -> Scene | None:
     """The scene motion plans against: the world model with the latest wire estimate."""
     est = bb.get(ESTIMATE)
     if est is None:
         plan = bb.get(PLAN)
         return None if plan is None else plan.scene
-    return ctx.services.make_scene(ctx.rig.world_model, est.nodes, ctx.params.wire_radius_m)
+    return ctx.wire_scene(est.nodes)
+
+
+def starts_here(ctx: SkillContext, q_start_rad: Mapping[Side, npt.NDArray[np.float64]]) -> bool:
+    """Are both arms where a plan made earlier starts (every joint within
+    MissionParams.plan_reuse_tolerance_rad)? Then it is executed as planned."""
+    q = ctx.rig.joint_state()
+    if q is None:
+        return False
+    tol = ctx.params.plan_reuse_tolerance_rad
+    return all(float(np.max(np.abs(np.asarray(q[s], dtype=float)
+                                   - np.asarray(q_start_rad[s], dtype=float)))) <= tol
+               for s in q_start_rad)

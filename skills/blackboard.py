@@ -12,6 +12,7 @@ starts, again before the next candidate and again to verify the move): they all 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
@@ -20,7 +21,12 @@ import numpy.typing as npt
 import py_trees
 
 from devices.client.interfaces import Side
+from models.geometry.scene import Scene
+from models.planning.candidate import Candidate
+from models.planning.planner import PlanResult
+from models.planning.wire_grasp import WireGrasp
 from perception.frame import RGBDFrame
+from skills.services import EstimateResult, PlannedMotion, TargetGraspChoice
 
 T = TypeVar("T")
 
@@ -43,7 +49,7 @@ class CapturedFrame:
 
 @dataclass(frozen=True)
 class WireEstimateEntry:
-    estimate: Any  # perception.estimate.WireEstimate (nodes (N,3), length_m, confidence)
+    estimate: EstimateResult  # perception.estimate.WireEstimate (nodes, length_m, confidence)
     frame_index: int  # the CapturedFrame it came from
     nodes: npt.NDArray[np.float64]  # (N, 3) world [m]; copied out of `estimate`
     confidence: float  # 0..1 summary (perception's depth-backed fraction)
@@ -64,17 +70,17 @@ class WireAnchors:
 
 @dataclass(frozen=True)
 class PlanEntry:
-    result: Any  # models.planning.planner.PlanResult: action, ranked candidates, already_clear
+    result: PlanResult  # action, ranked candidates, already_clear
     estimate_index: int  # the WireEstimateEntry it was planned on
     nodes: npt.NDArray[np.float64]  # (N, 3) the estimated wire that was planned [m]
-    scene: Any  # models.geometry.scene.Scene that was planned (world model + estimated wire)
+    scene: Scene  # what was planned: the world model with the estimated wire
 
 
 @dataclass(frozen=True)
 class CandidateChoice:
     index: int  # into PlanEntry.result.candidates
     attempt: int  # 0 for the first candidate tried in this mission, 1 for the next, ...
-    candidate: Any  # models.planning.planner.Candidate
+    candidate: Candidate
 
 
 @dataclass(frozen=True)
@@ -91,7 +97,39 @@ class WireGraspPoses:
     T_world_postgrasp: npt.NDArray[np.float64]  # (4, 4)
     push_vector: npt.NDArray[np.float64]  # (3,) unit, world
     move_vector_m: npt.NDArray[np.float64]  # (3,) grasp node's predicted displacement [m]
-    grasp: Any  # models.planning.wire_grasp.WireGrasp as planned
+    grasp: WireGrasp  # as planned
+
+
+@dataclass(frozen=True)
+class AllocatedMotions:
+    """Allocate's motion plans for the chosen roles, made once and executed by the skills that
+    follow while both arms are still where the plans start (MissionParams
+    .plan_reuse_tolerance_rad): GraspWire runs `to_pregrasp` and `approach`, MoveWire `carry`.
+    `target` is the target arm's grasp with the wire arm where the carry ends, planned against
+    the predicted moved wire: it proves the roles work; GraspTarget plans again against the
+    wire as seen after the move."""
+
+    wire_arm: Side
+    target_arm: Side
+    estimate_index: int  # the WireEstimateEntry (and PlanEntry.scene) planned on
+    q_start_rad: Mapping[Side, npt.NDArray[np.float64]]  # both arms, where the plans start
+    to_pregrasp: PlannedMotion
+    approach: PlannedMotion
+    grasp: WireGrasp  # as motion planned it (maybe shallower), without the move
+    q_grasped_rad: Mapping[Side, npt.NDArray[np.float64]]  # both arms after the approach
+    carry: PlannedMotion  # the held wire moved by WireGraspPoses.move_vector_m
+    target: TargetGraspChoice | None  # None: a motion service that names no grasp
+
+
+@dataclass(frozen=True)
+class TargetWay:
+    """A target grasp that TargetReachable found past a wire seen just inside the path: the
+    grasp GraspTarget executes while the estimate and both arms are unchanged."""
+
+    side: Side
+    estimate_index: int  # the WireEstimateEntry it was planned on
+    q_start_rad: Mapping[Side, npt.NDArray[np.float64]]
+    choice: TargetGraspChoice
 
 
 @dataclass(frozen=True)
@@ -100,7 +138,7 @@ class HeldWire:
     side: Side  # the arm that holds the wire
     opening_m: float  # gripper opening after closing [m]
     effort_N: float  # squeeze measured after closing [N]
-    grasp: Any = None  # models.planning.wire_grasp.WireGrasp as motion planned it (maybe shallower)
+    grasp: WireGrasp | None = None  # as motion planned it (maybe shallower)
 
 
 @dataclass(frozen=True)
@@ -128,6 +166,10 @@ CANDIDATE: Key[CandidateChoice] = Key("/plan/candidate_index", CandidateChoice, 
                                       "the candidate being tried, and how many came before")
 ALLOCATION: Key[AllocationEntry] = Key("/allocation", AllocationEntry, "Allocate",
                                        "which arm moves the wire, which takes the target")
+MOTIONS: Key[AllocatedMotions] = Key("/allocation/motions", AllocatedMotions, "Allocate",
+                                     "the chosen roles' wire grasp, move and target plans")
+TARGET_WAY: Key[TargetWay] = Key("/grasp/target_way", TargetWay, "TargetReachable",
+                                 "a target grasp planned past a wire just inside the path")
 GRASP_POSES: Key[WireGraspPoses] = Key("/grasp/poses", WireGraspPoses, "Allocate",
                                        "pre-grasp, grasp, post-grasp poses on the wire")
 HELD_WIRE: Key[HeldWire] = Key("/grasp/wire", HeldWire, "GraspWire",
@@ -140,7 +182,8 @@ EXTRACTED: Key[HeldTarget] = Key("/grasp/extracted", HeldTarget, "ExtractTarget"
                                  "the target after extraction")
 
 ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, ANCHORS, PLAN, CANDIDATE, ALLOCATION,
-                                  GRASP_POSES, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED)
+                                  MOTIONS, TARGET_WAY, GRASP_POSES, HELD_WIRE, RELEASED,
+                                  HELD_TARGET, EXTRACTED)
 
 
 def released_by(bb: BB) -> Side | None:

@@ -18,15 +18,15 @@ The planner says a candidate clears on its own wire model. Two things that model
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import numpy as np
 import numpy.typing as npt
 
-from models.errors import WireclearError
+from models.geometry.scene import Scene
+from models.geometry.world import WorldModel
+from models.planning.candidate import Candidate
+from models.planning.wire_move import capped_move, panel_out
 from models.wire.strain import strain_limited
-from skills.allocate import capped_move, panel_out, target_position
+from skills.context import MissionParams
 from skills.wire_completion import resample
 
 Array = npt.NDArray[np.float64]
@@ -34,7 +34,8 @@ HAND_CLEAR_M = 0.10  # [m] preferred distance of the wire hand's goal from the t
 STIFF_RADIUS_M = 0.0055  # [m] a wire at least this thick (by perception's estimate) is stiff
 
 
-def planned_hand(nodes: Array, cand: Any, params: Any, scene: Any = None) -> Array:
+def planned_hand(nodes: Array, cand: Candidate, params: MissionParams,
+                 scene: Scene | None = None) -> Array:
     """Where the grasp point ends: the candidate's move as Allocate will cut it (none toward
     the panel, at most max_move_m, never taut, within the bending budget)."""
     move = capped_move(nodes, cand, params, panel_out(scene))
@@ -43,14 +44,10 @@ def planned_hand(nodes: Array, cand: Any, params: Any, scene: Any = None) -> Arr
     return np.asarray(np.asarray(cand.grasp_point, dtype=float) + move, dtype=float)
 
 
-def hand_clear(world: Mapping[str, Any], hand: Array, scene: Any = None,
+def hand_clear(world: WorldModel, hand: Array, scene: Scene | None = None,
                min_m: float = HAND_CLEAR_M) -> bool:
-    """Is `hand` at least `min_m` from the target's grasp axis (the scene's, else world x)?
-    True with no target known."""
-    try:
-        target = target_position(world)
-    except (KeyError, TypeError, AttributeError, WireclearError):
-        return True
+    """Is `hand` at least `min_m` from the target's grasp axis (the scene's, else world x)?"""
+    target = world.target_position_m
     out = panel_out(scene)
     axis = np.array([1.0, 0.0, 0.0]) if out is None else out
     d = np.asarray(hand, dtype=float) - target

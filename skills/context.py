@@ -14,6 +14,8 @@ import numpy.typing as npt
 
 from devices.client.interfaces import SIDES, ArmClient, ArmState, CameraClient, Side
 from models.errors import InputError
+from models.geometry.scene import Scene
+from models.geometry.world import WorldModel
 from models.wire.reach import ReachLimits
 from skills.services import Services
 
@@ -25,11 +27,11 @@ def other_side(side: Side) -> Side:
 @dataclass(frozen=True)
 class Rig:
     """The devices a mission uses: one client per arm, the camera and the rig's world model
-    (the scene-file schema without `wire`)."""
+    (parsed once, at connect: models.geometry.world.parse_world_model)."""
 
     arms: Mapping[Side, ArmClient]
     camera: CameraClient
-    world_model: Mapping[str, Any]
+    world_model: WorldModel
 
     def __post_init__(self) -> None:
         if set(self.arms) != set(SIDES):
@@ -84,10 +86,8 @@ class MissionParams:
                                           min_effort_fraction=0.3)
     min_move_m: float = 0.02  # the wire arm moves the grasp point at least this far [m]
     # a candidate's move as made must leave its (scaled) predicted wire at least this clear of
-    # the target's path [m] (negative: at most that far into it). On the 137 executed moves of
-    # a full run (2db633f): of 57 predicted > 5 mm into the path, 1 ended clear; of 7
-    # predicted 0 - 5 mm into it, 3 did (one of them a success); of 73 predicted clear, 71 did.
-    # A 15 mm margin, tried, passed over moves that had succeeded.
+    # the target's path [m] (negative: at most that far into it): the scaled prediction and the
+    # wire seen after a move agree on clear / blocked within about 5 mm (docs/decisions.md)
     executed_clearance_m: float = -0.005
     # after a move that leaves the wire seen at most this far inside the target's path [m],
     # the motion planner looks for the target arm's way past it in 3D (skills/target_reachable)
@@ -97,18 +97,21 @@ class MissionParams:
     move_strain_budget: float = 0.16  # models.wire.strain's predicted bending strain of a move
     # (with the 0.5 in radius) at most this: the rig measured 1.5-1.7x less than predicted,
     # so ~0.10 real against the 0.125 damage limit (docs/mission.md, "Strain budget")
+    # a plan made earlier in the mission (Allocate's) is executed as planned while both arms
+    # are within this of its start [rad, every joint]; else it is planned again. It is the
+    # arms' goal tolerance: a plan that follows another starts within it (skills.arm_ops
+    # run_plan blends the rest)
+    plan_reuse_tolerance_rad: float = 0.01
+
     def reach_limits(self) -> ReachLimits:
         """The move limits above as the planner's reach search takes them (models.wire.reach)."""
         return ReachLimits(self.max_move_m, self.taut_fraction, self.move_strain_budget)
 
-    # a move of the wire stops where the force on the hand passes this [N]
-    # (models.robot.hand_wrench,
-    # from the joint efforts; skills.move_wire.PullStopOp). None (the default): no stop, the
-    # peak is only reported. The force's size does not tell a taut wire from a stiff one being
-    # bent: in a full run with 20 N (8fafe68, stopped after 17 trials) 4 of the first 16 moves
-    # were stopped at 26 - 38 N, 3 of them in trials that had succeeded, while the wire's
-    # tension stayed at 0.8 - 11.5 N. While the arm moves the estimate reads its dynamics
-    # too (models/hand_wrench.py): a full run's 77 moves peaked at up to 110 N
+    # a move of the wire stops where the force on the hand passes this [N] (from the joint
+    # efforts, models.robot.hand_wrench; skills.move_wire.PullStopOp). None (the default): no
+    # stop, the peak is only reported: the force's size does not tell a taut wire from a stiff
+    # one being bent, and while the arm moves the estimate reads its dynamics too
+    # (docs/decisions.md, "Pull limit")
     max_pull_N: float | None = None
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
@@ -116,7 +119,7 @@ class MissionParams:
     carry_slowdown: float = 3.0  # the target is carried home at 1/3 of the planned speed
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
     unload_m: float = 0.04  # before it: the wire taken back this far of its move (skills.release)
-    unload_deviation_m: float = 0.006  # off its line [m], as models.motion.planner's wire move line
+    unload_deviation_m: float = 0.006  # off its line [m], as models.motion's wire move line
     extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth
                              # and clear of where the wire springs back when released
     extract_short_m: float = 0.12  # the fallback when that line cannot be planned or stops
@@ -152,6 +155,11 @@ class SkillContext:
     executor: Executor
     params: MissionParams = field(default_factory=MissionParams)
     home_q: dict[Side, npt.NDArray[np.float64]] = field(default_factory=dict)
+
+    def wire_scene(self, nodes_m: npt.ArrayLike) -> Scene:
+        """The world model with this wire (N, 3) [m] in it, at the mission's planning radius:
+        the scene every plan and check takes."""
+        return self.rig.world_model.scene_with_wire(nodes_m, self.params.wire_radius_m)
 
     def capture_home(self) -> None:
         """Remember where the arms start: go_home returns there unless params.home_q is set."""

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from devices.client.interfaces import Side
+from perception.frame import RGBDFrame
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
@@ -25,7 +26,7 @@ from skills.blackboard import (
 )
 from skills.context import MissionParams, SkillContext
 from skills.ops import Op
-from skills.services import scalar_confidence
+from skills.services import EstimateResult, scalar_confidence
 from skills.wire_completion import complete
 
 
@@ -90,8 +91,8 @@ class Estimate(Skill):
         q = self.ctx.rig.joint_state() if holder is not None else None
         return compute(self.ctx, "estimate", self._run, captured.frame, holder, q)
 
-    def _run(self, frame: Any, holder: Side | None,
-             q: dict[Side, np.ndarray] | None) -> tuple[Any, np.ndarray | None]:
+    def _run(self, frame: RGBDFrame, holder: Side | None,
+             q: dict[Side, np.ndarray] | None) -> tuple[EstimateResult, np.ndarray | None]:
         est = self.ctx.services.estimate(frame)
         grip = None
         if holder is not None and q is not None:

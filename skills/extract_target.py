@@ -3,13 +3,11 @@ it is still in the gripper."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
 from devices.client.interfaces import Side
-from models.errors import InputError
 from skills.arm_ops import check_grip, compute, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
 from skills.blackboard import (
@@ -25,25 +23,6 @@ from skills.blackboard import (
 )
 from skills.context import SkillContext
 from skills.ops import DoneOp
-
-
-def grasp_axis_world(world: Mapping[str, Any]) -> np.ndarray:
-    """The target's removal direction in the world frame (grasp_axis is in the target frame)."""
-    try:
-        target = world["target"]
-        w, x, y, z = (float(v) for v in target.get("quat_wxyz", (1.0, 0.0, 0.0, 0.0)))
-        axis = np.asarray(target.get("grasp_axis", (1.0, 0.0, 0.0)), dtype=float)
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise InputError("world_model.target", world.get("target"),
-                         "a target with quat_wxyz and grasp_axis") from exc
-    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-    v = R @ axis
-    n = float(np.linalg.norm(v))
-    if n < 1e-9:
-        raise InputError("world_model.target.grasp_axis", axis.tolist(), "a non-zero vector")
-    return np.asarray(v / n, dtype=float)
 
 
 class ExtractTarget(Skill):
@@ -69,7 +48,7 @@ class ExtractTarget(Skill):
         motion = self.ctx.services.motion
         q = joints(self.ctx)
         T = np.array(motion.tool_pose(side, q), dtype=float)
-        T[:3, 3] += self._distance() * grasp_axis_world(self.ctx.rig.world_model)
+        T[:3, 3] += self._distance() * self.ctx.rig.world_model.grasp_axis_world
         return motion.line(side, q, T, motion_scene(self.ctx, self.bb),
                            holding_wire=wire_holder(self.bb), grasping_target=side)
 

@@ -7,12 +7,9 @@ wire estimate, and a home move from there is refused (its start collides). It th
 off along its approach axis, its fingers allowed to touch the wire, pauses, and goes home
 around the wire (one trajectory). The mission looks at the released wire first
 (trees.common.look_after_release), so both plan against where the wire is: a home move planned
-on the stale estimate with that contact allowed dragged the wire (38 N, 67a89d3). Without this
-the arm stayed: before a retry it stayed in view, the next estimates were judged occluded and
-the mission ran out of time (robust 99b8a63, 0.5 in #20), and the final park left the wire arm
-in the rack in 52 of that run's 90 trials. Re-run with both (8 trials whose home move had been
-refused, 0.5 in #20 among them): every park made, every peak tension as before (1.6 - 4.1 N,
-reached earlier in the mission), #20 a success."""
+on the stale estimate with that contact allowed dragged the wire. Without the retreat the arm
+stays: in view before a retry (the next estimates are judged occluded) and in the rack after
+the final park. docs/decisions.md ("Go home after a release") has the runs."""
 
 from __future__ import annotations
 

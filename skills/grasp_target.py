@@ -7,13 +7,19 @@ off."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
 from devices.client.interfaces import Side
-from skills.allocate import target_position
-from skills.arm_ops import check_grip, compute, gripper, joints, motion_scene, run_plan
+from skills.arm_ops import (
+    check_grip,
+    compute,
+    gripper,
+    joints,
+    motion_scene,
+    run_plan,
+    starts_here,
+)
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
     ALLOCATION,
@@ -23,22 +29,25 @@ from skills.blackboard import (
     HELD_WIRE,
     PLAN,
     RELEASED,
+    TARGET_WAY,
     HeldTarget,
     wire_holder,
 )
 from skills.context import SkillContext, other_side
 from skills.ops import DoneOp, Op
+from skills.services import TargetGraspChoice
 
 
 class GraspTarget(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Grasp target") -> None:
         super().__init__(name, ctx)
-        self.bb = BB(self, reads=(ALLOCATION, HELD_WIRE, RELEASED, ESTIMATE, PLAN),
+        self.bb = BB(self, reads=(ALLOCATION, HELD_WIRE, RELEASED, ESTIMATE, PLAN, TARGET_WAY),
                      writes=(HELD_TARGET,))
         self.attempt = 0  # repository grasps tried on the wire as it is now
         self._wire_seen: int | None = None  # the estimate those attempts were made on
         self.side: Side = "left"
-        self._choice: Any = None
+        self._choice: TargetGraspChoice | None = None
+        self.reused = False  # the last attempt executed TargetReachable's plan
 
     def choose_side(self) -> Side:
         holder = wire_holder(self.bb)
@@ -47,7 +56,7 @@ class GraspTarget(Skill):
         alloc = self.bb.get(ALLOCATION)
         if alloc is not None:
             return alloc.target_arm
-        return "left" if target_position(self.ctx.rig.world_model)[1] >= 0.0 else "right"
+        return "left" if self.ctx.rig.world_model.target_position_m[1] >= 0.0 else "right"
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         self.side = self.choose_side()
@@ -61,9 +70,9 @@ class GraspTarget(Skill):
         scene = motion_scene(self.ctx, self.bb)
         wire = None if est is None else est.nodes
         return [
-            ("plan grasp", lambda: compute(self.ctx, "plan target grasp",
-                                           self.ctx.services.motion.target_grasp, side,
-                                           joints(self.ctx), skip, scene, wire)),
+            ("plan grasp", lambda: self._planned(skip) or compute(
+                self.ctx, "plan target grasp", self.ctx.services.motion.target_grasp, side,
+                joints(self.ctx), skip, scene, wire)),
             ("open", lambda: gripper(self.ctx, side, "open", force)),
             ("approach", lambda: run_plan(self.ctx, side, self._chosen().approach,
                                           "approach target")),
@@ -73,7 +82,20 @@ class GraspTarget(Skill):
                                                 force, "target grasp"))),
         ]
 
-    def _chosen(self) -> Any:
+    def _planned(self, skip: int) -> Op | None:
+        """The grasp TargetReachable planned past the wire, on the first attempt, while the
+        estimate it was planned on is the latest and both arms are where it starts; None:
+        plan (Allocate's target grasp was planned on the predicted wire, not on the wire seen
+        after the move, so it is never executed)."""
+        self.reused = False
+        way, est = self.bb.get(TARGET_WAY), self.bb.get(ESTIMATE)
+        if (skip != 0 or way is None or est is None or way.side != self.side
+                or way.estimate_index != est.index or not starts_here(self.ctx, way.q_start_rad)):
+            return None
+        self.reused = True
+        return DoneOp(way.choice)
+
+    def _chosen(self) -> TargetGraspChoice:
         choice = self.results["plan grasp"]
         if choice is None:
             raise StepFailed(f"no feasible {self.side} target grasp left in the repository "
@@ -100,12 +122,15 @@ class GraspTarget(Skill):
         return steps
 
     def finish(self) -> None:
-        self.bb.set(HELD_TARGET, HeldTarget(side=self.side, grasp_name=str(self._choice.name),
+        choice = self._chosen()
+        self.bb.set(HELD_TARGET, HeldTarget(side=self.side, grasp_name=str(choice.name),
                                             extracted=False))
-        self.feedback_message = f"{self.side} holds the target ({self._choice.name})"
+        self.feedback_message = (f"{self.side} holds the target ({choice.name})"
+                                 + (" (executed the plan found past the wire)"
+                                    if self.reused else ""))
 
 
-def _last_pose(ctx: SkillContext, side: Side, choice: Any) -> np.ndarray | None:
+def _last_pose(ctx: SkillContext, side: Side, choice: TargetGraspChoice) -> np.ndarray | None:
     """The pre-grasp pose: where the approach trajectory ended (forward kinematics)."""
     q_end = np.asarray(choice.approach.q_rad, dtype=float)
     if q_end.size == 0:

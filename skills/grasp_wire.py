@@ -13,7 +13,15 @@ from collections.abc import Sequence
 from typing import Literal
 
 from devices.client.interfaces import Side
-from skills.arm_ops import check_grip, compute, gripper, joints, motion_scene, run_plan
+from skills.arm_ops import (
+    check_grip,
+    compute,
+    gripper,
+    joints,
+    motion_scene,
+    run_plan,
+    starts_here,
+)
 from skills.base import Skill, StepFn
 from skills.blackboard import (
     ALLOCATION,
@@ -21,11 +29,12 @@ from skills.blackboard import (
     ESTIMATE,
     GRASP_POSES,
     HELD_WIRE,
+    MOTIONS,
     PLAN,
     HeldWire,
 )
 from skills.context import SkillContext
-from skills.ops import DoneOp
+from skills.ops import DoneOp, Op
 
 Role = Literal["primary", "swapped"]
 
@@ -35,9 +44,10 @@ class GraspWire(Skill):
                  name: str | None = None) -> None:
         super().__init__(name or f"Grasp wire ({role} arm)", ctx)
         self.role = role
-        self.bb = BB(self, reads=(ALLOCATION, GRASP_POSES, ESTIMATE, PLAN, HELD_WIRE),
+        self.bb = BB(self, reads=(ALLOCATION, GRASP_POSES, ESTIMATE, PLAN, HELD_WIRE, MOTIONS),
                      writes=(HELD_WIRE,))
         self.side: Side = "right"
+        self.reused = False  # the last attempt executed Allocate's plan (not planned again)
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         alloc = self.bb.require(ALLOCATION)
@@ -47,8 +57,9 @@ class GraspWire(Skill):
         scene = motion_scene(self.ctx, self.bb)
         force = self.ctx.params.gripper_force_N
         return [
-            ("plan", lambda: compute(self.ctx, "plan wire grasp", motion.wire_grasp_motion,
-                                     side, joints(self.ctx), poses.grasp, scene)),
+            ("plan", lambda: self._planned() or compute(
+                self.ctx, "plan wire grasp", motion.wire_grasp_motion, side, joints(self.ctx),
+                poses.grasp, scene)),
             ("open", lambda: gripper(self.ctx, side, "open", force)),
             ("to pre-grasp", lambda: run_plan(self.ctx, side, self.results["plan"][0],
                                               "to pre-grasp")),
@@ -58,6 +69,18 @@ class GraspWire(Skill):
             ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.wire_check,
                                                 force, "wire grasp"))),
         ]
+
+    def _planned(self) -> Op | None:
+        """Allocate's wire grasp motion for this arm, while both arms are where it starts and
+        the wire is the estimate it was planned on; None: plan again."""
+        self.reused = False
+        motions, est = self.bb.get(MOTIONS), self.bb.get(ESTIMATE)
+        if (motions is None or motions.wire_arm != self.side
+                or (est is not None and est.index != motions.estimate_index)
+                or not starts_here(self.ctx, motions.q_start_rad)):
+            return None
+        self.reused = True
+        return DoneOp((motions.to_pregrasp, motions.approach, motions.grasp))
 
     def recovery(self) -> Sequence[tuple[str, StepFn]]:
         poses = self.bb.get(GRASP_POSES)
@@ -80,4 +103,5 @@ class GraspWire(Skill):
         self.bb.set(HELD_WIRE, HeldWire(grasp_id=0 if previous is None else previous.grasp_id + 1,
                                         side=self.side, opening_m=opening, effort_N=effort,
                                         grasp=self.results["plan"][2]))
-        self.feedback_message = f"{self.side} holds the wire at {1e3 * opening:.1f} mm"
+        self.feedback_message = (f"{self.side} holds the wire at {1e3 * opening:.1f} mm"
+                                 + (" (executed Allocate's plan)" if self.reused else ""))

@@ -17,16 +17,18 @@ import numpy as np
 
 from devices.client.interfaces import Side
 from models.errors import PlanningError
-from skills.services import Array, PlannedMotion, TargetGraspChoice
+from models.geometry.scene import Scene
+from models.motion.planner import MotionPlanner
+from models.planning.wire_grasp import WireGrasp
+from models.robot.kinematics import DualArmKinematics
+from skills.services import Array, PlannedMotion, TargetGraspChoice, WireNodes
 
 
 class RealMotion:
-    def __init__(self, kinematics: Any = None) -> None:
-        from models.robot.kinematics import DualArmKinematics  # noqa: PLC0415
-
+    def __init__(self, kinematics: DualArmKinematics | None = None) -> None:
         self.kin = kinematics if kinematics is not None else DualArmKinematics()
-        self._planners: dict[bytes, Any] = {}
-        self._last: Any = None
+        self._planners: dict[bytes, MotionPlanner] = {}
+        self._last: MotionPlanner | None = None
         # motion plans asked for, by kind: the mission record reports them (a plan made once
         # and executed as planned counts once)
         self.plan_counts: dict[str, int] = {}
@@ -34,9 +36,7 @@ class RealMotion:
     def _count(self, kind: str) -> None:
         self.plan_counts[kind] = self.plan_counts.get(kind, 0) + 1
 
-    def planner(self, scene: Any) -> Any:
-        from models.motion.planner import MotionPlanner  # noqa: PLC0415
-
+    def planner(self, scene: Scene | None) -> MotionPlanner:
         if scene is None:
             if self._last is None:
                 raise LookupError("no scene yet for motion planning")
@@ -55,7 +55,7 @@ class RealMotion:
     def tool_pose(self, side: Side, q: Mapping[Side, Array]) -> Array:
         return np.asarray(self.kin.fk(side, np.asarray(q[side], dtype=float)), dtype=float)
 
-    def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Any, *,
+    def line(self, side: Side, q: Mapping[Side, Array], T_world_goal: Array, scene: Scene | None, *,
              holding_wire: Side | None = None, grasping_target: Side | None = None,
              max_deviation_m: float | None = None) -> PlannedMotion:
         self._count("line")
@@ -66,15 +66,16 @@ class RealMotion:
         return planner.cartesian_line(side, dict(q), T_world_goal, holding_wire=holding_wire,
                                       grasping_target=grasping_target, limits=limits)
 
-    def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Any, *,
+    def joint_move(self, side: Side, q: Mapping[Side, Array], q_goal: Array, scene: Scene | None, *,
                    holding_wire: Side | None = None,
                    grasping_target: Side | None = None) -> PlannedMotion:
         self._count("joint_move")
         return self.planner(scene).joint_move(side, dict(q), q_goal, holding_wire=holding_wire,
                                               grasping_target=grasping_target)
 
-    def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: Any,
-                          scene: Any) -> tuple[PlannedMotion, PlannedMotion, Any]:
+    def wire_grasp_motion(self, side: Side, q: Mapping[Side, Array], grasp: WireGrasp,
+                          scene: Scene | None
+                          ) -> tuple[PlannedMotion, PlannedMotion, WireGrasp]:
         self._count("wire_grasp")
         motion = self.planner(scene).plan_wire_grasp_motion(side, dict(q), grasp)
         stages = dict(motion.stages)
@@ -85,13 +86,13 @@ class RealMotion:
             return reach, reach, planned
         return reach, approach, planned
 
-    def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: Any,
-                  scene: Any) -> PlannedMotion:
+    def move_wire(self, side: Side, q: Mapping[Side, Array], grasp: WireGrasp,
+                  scene: Scene | None) -> PlannedMotion:
         self._count("move_wire")
         return self.planner(scene).plan_move_wire(side, dict(q), grasp)
 
-    def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Any,
-                     moved_wire_nodes: Array | None) -> TargetGraspChoice | None:
+    def target_grasp(self, side: Side, q: Mapping[Side, Array], skip: int, scene: Scene | None,
+                     moved_wire_nodes: WireNodes | None) -> TargetGraspChoice | None:
         self._count("target_grasp")
         planner = self.planner(scene)
         kwargs: dict[str, Any] = {}

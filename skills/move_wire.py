@@ -24,14 +24,24 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from devices.client.interfaces import Side
-from skills.allocate import with_move
-from skills.arm_ops import arm_state, check_grip, compute, joints, motion_scene, run_plan
+from models.planning.wire_grasp import WireGrasp
+from models.planning.wire_move import with_move
+from skills.arm_ops import (
+    arm_state,
+    check_grip,
+    compute,
+    joints,
+    motion_scene,
+    run_plan,
+    starts_here,
+)
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
     BB,
     ESTIMATE,
     GRASP_POSES,
     HELD_WIRE,
+    MOTIONS,
     PLAN,
     RELEASED,
     wire_holder,
@@ -123,11 +133,22 @@ class PullStopOp(Op):
 PULL_STOPPED = "pull stopped"  # the value of a move PullStopOp stopped
 
 
+def _same_grasp(a: WireGrasp | None, b: WireGrasp) -> bool:
+    """The same wire grasp (the object, or equal pre-grasp and grasp poses)."""
+    if a is b:
+        return True
+    if a is None:
+        return False
+    return bool(np.array_equal(a.T_world_grasp, b.T_world_grasp)
+                and np.array_equal(a.T_world_pregrasp, b.T_world_pregrasp))
+
+
 class MoveWire(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Move wire") -> None:
         super().__init__(name, ctx)
-        self.bb = BB(self, reads=(GRASP_POSES, HELD_WIRE, RELEASED, ESTIMATE, PLAN))
+        self.bb = BB(self, reads=(GRASP_POSES, HELD_WIRE, RELEASED, ESTIMATE, PLAN, MOTIONS))
         self._pull_op: PullStopOp | None = None
+        self.reused = False  # the last run executed Allocate's plan (not planned again)
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         self._pull_op = None
@@ -140,8 +161,9 @@ class MoveWire(Skill):
         motion, force = self.ctx.services.motion, self.ctx.params.gripper_force_N
         scene = motion_scene(self.ctx, self.bb)
         return [
-            ("plan move", lambda: compute(self.ctx, "plan move", motion.move_wire, holder,
-                                          joints(self.ctx), grasp, scene)),
+            ("plan move", lambda: self._planned(holder) or compute(
+                self.ctx, "plan move", motion.move_wire, holder, joints(self.ctx), grasp,
+                scene)),
             ("move", lambda: SlipWatchOp(
                 self._pull_watched(holder, NearGoalOp(
                     run_plan(self.ctx, holder, self.results["plan move"], "move",
@@ -151,6 +173,21 @@ class MoveWire(Skill):
             ("check", lambda: DoneOp(check_grip(self.ctx, holder, self.ctx.params.wire_check,
                                                 force, "wire after the move (slip?)"))),
         ]
+
+    def _planned(self, holder: Side) -> Op | None:
+        """Allocate's move of the wire, while the arm holds the grasp it was planned from, both
+        arms are where it starts and the wire is the estimate it was planned on; None: plan
+        again."""
+        self.reused = False
+        motions, held, est = (self.bb.get(MOTIONS), self.bb.get(HELD_WIRE),
+                              self.bb.get(ESTIMATE))
+        if (motions is None or held is None or motions.wire_arm != holder
+                or (est is not None and est.index != motions.estimate_index)
+                or not _same_grasp(held.grasp, motions.grasp)
+                or not starts_here(self.ctx, motions.q_grasped_rad)):
+            return None
+        self.reused = True
+        return DoneOp(motions.carry)
 
     def _pull_watched(self, side: Side, move: Op) -> Op:
         estimate = self.ctx.services.hand_wrench
@@ -170,6 +207,8 @@ class MoveWire(Skill):
     def finish(self) -> None:
         watch = self._pull_op
         if watch is None:
+            if self.reused:
+                self.feedback_message = "done (executed Allocate's plan)"
             return
         if self.results.get("move") == PULL_STOPPED:
             self.feedback_message = (f"stopped with the wire taut (pull above "
@@ -177,6 +216,8 @@ class MoveWire(Skill):
         else:
             self.feedback_message = (f"done; pull {watch.last_N:.1f} N at the end, "
                                      f"{watch.peak_N:.1f} N peak while moving")
+        if self.reused:
+            self.feedback_message += " (executed Allocate's plan)"
 
     def _slipping(self, side: Side, force_N: float) -> str | None:
         state, check = arm_state(self.ctx, side), self.ctx.params.wire_check

@@ -9,19 +9,27 @@ actually made) keeps it clear too.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from models.errors import WireclearError
-from skills.allocate import grasp_displacement, scaled_prediction
-from skills.blackboard import BB, CANDIDATE, ESTIMATE, GRASP_POSES, PLAN
+from models.planning.wire_move import grasp_displacement, scaled_prediction
+from skills.blackboard import (
+    BB,
+    CANDIDATE,
+    ESTIMATE,
+    GRASP_POSES,
+    PLAN,
+    CandidateChoice,
+    PlanEntry,
+    WireGraspPoses,
+)
 from skills.context import SkillContext
 
 
-def moved_prediction(plan: Any, choice: Any, poses: Any) -> np.ndarray | None:
+def moved_prediction(plan: PlanEntry | None, choice: CandidateChoice | None,
+                     poses: WireGraspPoses | None) -> np.ndarray | None:
     """The chosen candidate's predicted wire (blackboard PLAN, CANDIDATE), scaled to the move
     made (GRASP_POSES); None if any is unknown."""
     if plan is None or choice is None or poses is None:
@@ -43,9 +51,7 @@ class PathClear(py_trees.behaviour.Behaviour):
         self.checked_estimate: int | None = None  # index of the estimate last judged
 
     def _clear(self, nodes: np.ndarray) -> bool:
-        scene = self.ctx.services.make_scene(self.ctx.rig.world_model, nodes,
-                                             self.ctx.params.wire_radius_m)
-        return bool(self.ctx.services.path_clear(scene))
+        return bool(self.ctx.services.path_clear(self.ctx.wire_scene(nodes)))
 
     def _predicted(self) -> np.ndarray | None:
         return moved_prediction(self.bb.get(PLAN), self.bb.get(CANDIDATE),

@@ -6,32 +6,23 @@ be planned or stops short is only reported).
 
 Why the wire goes back first (`unload`): released where the move left it, the wire springs back
 against one finger, and whatever move then takes the fingers off it drags it by friction along
-nearly taut spans. That was the highest tension of whole missions: 5 - 9 N in 9 of the 30 trials
-with the 0.5 in wire and 44 N in one with the 0.375 in wire (full run 5f75a5e; the verdict's
-limit is 10 N). Re-run without the back-off, 0.5 in #9 peaked at 1.9 N instead of 9.0 N, but in
-0.5 in #5 the drag moved to the next move home (8.8 N). Taken back part of its move (toward its
-rest) the wire stops pressing on the finger (0.5 in #5: 4.1 N instead of 7.5 N); all the way back
-(the joints it was grasped with) was in collision with the other arm, which then holds the part
-where the wire arm was. After a take-back that was made there is no back-off: the fingers leave
-the wire on the way home. Without the back-off 0.375 in #8 peaked at 1.8 N instead of 19.5 N;
-over a full run with the back-off after a take-back that was made (9ffaa85 against abdab1d, 89
-trials) the median peak fell from 1.65 to 1.29 N and the trials above 5 N from 15 to 7, but in
-0.5 in #1 and #20 that back-off pulled the wire to 12 and 27 N; re-run without it they peaked
-at 2.2 and 2.9 N (0.5 in #5 and #18: 4.1 and 2.4 N). A take-back that could not be made leaves
-the wire pressing on a finger, and the back-off still comes first: without it (99b8a63, full
-run) the move home pulled the wire to 106 N in 0.5 in #26 (9.4 N with the back-off, 9ffaa85) and
-6.5 N in 0.25 in #24 (2.9 N); the other 11 trials whose take-back was skipped peaked within
-0.5 N of the run with the back-off."""
+nearly taut spans: that was the highest tension of whole missions. Taken back part of its move
+(toward its rest) the wire stops pressing on the finger; all the way back (the joints it was
+grasped with) is in collision with the other arm, which then holds the part where the wire arm
+was. After a take-back that was made there is no back-off: the fingers leave the wire on the way
+home, and a back-off there pulled the wire harder than none. A take-back that could not be made
+leaves the wire pressing on a finger, and the back-off comes first. docs/decisions.md
+("Release") has the measurements."""
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
 from devices.client.interfaces import SIDES, Side
+from models.geometry.scene import Scene
 from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, run_plan
 from skills.base import Skill, StepFn
 from skills.blackboard import (
@@ -155,7 +146,7 @@ class Release(Skill):
 
 
 def back_off_line(ctx: SkillContext, side: Side, q: Mapping[Side, np.ndarray],
-                  scene: Any) -> PlannedMotion:
+                  scene: Scene | None) -> PlannedMotion:
     """A straight line of `side`'s tool retreat_m back along its approach axis, its open
     fingers allowed on the wire (they leave it on the way)."""
     motion = ctx.services.motion

@@ -3,7 +3,7 @@ every ranked candidate on the blackboard, and choose the candidate to try.
 
 Each run chooses the best clearing candidate of its fresh plan that is unlike every candidate
 already tried in this mission (same grasp node +-1 and a hand goal within 20 mm counts as the
-same), widening the search (services.PLAN_LADDER) while there is none, or while none leaves the
+same), widening the search (models.planning.ladder) while there is none, or while none leaves the
 hand holding the wire clear of the target and clears on the stiff-wire limit too
 (skills/candidate_checks.py; then the best-ranked of the lowest level is taken): after a failed
 attempt the tree re-senses, re-plans and takes the next-best action.
@@ -12,11 +12,13 @@ attempt the tree re-senses, re-plans and takes the next-best action.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
-from skills.allocate import executed_clearance
+from models.geometry.scene import Scene
+from models.planning.candidate import Candidate
+from models.planning.planner import PlanResult
+from models.planning.wire_move import executed_clearance
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, PlanEntry
@@ -26,11 +28,9 @@ from skills.ops import Op
 
 # [m] a candidate whose wire hand ends this near a tried one's (grasping within one node of
 # it) counts as tried: about twice the tent prediction's mean node error (11.2 mm,
-# models.wire.reach), so the planner cannot tell the two moves apart. The rule was the push
-# direction (within 25 deg) until the f9f6f42 run: it counted a move of the same direction
-# going farther as tried. In 0.25 in #27 of the f9f6f42 run a level-2 move of 95 mm failed to
-# allocate, and the reach level's 107 mm move (its hand 33 mm from the first's), which
-# allocates, was never offered; the mission aborted.
+# models.wire.reach), so the planner cannot tell the two moves apart. The push direction is not
+# the rule: a move the same way going farther is a different action (docs/decisions.md,
+# "Tried candidates").
 SAME_HAND_M = 0.02
 
 
@@ -47,7 +47,7 @@ class Simulate(Skill):
         super().__init__(name, ctx)
         self.bb = BB(self, reads=(ESTIMATE,), writes=(PLAN, CANDIDATE))
         self.tried: list[tuple[int, np.ndarray]] = []  # (grasp node, hand goal) tried
-        self._scene: object = None
+        self._scene: Scene | None = None
         self._estimate_index = -1
         self._nodes = np.zeros((0, 3))
         self._radius_m: float | None = None
@@ -60,11 +60,10 @@ class Simulate(Skill):
         self._estimate_index = est.index
         self._nodes = est.nodes
         self._radius_m = getattr(est.estimate, "radius_m", None)  # perception's, if it has one
-        self._scene = self.ctx.services.make_scene(self.ctx.rig.world_model, est.nodes,
-                                                   self.ctx.params.wire_radius_m)
+        self._scene = self.ctx.wire_scene(est.nodes)
         return compute(self.ctx, "plan_clearing", self._search, self._scene)
 
-    def _search(self, scene: Any) -> tuple[Any, int | None, int, int]:
+    def _search(self, scene: Scene) -> tuple[PlanResult | None, int | None, int, int]:
         """The best clearing candidate unlike every one tried: (plan, candidate index or None,
         levels searched, clearing candidates passed over as not executable). Levels of the
         search are planned in turn and the first candidate of the best rank (`_rank`) is
@@ -74,7 +73,7 @@ class Simulate(Skill):
         candidates exist and are used up, the arms' conflict at the target is what failed,
         and trying the hand-near ones (30-60 s of allocation each, measured to fail) only
         delays the safe abort."""
-        best: tuple[int, Any, int, int] | None = None
+        best: tuple[int, PlanResult, int, int] | None = None
         unexecutable = 0  # clearing candidates whose move as made would not clear
         any_clear_hand = False
         last, level = None, 0
@@ -103,10 +102,12 @@ class Simulate(Skill):
             return last, None, level, unexecutable
         return (*best[1:], unexecutable)
 
-    def _rank(self, result: Any, cand: Any, hand: np.ndarray, stiff: bool = True) -> int:
+    def _rank(self, result: PlanResult, cand: Candidate, hand: np.ndarray,
+              stiff: bool = True) -> int:
         """-1: the move as Allocate will make it (capped, never taut, within the bending
         budget) is too short or its scaled prediction clears by less than
-        MissionParams.executed_clearance_m: never offered (skills.allocate.executed_clearance);
+        MissionParams.executed_clearance_m: never offered
+        (models.planning.wire_move.executed_clearance);
         2: the wire hand ends clear of the target and, for a stiff wire (perception's radius
         estimate), the stiff limit of the moved wire (straight spans) clears too; 1: the hand
         is clear (or `stiff` is False: not asked); 0: neither (skills/candidate_checks.py).
@@ -124,13 +125,12 @@ class Simulate(Skill):
             return 1
         if not is_stiff(self._radius_m):
             return 2  # a thin wire sags the way the planner's model does
-        limit = self.ctx.services.make_scene(world, straight_spans(self._nodes, hand),
-                                             p.wire_radius_m)
+        limit = self.ctx.wire_scene(straight_spans(self._nodes, hand))
         return 2 if self.ctx.services.path_clear(limit) else 1
 
     def finish(self) -> None:
         result, index, levels, unexecutable = self.results["plan"]
-        if result is None:
+        if result is None or self._scene is None:
             raise StepFailed("the planner returned no plan")
         self.bb.set(PLAN, PlanEntry(result=result, estimate_index=self._estimate_index,
                                     nodes=self._nodes, scene=self._scene))

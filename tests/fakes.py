@@ -1,5 +1,6 @@
 """Fake devices for tick-by-tick tests of skills and trees: FakeArm and FakeCamera implement
-devices/interfaces.py exactly as the Zenoh clients do (goals answer through GoalHandles), driven
+devices/client/interfaces.py exactly as the Zenoh clients do (goals answer through GoalHandles),
+driven
 by a FakeClock that the test advances. Scripts say what each goal does:
 
 - arm.trajectory_script: statuses for the next trajectories (default: SUCCEEDED after the
@@ -30,6 +31,7 @@ from devices.client.interfaces import (
     JointTrajectory,
     Side,
 )
+from models.geometry.world import parse_world_model
 from perception.frame import Intrinsics, RGBDFrame
 from skills.services import Services, TargetGraspChoice
 
@@ -401,12 +403,11 @@ def fake_services(*, confidences: Iterable[float] = (0.9,), clear: Iterable[bool
                             FakeConfidence(scripts["confidence"].next()), radius_m)
 
     def path_clear(scene: Any) -> bool:
-        seen.append(np.asarray(scene["nodes"]))
+        seen.append(np.asarray(scene.wire.nodes_m))
         return bool(scripts["clear"].next())
 
     services = Services(
         estimate=estimate,
-        make_scene=lambda world, nodes, radius: {"world": world, "nodes": nodes},
         plan=lambda scene, level: scripts["plan"].next() if level == 0 else None,
         path_clear=path_clear,
         allocate=allocation.allocate,
@@ -430,7 +431,8 @@ class FakeWorld:
         self.dt_s = dt_s
         self.arms = {"left": FakeArm("left", self.clock), "right": FakeArm("right", self.clock)}
         self.camera = FakeCamera(self.clock)
-        self.rig = Rig(arms=self.arms, camera=self.camera, world_model=WORLD)
+        self.rig = Rig(arms=self.arms, camera=self.camera,
+                       world_model=parse_world_model(WORLD))
         self.scripts: dict[str, Script] = {}
         if services is None:
             services, self.scripts = fake_services()

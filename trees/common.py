@@ -40,10 +40,9 @@ def perceive(ctx: SkillContext, name: str = "Perceive") -> py_trees.behaviour.Be
 def look_after_release(ctx: SkillContext, name: str) -> py_trees.behaviour.Behaviour:
     """One best-effort look at the wire just let go of, so the moves that follow plan against
     where it is: the estimate they had was seen while the wire was held, before the take-back
-    and the spring-back (up to the 40 mm take-back and more), and the moves home planned on it
-    dragged the wire (34.7 N in 0.5 in #20 on re-run; its open fingers were judged to touch the
-    stale wire in the final park of 52 of the 90 trials of the 99b8a63 run, which left the arm
-    in the rack). The estimate is completed through the open gripper, and kept only if good
+    and the spring-back (up to the 40 mm take-back and more), and moves home planned on it
+    dragged the wire or were refused (docs/decisions.md, "Go home after a release"). The
+    estimate is completed through the open gripper, and kept only if good
     (skills.estimate, after_release)."""
     look = Sequence(name, memory=True, children=[
         *settle_and_sense(ctx),

@@ -4,18 +4,21 @@ updated from reply callbacks (decode and update under the handle's lock; never b
 from __future__ import annotations
 
 import threading
-from typing import Any
+from collections.abc import Callable
+from typing import TypeVar
 
 import zenoh
 
 from devices.client.interfaces import GoalHandle, GoalStatus
 from devices.protocol import messages as P
 
+M = TypeVar("M")
+
 
 class Liveliness:
     """Tracks one liveliness token: seen / alive, and calls on_lost when it disappears."""
 
-    def __init__(self, session: zenoh.Session, key: str, on_lost: Any) -> None:
+    def __init__(self, session: zenoh.Session, key: str, on_lost: Callable[[], None]) -> None:
         self.key = key
         self.ever_seen = False
         self._alive = False
@@ -81,7 +84,7 @@ class GoalClient:
     refused = GoalStatus.REJECTED  # what an error reply means for this device's goals
 
     def _query(self, key: str, payload: bytes, handle: GoalHandle, timeout_s: float,
-               on_ok: Any) -> None:
+               on_ok: Callable[[GoalHandle, bytes], None]) -> None:
         replied = threading.Event()
 
         def on_reply(reply: zenoh.Reply) -> None:
@@ -111,10 +114,12 @@ def err_bytes(reply: zenoh.Reply) -> bytes:
     return b"" if reply.err is None else reply.err.payload.to_bytes()
 
 
-def call(session: zenoh.Session, key: str, msg: Any, expect: type, timeout_s: float) -> Any:
+def call(session: zenoh.Session, key: str, msg: P.Message, expect: type[M], timeout_s: float,
+         ) -> M:
     """One blocking query (caller's thread, never a callback): the decoded reply or raise."""
     for reply in session.get(key, payload=P.encode(msg), timeout=timeout_s):
         if reply.ok is not None:
-            return P.decode(reply.ok.payload.to_bytes(), expect)
+            decoded: M = P.decode(reply.ok.payload.to_bytes(), expect)
+            return decoded
         raise P.decode_error(err_bytes(reply))
     raise P.ProtocolError("no_reply", f"no reply on {key} within {timeout_s:g} s")

@@ -12,8 +12,9 @@ from __future__ import annotations
 import enum
 import threading
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +23,7 @@ from perception.frame import RGBDFrame
 
 Side = Literal["left", "right"]
 SIDES: tuple[Side, Side] = ("left", "right")
+GripperAction = Literal["open", "close"]
 ARM_JOINTS: tuple[str, ...] = (
     "waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate",
 )
@@ -66,6 +68,9 @@ class GoalSnapshot:
     status: GoalStatus
     message: str = ""
     progress: float = 0.0  # 0..1
+    # The device's result, decoded from msgpack: str keys, JSON-like values. Arm goals: q_rad
+    # (6 floats) [rad], gripper_opening_m [m], gripper_effort_N [N], stamp_s [s] and, for
+    # gripper goals, the rig's extras (opening_m, effort_N, grasped); captures: stamp_s.
     result: dict[str, Any] = field(default_factory=dict)
 
 
@@ -78,7 +83,7 @@ class GoalHandle:
         self._snap = GoalSnapshot(goal_id, GoalStatus.PENDING)
 
     def update(self, status: GoalStatus, message: str = "", progress: float | None = None,
-               result: dict[str, Any] | None = None) -> None:
+               result: Mapping[str, object] | None = None) -> None:
         with self._lock:
             if self._snap.status.done:  # terminal states are final
                 return
@@ -116,7 +121,7 @@ class ArmClient(Device):
     def send_trajectory(self, trajectory: JointTrajectory) -> GoalHandle: ...
 
     @abstractmethod
-    def send_gripper(self, command: Literal["open", "close"], max_force_N: float) -> GoalHandle:
+    def send_gripper(self, command: GripperAction, max_force_N: float) -> GoalHandle:
         """Open fully, or close until the squeeze reaches max_force_N or the fingers meet."""
 
     @abstractmethod
@@ -132,14 +137,26 @@ class CameraClient(Device):
     def take_frame(self, handle: GoalHandle) -> RGBDFrame | None: ...
 
 
+class ResetResult(TypedDict):
+    """What `SimControl.reset` returns (the device server's sim/reset reply)."""
+
+    # the parsed scenario as plain data, as the rig takes it: the Scenario's fields (a dict) for
+    # the SimRig, the SPEC string for the FakeRig
+    scenario: Any
+    world: dict[str, Any]  # the new world model: scene-file object without `wire`, metres
+    time_s: float  # the rig clock after the reset (0.0) [s]
+
+
 class SimControl(ABC):
     """Sim-only keys: reset, ground truth, fault injection. Never used by skills."""
 
     @abstractmethod
-    def reset(self, scenario_spec: str) -> dict[str, Any]: ...
+    def reset(self, scenario_spec: str) -> ResetResult: ...
 
     @abstractmethod
-    def ground_truth(self) -> dict[str, Any]: ...
+    def ground_truth(self) -> dict[str, Any]:
+        """The rig's truth (rod_points_m, marker_points_m, target_pose, contacts, verdict, ...),
+        JSON-like values, world frame [m]."""
 
     @abstractmethod
-    def inject_fault(self, name: str, params: dict[str, Any]) -> dict[str, Any]: ...
+    def inject_fault(self, name: str, params: Mapping[str, object]) -> dict[str, Any]: ...

@@ -1,4 +1,4 @@
-"""Zenoh clients of the rig's devices, implementing devices/interfaces.py.
+"""Zenoh clients of the rig's devices, implementing devices/client/interfaces.py.
 
 Nothing here blocks the caller except ZenohSimControl and ZenohRigInfo (evaluation, launcher and
 connect-time helpers, never a behaviour tick). Commands return a GoalHandle at once; replies,
@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import logging
 import uuid
-from typing import Any, Literal
+from collections.abc import Mapping
+from typing import Any, cast
 
 import numpy as np
 import zenoh
@@ -23,7 +24,9 @@ from devices.client.interfaces import (
     CameraClient,
     GoalHandle,
     GoalStatus,
+    GripperAction,
     JointTrajectory,
+    ResetResult,
     Side,
     SimControl,
 )
@@ -46,7 +49,7 @@ class ZenohArmClient(GoalClient, ArmClient):
         self.side = side
         self.goal_timeout_s = goal_timeout_s
         self._state: ArmState | None = None
-        self._subs: list[Any] = []
+        self._subs: list[zenoh.Subscriber[None]] = []
         self.bad_messages = 0
 
     def connect(self) -> None:
@@ -123,7 +126,7 @@ class ZenohArmClient(GoalClient, ArmClient):
         self._send(self.keys.arm(self.side, "goal/trajectory"), P.encode(goal), handle)
         return handle
 
-    def send_gripper(self, command: Literal["open", "close"], max_force_N: float) -> GoalHandle:
+    def send_gripper(self, command: GripperAction, max_force_N: float) -> GoalHandle:
         handle = GoalHandle(uuid.uuid4().hex)
         goal = P.GripperGoal(goal_id=handle.goal_id, command=str(command),
                              max_force_N=float(max_force_N))
@@ -219,8 +222,8 @@ class ZenohRigInfo:
         return dict(reply.world)
 
     def diagnostics(self, timeout_s: float = 5.0) -> P.DiagnosticsReply:
-        return call(self.session, self.keys.diagnostics(), P.DiagnosticsRequest(),  # type: ignore[no-any-return]
-                     P.DiagnosticsReply, timeout_s)
+        return call(self.session, self.keys.diagnostics(), P.DiagnosticsRequest(),
+                    P.DiagnosticsReply, timeout_s)
 
 
 class ZenohSimControl(ZenohRigInfo, SimControl):
@@ -231,22 +234,22 @@ class ZenohSimControl(ZenohRigInfo, SimControl):
         super().__init__(session, rig_id)
         self.timeout_s = timeout_s
 
-    def _sim(self, leaf: str, msg: Any) -> dict[str, Any]:
+    def _sim(self, leaf: str, msg: P.Message) -> dict[str, Any]:
         reply = call(self.session, self.keys.sim(leaf), msg, P.SimReply, self.timeout_s)
         return dict(reply.data)
 
-    def reset(self, scenario_spec: str) -> dict[str, Any]:
-        return self._sim("reset", P.ResetRequest(scenario=scenario_spec))
+    def reset(self, scenario_spec: str) -> ResetResult:
+        return cast(ResetResult, self._sim("reset", P.ResetRequest(scenario=scenario_spec)))
 
     def ground_truth(self) -> dict[str, Any]:
         return self._sim("ground_truth", P.GroundTruthRequest())
 
-    def inject_fault(self, name: str, params: dict[str, Any]) -> dict[str, Any]:
+    def inject_fault(self, name: str, params: Mapping[str, object]) -> dict[str, Any]:
         return self._sim("fault", P.FaultRequest(name=name, params=dict(params)))
 
     def estop(self, on: bool) -> dict[str, Any]:
         return self._sim("estop", P.EstopRequest(on=bool(on)))
 
-    def command_log(self) -> dict[str, Any]:
+    def command_log(self) -> P.CommandLog:
         """Every rig-changing call since the last reset, with step counts: devices.server.replay."""
-        return self._sim("log", P.CommandLogRequest())
+        return cast(P.CommandLog, self._sim("log", P.CommandLogRequest()))

@@ -1,14 +1,16 @@
-"""Fuzz cases for the device protocol, built from the protocol's own schemas (devices/protocol.py).
+"""Fuzz cases for the device protocol, built from the protocol's own schemas
+(devices/protocol/messages.py).
 
 Each case starts from a valid message for one key and then applies one mutation class: byte level
 (bit flips, truncation, extension, garbage, deep nesting), structure level (wrong version, wrong
 type tag, missing or mistyped fields, NaN / inf / huge numbers in numeric fields, wrong array
 shapes), size (oversized strings, arrays and blobs, capped by `max_bytes`) or key level (unknown
 sides, devices and leaves, a valid message on the wrong key). `predict` decodes and validates a
-case in-process, the way the server must, so the driver (devices/fuzz_driver.py) can compare.
+case in-process, the way the server must, so the driver (devices/fuzz/driver.py) can compare.
 
 Decisions: a `reset_request` that decodes is only ever sent with a scenario from BAD_SPECS (a
-valid reset costs seconds of MuJoCo settling and is covered in-process by tests/test_fuzz_files.py).
+valid reset costs seconds of MuJoCo settling and is covered in-process by
+tests/devices/test_fuzz_files.py).
 """
 
 from __future__ import annotations
@@ -55,9 +57,10 @@ def base_messages(goal_id: str, rng: random.Random) -> dict[str, list[Any]]:
     t0 = rng.uniform(2.0, 4.0)
     traj = P.TrajectoryGoal(goal_id=goal_id, t_s=[t0, t0 + 0.5],
                             q_rad=[[0.0] * 6, [0.05, 0.0, 0.0, 0.0, 0.0, 0.0]])
-    fault_params = {"camera_drop": {"count": 1}, "depth_corrupt": {"mode": "stripes", "count": 1},
-                    "rgb_blackout": {"count": 1}, "gripper_slip": {"side": side},
-                    "arm_hung": {"side": side}, "estop": {"on": False}, "clear": {}}
+    fault_params: dict[str, dict[str, object]] = {
+        "camera_drop": {"count": 1}, "depth_corrupt": {"mode": "stripes", "count": 1},
+        "rgb_blackout": {"count": 1}, "gripper_slip": {"side": side},
+        "arm_hung": {"side": side}, "estop": {"on": False}, "clear": {}}
     fault = rng.choice(FAULTS)
     return {
         f"arm/{side}/goal/trajectory": [traj],

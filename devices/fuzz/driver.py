@@ -1,4 +1,4 @@
-"""Drive fuzz cases (devices/fuzz.py) over a real Zenoh session into a running device process.
+"""Drive fuzz cases (devices/fuzz/cases.py) over a real Zenoh session into a running device process.
 
 Every query must get exactly one reply: an `error` reply whose code is one of the protocol's
 codes and whose message is not empty (named), or an ok reply of the type the key answers with.

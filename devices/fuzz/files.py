@@ -1,9 +1,10 @@
-"""Fuzz the file parsers in-process: scene JSON (models/scene.py) and scenario SPECs, strings
-and files (devices/rig/scenario.py). Each case must either parse or raise InputError naming a
-field; anything else is counted by exception type (a finding).
+"""Fuzz the file parsers in-process: scene JSON (models/geometry/scene.py) and scenario SPECs,
+strings and files (devices/rig/scenario_spec.py). Each case must either parse or raise InputError
+naming a field; anything else is counted by exception type (a finding).
 
-Valid scenario SPECs would draw a scenario (seconds of MuJoCo settling); during the run the draw
-(`devices.rig.scenario.generate`) is replaced by a stub: the parser is fuzzed, not the draw.
+Scenario SPECs go through the parser alone (`devices.rig.scenario_spec.parse_scenario_spec`): a
+valid seeded SPEC comes back as a SeededSpec, nothing is drawn (no MuJoCo settle, no MuJoCo
+import): the parser is fuzzed, not the draw.
 """
 
 from __future__ import annotations
@@ -16,9 +17,8 @@ import random
 import tempfile
 from collections import Counter
 from typing import Any
-from unittest import mock
 
-import devices.rig.scenario as S
+import devices.rig.scenario_spec as S
 from models.errors import InputError
 from models.geometry.scene import load_scene, parse_scene
 
@@ -90,10 +90,6 @@ def _spec(rng: random.Random) -> str:
     return rng.choice((",", ", ", ";")).join(f"{k}={v}" for k, v in pairs)
 
 
-def _no_settle(seed: int, thickness_m: float, layout: str) -> tuple[Any, ...]:
-    return ("generated", seed, thickness_m, layout)
-
-
 def run_files(n: int, seed: int) -> dict[str, Counter[str]]:
     """Outcome counts per parser: input_error / accepted / <ExceptionType> (a finding)."""
     rng = random.Random(seed)
@@ -101,7 +97,7 @@ def run_files(n: int, seed: int) -> dict[str, Counter[str]]:
     scene_text = EXAMPLE_SCENE.read_bytes()
     scenario = _explicit_scenario()
     out: dict[str, Counter[str]] = {k: Counter() for k in KINDS}
-    with tempfile.TemporaryDirectory() as tmp, mock.patch.object(S, "generate", _no_settle):
+    with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "case.json"
         for i in range(n):
             kind = KINDS[i % len(KINDS)]
@@ -115,9 +111,9 @@ def run_files(n: int, seed: int) -> dict[str, Counter[str]]:
                     data = _mutate_tree(scenario, rng) if rng.random() < 0.7 else None
                     path.write_bytes(json.dumps(data).encode() if data is not None else
                                      _mutate_text(json.dumps(scenario).encode(), rng))
-                    S.parse_spec(str(path))
+                    S.parse_scenario_spec(str(path))
                 else:
-                    S.parse_spec(_spec(rng))
+                    S.parse_scenario_spec(_spec(rng))
                 out[kind]["accepted"] += 1
             except InputError as exc:
                 out[kind]["input_error" if exc.field and exc.accepted else "unnamed"] += 1

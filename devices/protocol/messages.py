@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import msgspec
 import numpy as np
@@ -245,6 +245,17 @@ class SimReply(_Msg, tag="sim_reply"):
     """Reply of every sim-only key: `data` holds what the rig returned."""
 
     data: dict[str, Any]
+
+
+class CommandLog(TypedDict):
+    """`data` of the sim/log reply: every rig-changing call since the last reset, with the step
+    count before it (devices/server/replay.py: RecordingRig writes it, `replay` reads it)."""
+
+    scenario: str  # the SPEC of the last reset (or of the process start)
+    dt_s: float  # the server's fixed step [s]
+    steps: int  # steps taken since the reset
+    truncated: bool  # the log stopped at MAX_ENTRIES: it cannot be replayed
+    entries: list[dict[str, Any]]  # {"step": int, "op": str, ...the call's arguments}
 
 
 class ErrorReply(_Msg, tag="error"):

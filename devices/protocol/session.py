@@ -6,7 +6,7 @@ other by accident. The transport lease is lowered to 2.5 s so that a hung (not k
 liveliness tokens disappear within about a second (a killed one's vanish at once: its socket
 closes).
 
-Security (devices/security.py, docs/security.md): the listener requires user/password
+Security (devices/security/credentials.py, docs/security.md): the listener requires user/password
 authentication and enforces an access-control list; on a `tls/` endpoint both sides also present
 certificates of the local CA (mutual TLS). Without arguments both ends use the local credential
 (created on first use), so the default demo needs no extra steps.

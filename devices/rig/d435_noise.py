@@ -92,7 +92,7 @@ def apply_depth_noise(z_true_m: np.ndarray, wire_mask: np.ndarray, params: Depth
     z_far = cv2.dilate(np.where(valid, z, 0.0).astype(np.float32), kernel)
     z_near = cv2.erode(np.where(valid, z, MAX_RANGE_M).astype(np.float32), kernel)
     u = rng.random((h, w), dtype=np.float32)
-    out = z.copy()
+    out: np.ndarray = z.copy()  # float32 throughout (numpy's stubs widen some products)
     hole = ~valid
     # 1. thin wire: support within the matching window
     if np.any(wire_mask):

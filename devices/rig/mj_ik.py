@@ -1,7 +1,7 @@
 """A small damped-least-squares IK on the rig's own MuJoCo model.
 
 Only for the rig's tests, benchmark and snapshot poses (an IK-free way to place the real arm);
-the robot's planners use models/kinematics.py (placo). Works on a private MjData, so it never
+the robot's planners use models/robot/kinematics.py (placo). Works on a private MjData, so it never
 disturbs the simulation.
 """
 

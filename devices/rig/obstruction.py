@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from devices.rig import layout as L
-from devices.rig.scenario import Scenario
+from devices.rig.scenario_spec import Scenario
 
 PATH_LENGTH_M = 0.25
 REST_CLEARANCE_M = 0.008

@@ -18,7 +18,7 @@ import numpy as np
 
 from devices.rig import layout as L
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS, camera_poses_world
-from devices.rig.scenario import Scenario
+from devices.rig.scenario_spec import Scenario
 from devices.rig.wire_rod import POISSON, YOUNG_PA, reference_points, wire_properties
 
 ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from devices.rig.scenario import Scenario
+from devices.rig.scenario_spec import Scenario
+from devices.rig.scene_xml import build_model
 
 REST_SPEED_M_S = 2e-3
 MIN_SETTLE_S = 0.4
@@ -35,8 +36,6 @@ def settle(model: mujoco.MjModel, data: mujoco.MjData, max_s: float = MAX_SETTLE
 
 
 def settled_rod(scenario: Scenario, include_target: bool = True) -> np.ndarray:
-    from devices.rig.scene_xml import build_model
-
     built = build_model(scenario, include_target)
     data = mujoco.MjData(built.model)
     mujoco.mj_forward(built.model, data)

@@ -2,7 +2,7 @@
 
 Sim time only: `step(dt_s)` advances physics, trajectory tracking and the grippers; nothing reads
 the wall clock, so a run is deterministic for a given scenario and call sequence. The device
-server (devices/server.py) drives it, one thread at a time (SimRig is not thread-safe).
+server (devices/server/process.py) drives it, one thread at a time (SimRig is not thread-safe).
 """
 
 from __future__ import annotations
@@ -14,18 +14,19 @@ import mujoco
 import numpy as np
 
 from devices.client.interfaces import SIDES, ArmState, GoalStatus, JointTrajectory
-from devices.rig import layout as L
 from devices.rig.arms import ArmDriver
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS
 from devices.rig.d435_noise import DepthNoiseParams, apply_depth_noise, rgb_noise
 from devices.rig.depth_render import DepthSegRenderer
 from devices.rig.faults import CameraFault, FaultState, corrupt_depth, parse_fault
 from devices.rig.gripper import GripperDriver
-from devices.rig.scenario import Scenario, parse_spec
+from devices.rig.scenario import parse_spec
+from devices.rig.scenario_spec import Scenario
 from devices.rig.scene_xml import build_model
 from devices.rig.settle import rod_points, settle
 from devices.rig.verdict import VerdictTracker
 from devices.rig.wire_rod import wire_properties
+from devices.rig.world_model import world_model_dict  # re-exported: callers import it from here
 from models.errors import InputError
 from perception.frame import Intrinsics, RGBDFrame
 
@@ -49,8 +50,9 @@ class SimRig:
         self.reset(scenario)
 
     # -- lifecycle -------------------------------------------------------------------------
-    def reset(self, scenario: Scenario | str) -> None:
-        """Rebuild the world for a scenario (or a SPEC string), settle the wire, zero the clock."""
+    def reset(self, scenario: Scenario | str | object) -> None:
+        """Rebuild the world for a scenario (or a SPEC string), settle the wire, zero the clock.
+        Anything else raises InputError (typed `object`: RigBackend.reset's opaque scenario)."""
         if isinstance(scenario, str):
             scenario = parse_spec(scenario)
         if not isinstance(scenario, Scenario):
@@ -273,37 +275,3 @@ def marker_points(rod: np.ndarray, n: int = N_MARKERS) -> np.ndarray:
     s = np.concatenate([[0.0], np.cumsum(seg)])
     t = np.linspace(0.0, s[-1], n)
     return np.stack([np.interp(t, s, rod[:, i]) for i in range(3)], axis=1)
-
-
-def world_model_dict(scenario: Scenario) -> dict[str, Any]:
-    """The scene-file object (models/scene.py schema) without `wire`: what a robot knows."""
-    def box(name: str, center: np.ndarray, size: np.ndarray) -> dict[str, Any]:
-        return {"name": name, "type": "box", "center": [float(v) for v in center],
-                "size": [float(v) for v in size]}
-
-    obstacles = [box("panel_side", L.SIDE_CENTER,
-                     np.array([L.SIDE_DEPTH_X, L.PANEL_THICK, L.PANEL_HEIGHT_Z]))]
-    for name, tr in L.tracks().items():
-        extent = np.abs(tr.axis) * 2 * tr.half_length
-        size = np.where(extent > 0, extent, L.TRACK_WIDTH)
-        size[0] = L.TRACK_THICK
-        obstacles.append(box(f"track_{name}", tr.center, size))
-    for label, end, exit_dir in (("a", scenario.end_a_m, scenario.exit_a_dir),
-                                 ("b", scenario.end_b_m, scenario.exit_b_dir)):
-        e = np.array(exit_dir)  # the gland cylinder's axis; its axis-aligned bounding box
-        c = np.array(end) - e * (L.GLAND_LENGTH / 2 + 0.004)
-        size = np.abs(e) * L.GLAND_LENGTH + 2 * L.GLAND_RADIUS * np.sqrt(1 - e * e)
-        obstacles.append(box(f"gland_{label}", c, size))
-    for name, c, size in L.socket_walls(np.array(scenario.target_position_m)):
-        obstacles.append(box(name, c, size))
-    return {
-        "version": 1, "units": "m",
-        "panel": {"center": [float(v) for v in L.PANEL_CENTER],
-                  "size": [L.PANEL_THICK, L.PANEL_WIDTH_Y, L.PANEL_HEIGHT_Z]},
-        "floor": {"z": 0.0},
-        "obstacles": obstacles,
-        "target": {"position": list(scenario.target_position_m),
-                   "quat_wxyz": list(scenario.target_quat_wxyz),
-                   "size": [L.CUBE_SIZE] * 3, "grasp_axis": [1.0, 0.0, 0.0]},
-        "end_effector": {"width": L.END_EFFECTOR_WIDTH, "height": L.END_EFFECTOR_HEIGHT},
-    }

@@ -11,34 +11,57 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol, cast
 
 import numpy as np
+import numpy.typing as npt
+import zenoh
 
-from devices.client.interfaces import SIDES, GoalStatus, JointTrajectory
+from devices.client.interfaces import SIDES, GoalStatus, GripperAction, JointTrajectory, Side
 from devices.protocol import messages as P
+from devices.server.backend import GoalProgress, RigBackend
 
 START_TOLERANCE_RAD = 0.05  # a t_s[0] == 0 start may differ this much from the current joints
 FINISHED_KEPT = 256  # results kept for status queries
 
 
+F64 = npt.NDArray[np.float64]
+TrajectoryPayload = tuple[Side, P.TrajectoryGoal, F64, F64]  # side, goal, t_s (M,), q_rad (M, 6)
+GripperPayload = tuple[Side, P.GripperGoal]
+
+
 @dataclass(frozen=True)
 class Command:
-    action: Callable[[Any, Any], None]
-    query: Any  # zenoh.Query, or None for a put
-    payload: Any
+    """One unit of work for the sim thread: `action(query, payload)`."""
+
+    action: Callable[[Any, Any], None]  # the payload's type is the action's own
+    query: zenoh.Query | None  # None for a put (nobody to answer)
+    payload: object
+
+
+class GoalServer(Protocol):
+    """What GoalBook needs of the device server (DeviceServer implements it)."""
+
+    keys: P.Keys
+
+    def reply(self, query: zenoh.Query, msg: P.Message) -> None: ...
+
+    def reply_error(self, query: zenoh.Query, exc: Exception, goal_id: str | None = None,
+                    ) -> None: ...
+
+    def publish(self, key: str, msg: P.Message, critical: bool = False) -> None: ...
 
 
 @dataclass
 class _Goal:
     goal_id: str
     kind: str  # "trajectory" | "gripper"
-    side: str
+    side: Side
     started_s: float
 
 
 class GoalBook:
-    def __init__(self, server: Any, rig: Any) -> None:
+    def __init__(self, server: GoalServer, rig: RigBackend) -> None:
         self.server = server
         self.rig = rig
         self.active: dict[tuple[str, str], _Goal] = {}
@@ -50,7 +73,7 @@ class GoalBook:
     def _known(self, goal_id: str) -> bool:
         return goal_id in self.finished or any(g.goal_id == goal_id for g in self.active.values())
 
-    def _check_start(self, side: str, t: np.ndarray, q: np.ndarray) -> None:
+    def _check_start(self, side: Side, t: F64, q: F64) -> None:
         q_now = np.asarray(self.rig.arm_state(side).q_rad, dtype=np.float64)
         gap = np.abs(q[0] - q_now)
         j = int(np.argmax(gap))
@@ -64,8 +87,7 @@ class GoalBook:
                                   f"{t[0]:.3f} s needs {gap[j] / t[0]:.3f} rad/s; the limit is "
                                   f"{P.JOINT_VELOCITY_LIMIT_RAD_S:.4f} rad/s")
 
-    def start_trajectory(self, query: Any, payload: tuple[str, Any, np.ndarray, np.ndarray],
-                         ) -> None:
+    def start_trajectory(self, query: zenoh.Query, payload: TrajectoryPayload) -> None:
         side, goal, t, q = payload
         if self._known(goal.goal_id):
             raise P.ProtocolError("invalid", f"goal_id {goal.goal_id!r} was already used")
@@ -77,7 +99,7 @@ class GoalBook:
         reason = self.rig.start_trajectory(side, JointTrajectory(t, q))
         self._accept_or_reject(query, side, "trajectory", goal.goal_id, reason, old)
 
-    def start_gripper(self, query: Any, payload: tuple[str, Any]) -> None:
+    def start_gripper(self, query: zenoh.Query, payload: GripperPayload) -> None:
         side, goal = payload
         if self._known(goal.goal_id):
             raise P.ProtocolError("invalid", f"goal_id {goal.goal_id!r} was already used")
@@ -85,10 +107,11 @@ class GoalBook:
         if old is not None:
             self.rig.cancel_gripper(side)
             self._finish(old, GoalStatus.CANCELED, f"preempted by {goal.goal_id}")
-        reason = self.rig.start_gripper(side, goal.command, float(goal.max_force_N))
+        command = cast(GripperAction, goal.command)  # checked on arrival (P.check_gripper)
+        reason = self.rig.start_gripper(side, command, float(goal.max_force_N))
         self._accept_or_reject(query, side, "gripper", goal.goal_id, reason, old)
 
-    def _accept_or_reject(self, query: Any, side: str, kind: str, goal_id: str,
+    def _accept_or_reject(self, query: zenoh.Query, side: Side, kind: str, goal_id: str,
                           reason: str | None, old: _Goal | None) -> None:
         if reason is not None:
             self.server.reply_error(query, P.ProtocolError("rejected", str(reason)), goal_id)
@@ -98,7 +121,7 @@ class GoalBook:
         self.server.reply(query, P.GoalAccepted(goal_id=goal_id, stamp_s=now,
                                                 preempted=old.goal_id if old else None))
 
-    def cancel(self, query: Any, payload: tuple[str, str | None]) -> None:
+    def cancel(self, query: zenoh.Query | None, payload: tuple[Side, str | None]) -> None:
         side, goal_id = payload
         canceled = []
         for (s, kind), goal in list(self.active.items()):
@@ -109,7 +132,7 @@ class GoalBook:
         if query is not None:
             self.server.reply(query, P.CancelReply(canceled=canceled))
 
-    def status(self, query: Any, payload: tuple[str, str]) -> None:
+    def status(self, query: zenoh.Query, payload: tuple[Side, str]) -> None:
         side, goal_id = payload
         if goal_id in self.finished:
             self.server.reply(query, self.finished[goal_id])
@@ -129,10 +152,10 @@ class GoalBook:
              else self.rig.cancel_gripper)(goal.side)
             self._finish(goal, GoalStatus.ABORTED, reason)
 
-    def _rig_status(self, goal: _Goal) -> tuple[GoalStatus, float, str]:
+    def _rig_status(self, goal: _Goal) -> GoalProgress:
         if goal.kind == "trajectory":
-            return self.rig.trajectory_status(goal.side)  # type: ignore[no-any-return]
-        return self.rig.gripper_status(goal.side)  # type: ignore[no-any-return]
+            return self.rig.trajectory_status(goal.side)
+        return self.rig.gripper_status(goal.side)
 
     def poll(self, feedback: bool) -> None:
         now = float(self.rig.time_s)
@@ -148,8 +171,8 @@ class GoalBook:
     def _finish(self, goal: _Goal, status: GoalStatus, message: str) -> None:
         self.active.pop((goal.side, goal.kind), None)
         state = self.rig.arm_state(goal.side)
-        extra: dict[str, Any] = {}
-        if goal.kind == "gripper" and hasattr(self.rig, "gripper_result"):
+        extra: dict[str, float | bool] = {}
+        if goal.kind == "gripper":
             extra = {str(k): v for k, v in dict(self.rig.gripper_result(goal.side)).items()}
         result = P.GoalResult(
             goal_id=goal.goal_id, kind=goal.kind, status=status.value,

@@ -2,11 +2,12 @@
 separate devices (each with its own liveliness token), plus the sim-only keys.
 
 Threads: Zenoh delivers queries and puts on its own threads; those callbacks only decode and
-validate (cheap) and hand valid commands to the sim thread (devices/sim_loop.py) through a queue,
-so they never block. The sim thread owns the rig and answers the queued queries. A watchdog
-withdraws the liveliness tokens while the sim thread is stalled.
+validate (cheap) and hand valid commands to the sim thread (devices/server/sim_loop.py) through a
+queue, so they never block. The sim thread owns the rig (any `RigBackend`,
+devices/server/backend.py) and answers the queued queries. A watchdog withdraws the liveliness
+tokens while the sim thread is stalled.
 
-Goal policy: PREEMPT (devices/commands.py, docs/protocol.md).
+Goal policy: PREEMPT (devices/server/commands.py, docs/protocol.md).
 """
 
 from __future__ import annotations
@@ -18,13 +19,14 @@ import threading
 import time
 from collections import Counter
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import zenoh
 
 from devices.client.interfaces import SIDES, GoalStatus
 from devices.protocol import messages as P
+from devices.server.backend import RigBackend
 from devices.server.commands import Command, GoalBook
 from devices.server.replay import RecordingRig
 from devices.server.sim_loop import CONTROL_DT_S, SimLoop
@@ -35,11 +37,18 @@ log = logging.getLogger("wireclear.devices.server")
 WATCHDOG_S = 10.0  # a sim loop silent this long withdraws the devices' liveliness tokens
 _EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest,
              P.CommandLogRequest)
+M = TypeVar("M")
 
 
 class DeviceServer(SimLoop):
-    def __init__(self, rig: Any, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
-                 realtime: bool = False, parse_scenario: Callable[[str], Any] = str,
+    """Serves `rig` on `session`. `parse_scenario` turns a sim/reset request's SPEC into what
+    `rig.reset` takes (devices.rig.scenario.parse_spec for the SimRig; `str` keeps the SPEC)."""
+
+    rig: RecordingRig
+
+    def __init__(self, rig: RigBackend, session: zenoh.Session, rig_id: str = P.DEFAULT_RIG_ID,
+                 realtime: bool = False,
+                 parse_scenario: Callable[[str], object] = str,
                  control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S,
                  scenario_spec: str = "") -> None:
         self.rig = RecordingRig(rig, scenario_spec, control_dt_s)  # logs what changes the rig
@@ -54,8 +63,8 @@ class DeviceServer(SimLoop):
         self.errors: Counter[str] = Counter()
         self.handled = 0
         self.goals = GoalBook(self, self.rig)
-        self._entities: list[Any] = []
-        self._tokens: list[Any] = []
+        self._entities: list[zenoh.Queryable[None] | zenoh.Subscriber[None]] = []
+        self._tokens: list[zenoh.LivelinessToken] = []
         self._thread = threading.Thread(target=self._run, name="sim-loop", daemon=True)
         self.watchdog_s = watchdog_s
         self._heartbeat = time.monotonic()
@@ -160,28 +169,29 @@ class DeviceServer(SimLoop):
         except Exception:  # the querier may be gone; never let that kill a handler
             log.exception("could not send the error reply")
 
-    def reply(self, query: zenoh.Query, msg: Any) -> None:
+    def reply(self, query: zenoh.Query, msg: P.Message) -> None:
         """The one reply to a query, then finalize it (each query gets exactly one reply)."""
         query.reply(query.key_expr, P.encode(msg))
         query.drop()
         with self._stats_lock:
             self.handled += 1
 
-    def publish(self, key: str, msg: Any, critical: bool = False) -> None:
+    def publish(self, key: str, msg: P.Message, critical: bool = False) -> None:
         """Feedback may be dropped under congestion; results (critical) block instead."""
         congestion = zenoh.CongestionControl.BLOCK if critical else zenoh.CongestionControl.DROP
         self.session.put(key, P.encode(msg), congestion_control=congestion)
 
     # --- callbacks (Zenoh threads: decode, validate, enqueue; never block) ------------------
-    def _payload(self, query: zenoh.Query, expect: type) -> Any:
+    def _payload(self, query: zenoh.Query, expect: type[M]) -> M:
         data = b"" if query.payload is None else query.payload.to_bytes()
         if not data:
             if expect in _EMPTY_OK:
                 return expect()
             raise P.ProtocolError("malformed", "empty payload")
-        return P.decode(data, expect)
+        decoded: M = P.decode(data, expect)
+        return decoded
 
-    def _query_handler(self, expect: type, action: Callable[[zenoh.Query, Any], None],
+    def _query_handler(self, expect: type[M], action: Callable[[zenoh.Query, M], None],
                        in_sim_thread: bool = True) -> Callable[[zenoh.Query], None]:
         def handler(query: zenoh.Query) -> None:
             try:
@@ -215,24 +225,25 @@ class DeviceServer(SimLoop):
     def _on_arm_query(self, query: zenoh.Query) -> None:
         goal_id = None
         try:
-            side, leaf = self.keys.split_arm_key(str(query.key_expr))
-            side = P.check_side(side)
+            raw_side, leaf = self.keys.split_arm_key(str(query.key_expr))
+            side = P.check_side(raw_side)
             if leaf == "goal/trajectory":
-                goal = self._payload(query, P.TrajectoryGoal)
-                goal_id = goal.goal_id
-                t, q = P.trajectory_arrays(goal)
-                self._commands.put(Command(self.goals.start_trajectory, query, (side, goal, t, q)))
+                trajectory = self._payload(query, P.TrajectoryGoal)
+                goal_id = trajectory.goal_id
+                t, q = P.trajectory_arrays(trajectory)
+                self._commands.put(Command(self.goals.start_trajectory, query,
+                                           (side, trajectory, t, q)))
             elif leaf == "goal/gripper":
-                goal = self._payload(query, P.GripperGoal)
-                goal_id = goal.goal_id
-                P.check_gripper(goal)
-                self._commands.put(Command(self.goals.start_gripper, query, (side, goal)))
+                gripper = self._payload(query, P.GripperGoal)
+                goal_id = gripper.goal_id
+                P.check_gripper(gripper)
+                self._commands.put(Command(self.goals.start_gripper, query, (side, gripper)))
             elif leaf == "status":
-                req = self._payload(query, P.StatusRequest)
-                self._commands.put(Command(self.goals.status, query, (side, req.goal_id)))
+                status = self._payload(query, P.StatusRequest)
+                self._commands.put(Command(self.goals.status, query, (side, status.goal_id)))
             elif leaf == "cancel":
-                req = self._payload(query, P.CancelGoal)
-                self._commands.put(Command(self.goals.cancel, query, (side, req.goal_id)))
+                cancel = self._payload(query, P.CancelGoal)
+                self._commands.put(Command(self.goals.cancel, query, (side, cancel.goal_id)))
             else:
                 raise P.ProtocolError("unknown_device", f"arm key leaf {leaf[:40]!r}; accepted: "
                                       "goal/trajectory, goal/gripper, cancel, status")
@@ -295,7 +306,7 @@ class DeviceServer(SimLoop):
                                      else {"name": req.name, "applied": True}))
 
     def _do_log(self, query: zenoh.Query, _req: P.CommandLogRequest) -> None:
-        self.reply(query, P.SimReply(data=self.rig.log()))
+        self.reply(query, P.SimReply(data=dict(self.rig.log())))
 
     def _do_estop(self, query: zenoh.Query, req: P.EstopRequest) -> None:
         self.rig.estop(bool(req.on))
@@ -304,8 +315,9 @@ class DeviceServer(SimLoop):
         self.reply(query, P.SimReply(data={"estop": bool(req.on)}))
 
 
-def _plain(obj: Any) -> Any:
-    """Dataclasses and numpy values -> msgpack-friendly builtins (recursively)."""
+def _plain(obj: object) -> Any:
+    """Dataclasses and numpy values -> msgpack-friendly builtins (recursively): None, bool, int,
+    float, str, lists and str-keyed dicts of them (anything else becomes its str)."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, dict):

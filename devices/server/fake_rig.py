@@ -1,8 +1,9 @@
 """A kinematic stand-in for devices.rig.sim.SimRig, for unit tests of the protocol and server only.
 
-Same methods as SimRig (docs/contracts.md, "Simulated rig"); no physics: joints follow the
-commanded trajectory exactly (linear interpolation in time), the gripper moves at a constant
-speed, captures are flat synthetic images at the D435i's resolutions. Never used by the demo.
+A RigBackend (devices/server/backend.py), like SimRig; no physics: joints follow the commanded
+trajectory exactly (linear interpolation in time), the gripper moves at a constant speed,
+captures are flat synthetic images at the D435i's resolutions. Faults: freeze, raise, stall.
+Never used by the demo.
 """
 
 from __future__ import annotations
@@ -41,13 +42,15 @@ class _Arm:
 
 
 class FakeRig:
-    def __init__(self, scenario: Any = "seed=0") -> None:
+    time_s: float  # [s], the rig's clock (a plain attribute)
+
+    def __init__(self, scenario: object = "seed=0") -> None:
         self.scenario = scenario
         self.K_rgb = _intrinsics(1920, 1080, 69.0)
         self.K_depth = _intrinsics(1280, 720, 87.0)
         self.reset(scenario)
 
-    def reset(self, scenario: Any) -> None:
+    def reset(self, scenario: object) -> None:
         self.scenario = scenario
         self.time_s = 0.0
         self.arms: dict[str, _Arm] = {side: _Arm() for side in SIDES}
@@ -117,6 +120,10 @@ class FakeRig:
     def gripper_status(self, side: str) -> tuple[GoalStatus, float, str]:
         return self.arms[side].grip_status
 
+    def gripper_result(self, side: str) -> dict[str, float | bool]:
+        """No extra result fields: the kinematic gripper measures nothing."""
+        return {}
+
     def cancel_gripper(self, side: str) -> None:
         arm = self.arms[side]
         if arm.grip_target is not None:
@@ -167,3 +174,6 @@ class FakeRig:
             for side in SIDES:
                 self.cancel_trajectory(side)
                 self.cancel_gripper(side)
+
+    def close(self) -> None:
+        """Nothing to release."""

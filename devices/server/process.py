@@ -1,5 +1,7 @@
 """The sim device process (`python -m devices.server.process`, `wireclear sim`): the SimRig (or the
-FakeRig for unit tests) served over Zenoh by DeviceServer until SIGINT or SIGTERM.
+FakeRig for unit tests) served over Zenoh by DeviceServer until SIGINT or SIGTERM. Both are
+RigBackends (devices/server/backend.py); `sim_backend` and `fake_backend` build them, typed so
+that mypy checks each class against the Protocol.
 
 Time is sim time: as fast as the machine allows while any goal runs, real time while idle, or
 always real time with `--realtime`. See docs/protocol.md.
@@ -13,33 +15,47 @@ import os
 import signal
 import threading
 from collections.abc import Callable
-from typing import Any
 
 import zenoh
 
 from devices.protocol import messages as P
 from devices.protocol.session import is_tls, open_listening
 from devices.security import credentials as security
+from devices.server.backend import RigBackend
 from devices.server.device_server import WATCHDOG_S, DeviceServer
 from devices.server.sim_loop import CONTROL_DT_S, FEEDBACK_PERIOD_S, STATE_PERIOD_S
 from models.errors import InputError, WireclearError
 
 __all__ = ["CONTROL_DT_S", "DEFAULT_SCENARIO", "FEEDBACK_PERIOD_S", "STATE_PERIOD_S",
-           "WATCHDOG_S", "DeviceServer", "main", "make_rig", "serve", "setup_logging"]
+           "WATCHDOG_S", "DeviceServer", "RigBackend", "fake_backend", "main", "make_rig", "serve",
+           "setup_logging", "sim_backend"]
 
 DEFAULT_SCENARIO = "seed=0,thickness=0.375in,layout=horizontal"
 log = logging.getLogger("wireclear.devices.server")
 
 
-def make_rig(backend: str, scenario_spec: str) -> tuple[Any, Callable[[str], Any]]:
-    if backend == "fake":
-        from devices.server.fake_rig import FakeRig
+ParseScenario = Callable[[str], object]  # a sim/reset SPEC -> what RigBackend.reset takes
 
-        return FakeRig(scenario_spec), str
-    from devices.rig.scenario import parse_spec
+
+def sim_backend(scenario_spec: str) -> tuple[RigBackend, ParseScenario]:
+    """The MuJoCo SimRig for a SPEC (drawn and settled: seconds), and its SPEC parser."""
+    from devices.rig.scenario import parse_spec  # MuJoCo only for this backend
     from devices.rig.sim import SimRig
 
     return SimRig(parse_spec(scenario_spec)), parse_spec
+
+
+def fake_backend(scenario_spec: str) -> tuple[RigBackend, ParseScenario]:
+    """The kinematic FakeRig; a reset keeps the SPEC string as its scenario."""
+    from devices.server.fake_rig import FakeRig
+
+    return FakeRig(scenario_spec), str
+
+
+def make_rig(backend: str, scenario_spec: str) -> tuple[RigBackend, ParseScenario]:
+    if backend == "fake":
+        return fake_backend(scenario_spec)
+    return sim_backend(scenario_spec)
 
 
 def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
@@ -73,9 +89,7 @@ def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
         finally:
             server.stop()
             session.close()
-            close = getattr(rig, "close", None)  # SimRig: free the renderers' GL contexts
-            if callable(close):
-                close()
+            rig.close()  # SimRig: free the renderers' GL contexts
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -15,16 +15,19 @@ from typing import Any
 
 import numpy as np
 
-from devices.client.interfaces import JointTrajectory
+from devices.client.interfaces import ArmState, GripperAction, JointTrajectory, Side
+from devices.protocol.messages import CommandLog
+from devices.server.backend import GoalProgress, RigBackend
 from models.errors import InputError, WireclearError
+from perception.frame import RGBDFrame
 
 MAX_ENTRIES = 20_000  # a longer session stops recording (the log says so) rather than grow
 
 
 class RecordingRig:
-    """A transparent proxy of a SimRig-like object that logs its mutating calls."""
+    """A transparent proxy of a RigBackend that logs its mutating calls (itself a RigBackend)."""
 
-    def __init__(self, rig: Any, scenario_spec: str, dt_s: float) -> None:
+    def __init__(self, rig: RigBackend, scenario_spec: str, dt_s: float) -> None:
         self._rig = rig
         self.dt_s = dt_s
         self.steps = 0
@@ -32,8 +35,33 @@ class RecordingRig:
         self.entries: list[dict[str, Any]] = []
         self.truncated = False
 
-    def __getattr__(self, name: str) -> Any:  # reads (time_s, arm_state, status...) pass through
+    def __getattr__(self, name: str) -> Any:  # anything else of the rig passes through
         return getattr(self._rig, name)
+
+    # --- reads: pass through, not logged --------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self._rig.time_s
+
+    def arm_state(self, side: Side) -> ArmState:
+        return self._rig.arm_state(side)
+
+    def trajectory_status(self, side: Side) -> GoalProgress:
+        return self._rig.trajectory_status(side)
+
+    def gripper_status(self, side: Side) -> GoalProgress:
+        return self._rig.gripper_status(side)
+
+    def gripper_result(self, side: Side) -> dict[str, float | bool]:
+        return self._rig.gripper_result(side)
+
+    def world_model(self) -> dict[str, object]:
+        return self._rig.world_model()
+
+    def close(self) -> None:
+        self._rig.close()
+
+    # --- calls that change the rig: logged ------------------------------------------------
 
     def _log(self, op: str, **args: Any) -> None:
         if len(self.entries) >= MAX_ENTRIES:
@@ -47,33 +75,34 @@ class RecordingRig:
         self._rig.step(dt_s)
         self.steps += 1
 
-    def reset(self, scenario: Any, spec: str = "") -> None:
+    def reset(self, scenario: object, spec: str = "") -> None:
         self._rig.reset(scenario)
         self.steps, self.entries, self.truncated = 0, [], False
         self.scenario_spec = spec
 
-    def start_trajectory(self, side: str, trajectory: JointTrajectory) -> str | None:
+    def start_trajectory(self, side: Side, trajectory: JointTrajectory) -> str | None:
         self._log("start_trajectory", side=side, t_s=np.asarray(trajectory.t_s).tolist(),
                   q_rad=np.asarray(trajectory.q_rad).tolist())
-        return self._rig.start_trajectory(side, trajectory)  # type: ignore[no-any-return]
+        return self._rig.start_trajectory(side, trajectory)
 
-    def cancel_trajectory(self, side: str) -> None:
+    def cancel_trajectory(self, side: Side) -> None:
         self._log("cancel_trajectory", side=side)
         self._rig.cancel_trajectory(side)
 
-    def start_gripper(self, side: str, command: str, max_force_N: float) -> str | None:
+    def start_gripper(self, side: Side, command: GripperAction, max_force_N: float,
+                      ) -> str | None:
         self._log("start_gripper", side=side, command=command, max_force_N=max_force_N)
-        return self._rig.start_gripper(side, command, max_force_N)  # type: ignore[no-any-return]
+        return self._rig.start_gripper(side, command, max_force_N)
 
-    def cancel_gripper(self, side: str) -> None:
+    def cancel_gripper(self, side: Side) -> None:
         self._log("cancel_gripper", side=side)
         self._rig.cancel_gripper(side)
 
-    def capture(self) -> Any:
+    def capture(self) -> RGBDFrame:
         self._log("capture")
         return self._rig.capture()
 
-    def set_fault(self, name: str, params: dict[str, Any]) -> Any:
+    def set_fault(self, name: str, params: dict[str, object]) -> dict[str, object]:
         self._log("set_fault", name=name, params=dict(params))
         return self._rig.set_fault(name, params)
 
@@ -81,16 +110,16 @@ class RecordingRig:
         self._log("estop", on=bool(on))
         self._rig.estop(on)
 
-    def ground_truth(self) -> dict[str, Any]:
+    def ground_truth(self) -> dict[str, object]:
         self._log("ground_truth")
         return dict(self._rig.ground_truth(), replay_step=self.steps)
 
-    def log(self) -> dict[str, Any]:
+    def log(self) -> CommandLog:
         return {"scenario": self.scenario_spec, "dt_s": self.dt_s, "steps": self.steps,
                 "truncated": self.truncated, "entries": list(self.entries)}
 
 
-def _apply(rig: Any, entry: dict[str, Any]) -> Any:
+def _apply(rig: RigBackend, entry: dict[str, Any]) -> object:
     op = entry["op"]
     if op == "start_trajectory":
         return rig.start_trajectory(entry["side"], JointTrajectory(
@@ -105,7 +134,8 @@ def _apply(rig: Any, entry: dict[str, Any]) -> Any:
         except WireclearError:  # the live run got the same refusal and went on
             return None
     if op == "estop":
-        return rig.estop(entry["on"])
+        rig.estop(entry["on"])
+        return None
     if op == "capture":
         try:
             return rig.capture()
@@ -116,15 +146,15 @@ def _apply(rig: Any, entry: dict[str, Any]) -> Any:
     raise InputError("log.entries.op", op, "an op written by RecordingRig")
 
 
-def replay(log: dict[str, Any], make_rig: Callable[[str], Any] | None = None,
-           until_step: int | None = None) -> Any:
+def replay(log: CommandLog, make_rig: Callable[[str], RigBackend] | None = None,
+           until_step: int | None = None) -> RigBackend:
     """A fresh rig driven through the logged calls; stepped to `until_step` (default: the
     log's last step count). `make_rig(spec)` defaults to SimRig(parse_spec(spec))."""
     if make_rig is None:
         from devices.rig.scenario import parse_spec
         from devices.rig.sim import SimRig
 
-        def make_rig(spec: str) -> Any:
+        def make_rig(spec: str) -> RigBackend:
             return SimRig(parse_spec(spec))
 
     if log.get("truncated"):

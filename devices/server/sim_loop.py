@@ -1,19 +1,23 @@
 """The device server's sim thread: runs queued commands between steps, steps the rig in sim time
 (fast while goals run, real time while idle, or always real time with --realtime), polls goals
-and publishes arm state. Mixed into DeviceServer (devices/device_server.py), whose attributes it
-uses: rig, goals, realtime, dt_s, _commands, _stop, _heartbeat, _publishers, _rtf.
+and publishes arm state. Mixed into DeviceServer (devices/server/device_server.py), whose
+attributes it uses: rig, goals, realtime, dt_s, _commands, _stop, _heartbeat, _publishers, _rtf.
 """
 
 from __future__ import annotations
 
 import logging
 import queue
+import threading
 import time
-from typing import Any
+from collections.abc import Callable
 
-from devices.client.interfaces import SIDES
+import zenoh
+
+from devices.client.interfaces import SIDES, Side
 from devices.protocol import messages as P
-from devices.server.commands import Command
+from devices.server.backend import RigBackend
+from devices.server.commands import Command, GoalBook
 from models.errors import WireclearError
 
 log = logging.getLogger("wireclear.devices.server")
@@ -26,17 +30,18 @@ MAX_LAG_S = 0.25  # --realtime: re-anchor the clock when the sim falls this far 
 
 
 class SimLoop:
-    rig: Any
-    goals: Any
+    rig: RigBackend
+    goals: GoalBook
     realtime: bool
     dt_s: float
     _commands: queue.SimpleQueue[Command]
-    _stop: Any
+    _stop: threading.Event
     _heartbeat: float
-    _publishers: dict[str, Any]
+    _publishers: dict[Side, zenoh.Publisher]
     _rtf: float
 
-    def reply_error(self, query: Any, exc: Exception, goal_id: str | None = None) -> None:
+    def reply_error(self, query: zenoh.Query, exc: Exception, goal_id: str | None = None,
+                    ) -> None:
         raise NotImplementedError  # provided by DeviceServer
 
     def count_error(self, code: str) -> None:
@@ -111,11 +116,11 @@ class SimLoop:
                 time.sleep(0.01)
 
 
-def _name(action: Any) -> str:
+def _name(action: Callable[..., object]) -> str:
     return str(getattr(action, "__name__", type(action).__name__))
 
 
-def _goal_id(payload: Any) -> str | None:
+def _goal_id(payload: object) -> str | None:
     if isinstance(payload, tuple) and len(payload) > 1:
         return getattr(payload[1], "goal_id", None)
     return None

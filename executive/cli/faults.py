@@ -22,12 +22,12 @@ import click
 def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
            runs_root: pathlib.Path, wall_limit_s: float) -> None:
     """Run every fault row as a mission and classify it. Exit 0 if none crashed, else 1."""
-    from devices.rig.scenario import parse_spec  # noqa: PLC0415
+    from devices.rig.scenario_spec import parse_scenario_spec  # noqa: PLC0415
     from executive.faults import matrix as fm  # noqa: PLC0415
     from models.errors import InputError  # noqa: PLC0415
 
     scenario = scenario_spec or fm.SCENARIO
-    parse_spec(scenario)  # bad input: exit 2 naming the field
+    parse_scenario_spec(scenario)  # bad input: exit 2 naming the field (no MuJoCo draw)
     for name in only:
         if name not in fm.row_names():
             raise InputError("--only", name, " | ".join(fm.row_names()))

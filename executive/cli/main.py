@@ -1,5 +1,9 @@
-"""The `wireclear` command. Each subcommand lives in its own module (executive/cmd_*.py) and is
-imported only when used, so a slow import never slows `wireclear --help`."""
+"""The `wireclear` command. Each subcommand lives in its own module (executive/cli/<name>.py) and
+is imported only when used, so a slow import never slows `wireclear --help`.
+
+Imports inside the functions of executive/cli/*.py are on purpose, for the same reason: a
+subcommand imports the runtime, the evaluation, MuJoCo or matplotlib only once it runs (not for
+`--help` or a usage error). They are not there to break import cycles: executive has none."""
 
 from __future__ import annotations
 

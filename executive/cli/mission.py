@@ -7,15 +7,18 @@ import json
 import pathlib
 import sys
 import time
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import click
 
+# (bench.mission imports RigUnavailable from here, with run_on_rig)
+from executive.runtime.errors import RigUnavailable
+
+if TYPE_CHECKING:
+    from executive.faults.spec import FaultSpec
+
 DEFAULT_TREE = "clear_wire"
-
-
-class RigUnavailable(Exception):
-    """The rig did not come up or answer: the mission could not run."""
 DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README demo
 
 
@@ -99,16 +102,18 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
 
 def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realtime: bool,
                method: str, runs_root: pathlib.Path, max_wall_s: float,
-               live: bool = False, faults: Any = ()) -> dict[str, Any]:
+               live: bool = False, faults: Sequence[FaultSpec] = ()) -> dict[str, Any]:
     """Start the sim when no rig is given, connect, run, stop; returns the --json object."""
+    if rig_endpoint is None:
+        from devices.rig.scenario_spec import parse_scenario_spec  # noqa: PLC0415
+
+        # bad input: InputError naming the field, exit 2 (parsed only: the sim draws it)
+        parse_scenario_spec(scenario_spec)
     from executive.runtime import launch  # noqa: PLC0415
+    from executive.runtime.assembly import MissionOptions, run_on_devices  # noqa: PLC0415
 
     sim_proc = None
     launch_s = 0.0
-    if rig_endpoint is None:
-        from devices.rig.scenario import parse_spec  # noqa: PLC0415
-
-        parse_spec(scenario_spec)  # bad input: InputError naming the field, exit 2
     try:
         if rig_endpoint is None:
             t = time.monotonic()
@@ -119,10 +124,11 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             endpoint = rig_endpoint
         devices = launch.connect(endpoint, sim_control=True)
         try:
-            result = mission_on(devices, name, scenario_spec if rig_endpoint is None else
-                                endpoint, method=method, runs_root=runs_root,
-                                max_wall_s=max_wall_s, live=live,
-                                verdict_required=rig_endpoint is None, faults=faults)
+            # a rig given with --rig may be hardware: no answer there means no verdict
+            result = run_on_devices(devices, MissionOptions(
+                tree=name, scenario=scenario_spec if rig_endpoint is None else endpoint,
+                runs_root=runs_root, method=method, faults=tuple(faults), live=live,
+                max_wall_s=max_wall_s, verdict_required=rig_endpoint is None))
         finally:
             devices.close()
     except launch.LaunchError as exc:
@@ -134,59 +140,6 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
     out["launch_s"] = round(launch_s, 3)
     out["mission_wall_s"] = round(result.wall_s, 3)
     return out
-
-
-def mission_on(devices: Any, name: str, scenario: str, *, method: str,
-               runs_root: pathlib.Path, max_wall_s: float, live: bool = False,
-               verdict_required: bool = True, faults: Any = ()) -> Any:
-    """Run tree `name` on connected launch.Devices; the sim's verdict if it answers (a rig given
-    with --rig may be hardware: no answer there means no verdict)."""
-    from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
-
-    from executive.runtime.mission import run_mission  # noqa: PLC0415
-    from executive.runtime.tick import DeviceClock  # noqa: PLC0415
-    from skills.context import Rig, SkillContext  # noqa: PLC0415
-    from skills.services import default_services  # noqa: PLC0415
-
-    rig = Rig(arms=devices.arms, camera=devices.camera, world_model=devices.world_model)
-    wait_for_state(rig)
-    services, observers, header = default_services(
-        method, world_model=devices.world_model), [], {"method": method}
-    schedule = None
-    if faults:  # fault injection: wrappers and a schedule, see executive/fault_wrappers.py
-        from executive.faults.wrappers import inject  # noqa: PLC0415
-
-        rig, services, schedule = inject(rig, services, devices.sim, list(faults))
-        observers.append(schedule)
-        header["faults"] = [f.text() for f in faults]
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
-        ctx = SkillContext(rig=rig, services=services, clock=DeviceClock(rig), executor=pool)
-        result = run_mission(name, ctx, runs_root=runs_root, scenario=scenario,
-                             header=header, sim=devices.sim, live=live, observers=observers,
-                             max_wall_s=max_wall_s, verdict_required=verdict_required)
-    if schedule is not None:
-        from executive.runtime.record import write_json_atomic  # noqa: PLC0415
-
-        result.extra["faults"] = schedule.report()
-        path = result.record / "result.json"
-        saved = json.loads(path.read_text()) if path.exists() else {}
-        write_json_atomic(path, {**saved, "faults": result.extra["faults"]})
-    return result
-
-
-def wait_for_state(rig: Any, timeout_s: float = 10.0) -> None:
-    """Before the first tick (not inside one): both arms have published a state and every
-    device's liveliness token has been seen (else the guard's first tick would read "not yet
-    seen" as "lost": a race under load)."""
-    deadline = time.monotonic() + timeout_s
-    while rig.joint_state() is None or not all(d.alive() for d in rig.devices().values()):
-        if time.monotonic() > deadline:
-            dead = [n for n, d in rig.devices().items() if not d.alive()]
-            raise RigUnavailable(f"rig: no arm state within {timeout_s:g} s"
-                                 if rig.joint_state() is None else
-                                 f"rig: no liveliness from {', '.join(dead)} within "
-                                 f"{timeout_s:g} s")
-        time.sleep(0.02)
 
 
 def summary(out: dict[str, Any]) -> str:

@@ -17,7 +17,7 @@ from typing import Any
 import click
 import numpy as np
 
-from devices.client.interfaces import GoalStatus
+from devices.client.interfaces import CameraClient, GoalStatus
 from models.errors import WireclearError
 from perception.estimate import METHODS, EstimateConfig, WireEstimate, estimate_wire
 from perception.frame import RGBDFrame
@@ -43,7 +43,8 @@ class CaptureError(WireclearError):
     """The rig did not deliver a frame."""
 
 
-def _capture(camera: Any, timeout_s: float = CAPTURE_TIMEOUT_S) -> tuple[RGBDFrame, float]:
+def _capture(camera: CameraClient, timeout_s: float = CAPTURE_TIMEOUT_S
+             ) -> tuple[RGBDFrame, float]:
     t0 = time.perf_counter()
     handle = camera.request_capture()
     deadline = time.monotonic() + timeout_s

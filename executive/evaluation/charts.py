@@ -83,17 +83,21 @@ def failures_chart(summary: dict[str, Any], path: pathlib.Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     top = 3
     for ax, who in zip(axes, ("thesis", "ours"), strict=True):
-        plan, vis, unknown, missing = [], [], [], []
+        plan: list[int] = []
+        vis: list[int] = []
+        unknown: list[int] = []
+        missing: list[int] = []
         for t in ts:
             if who == "thesis":
                 f = thesis_failures(t) or {"total": 0, "vision": 0, "planning": 0}
-                if f["vision"] is None:
+                vision, planning = f["vision"], f["planning"]  # both None or neither
+                if vision is None or planning is None:
                     plan.append(0)
                     vis.append(0)
-                    unknown.append(f["total"])
+                    unknown.append(f["total"] or 0)
                 else:
-                    plan.append(f["planning"])
-                    vis.append(f["vision"])
+                    plan.append(planning)
+                    vis.append(vision)
                     unknown.append(0)
             else:
                 o = _ours(summary, t)

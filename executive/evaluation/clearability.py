@@ -1,29 +1,32 @@
 """The clearability bound (models.planning.clearability) of a trial's scenario, from its ground
-truth: the
-true wire length and gland tips, and the swept areas the mission plans with (fixed and, with
-MISSION_PLANNING's rolled footprint, rolled gripper). No sim is run."""
+truth: the true wire length and gland tips, and the swept areas the mission plans with (fixed
+and, with the mission's rolled footprint (models.planning.ladder), rolled gripper). No sim is
+run."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from models.planning.clearability import Clearability, clearability
 
+if TYPE_CHECKING:
+    from devices.rig.scenario import Scenario
 
-def scenario_clearability(scenario: Any) -> Clearability:
-    """`scenario`: a devices.rig.scenario.Scenario."""
+
+def scenario_clearability(scenario: Scenario) -> Clearability:
+    # lazy: the sim's world model (MuJoCo) and the planner are heavy
     from devices.rig.sim import world_model_dict  # noqa: PLC0415
-    from models.planning.planner import ClearingPlanner, PlannerParams  # noqa: PLC0415
-    from skills.services import MISSION_PLANNING, default_services  # noqa: PLC0415
+    from models.geometry.world import parse_world_model  # noqa: PLC0415
+    from models.planning.ladder import mission_params  # noqa: PLC0415
+    from models.planning.planner import ClearingPlanner  # noqa: PLC0415
 
-    world = world_model_dict(scenario)
+    world = parse_world_model(world_model_dict(scenario))
     ends = np.array([scenario.end_a_m, scenario.end_b_m], dtype=float)
     straight = ends[0] + np.linspace(0.0, 1.0, 20)[:, None] * (ends[1] - ends[0])
     radius_m = scenario.thickness_m / 2
-    scene = default_services("robust", world_model=world).make_scene(world, straight, radius_m)
-    planner = ClearingPlanner(scene, PlannerParams(**MISSION_PLANNING))
+    planner = ClearingPlanner(world.scene_with_wire(straight, radius_m), mission_params())
     swept = {"fixed": planner.swept}
     if planner.swept_rolled is not None:
         swept["rolled"] = planner.swept_rolled

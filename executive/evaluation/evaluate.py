@@ -24,7 +24,7 @@ from executive.evaluation.runner import (
     trial_path,
 )
 from executive.evaluation.summary import summarize
-from executive.evaluation.trial import write_json_atomic
+from executive.runtime.record import write_json_atomic
 from models.errors import InputError
 
 
@@ -64,7 +64,7 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
             # a trial recorded before the bound (or its single-grasp route) existed gets it
             # now (from its spec; no sim)
             obj["clearability"] = trial_clearability(obj)
-            write_json_atomic(path, obj)
+            write_json_atomic(path, obj, indent=1, allow_nan=True)  # as the trial wrote it
     results = [obj for _, obj in found]
     summary = summarize(results, method, planned=len(specs))
     summary["gate"] = specs[0].gate
@@ -72,6 +72,6 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
                       "wall_s": round(stats.wall_s, 1), "workers": workers, "seed": seed,
                       "command": command,
                       "code": code_identity(code_root) if code_root else code_identity()}
-    write_json_atomic(out_dir / "summary.json", summary)
+    write_json_atomic(out_dir / "summary.json", summary, indent=1, allow_nan=True)
     report = write_report(summary, out_dir, command)
     return Evaluation(summary=summary, stats=stats, report=report, out_dir=out_dir)

@@ -53,13 +53,15 @@ def executed_moves(trace: list[dict[str, Any]]) -> Iterator[tuple[int, int, int,
 
 def score_trial(trial: dict[str, Any]) -> tuple[list[dict[str, Any]], int]:
     """Scored moves of one trial, and how many were skipped (re-planned move mismatch)."""
+    # lazy: the sim's world model (MuJoCo), the planner and the mission's services are heavy
     from devices.rig.scenario import parse_spec  # noqa: PLC0415
     from devices.rig.sim import world_model_dict  # noqa: PLC0415
+    from executive.runtime.assembly import mission_services  # noqa: PLC0415
+    from models.geometry.world import parse_world_model  # noqa: PLC0415
+    from models.planning.wire_move import scaled_prediction  # noqa: PLC0415
     from models.wire.reach import tent_prediction  # noqa: PLC0415
-    from skills.allocate import scaled_prediction  # noqa: PLC0415
     from skills.candidate_checks import planned_hand  # noqa: PLC0415
     from skills.context import MissionParams  # noqa: PLC0415
-    from skills.services import default_services  # noqa: PLC0415
 
     trace_path = pathlib.Path(str(trial.get("record", ""))) / "trace.jsonl"
     if not trace_path.is_file():
@@ -67,15 +69,15 @@ def score_trial(trial: dict[str, Any]) -> tuple[list[dict[str, Any]], int]:
     trace = [json.loads(line) for line in trace_path.read_text().splitlines() if line.strip()]
     estimates = {e["index"]: np.asarray(e["nodes_m"], dtype=float)
                  for e in trial.get("estimates") or []}
-    world = world_model_dict(parse_spec(trial["spec"]["scenario"]))
-    services = default_services("robust", world_model=world)
+    world = parse_world_model(world_model_dict(parse_spec(trial["spec"]["scenario"])))
     p = MissionParams()
+    services = mission_services("robust", world, p)
     rows, skipped = [], 0
     for base, level, index, made_m, after in executed_moves(trace):
         if base not in estimates or after not in estimates:
             continue
         nodes = estimates[base]
-        scene = services.make_scene(world, nodes, p.wire_radius_m)
+        scene = world.scene_with_wire(nodes, p.wire_radius_m)
         plan = services.plan(scene, level)
         if plan is None or index >= len(plan.candidates):
             skipped += 1
@@ -126,9 +128,9 @@ def main(argv: list[str]) -> int:
             trial = json.loads(path.read_text())
             if "harness_error" in trial:
                 continue
-            r, s = score_trial(trial)
-            rows += r
-            skipped += s
+            scored, n_skipped = score_trial(trial)
+            rows += scored
+            skipped += n_skipped
     summary = summarize_moves(rows, skipped)
     if a.json:
         print(json.dumps({"rows": rows, "summary": summary}))

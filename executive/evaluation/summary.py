@@ -157,7 +157,7 @@ def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> di
         n = len(ts)
         ok = sum(t["outcome"] == "success" for t in ts)
         vis = sum(t["outcome"] == "vision" for t in ts)
-        errs = [e for t in ts for e in ([_first_scored(t)] if _first_scored(t) else [])]
+        errs = [e for t in ts if (e := _first_scored(t)) is not None]
         per[f"{t_in:.4g}in"] = {
             "thickness_in": t_in, "trials": n, "successes": ok,
             "success_rate": ok / n if n else None,

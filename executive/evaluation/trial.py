@@ -1,48 +1,53 @@
 """One evaluation trial: a fresh sim process, one whole mission, the wire estimates scored
 against the sim's ground truth, one JSON file written atomically.
 
-Run in its own process (`python -m executive.evaluation.trial SPEC_JSON OUT_FILE`) by the evaluation
-runner, so every trial gets a fresh interpreter, a fresh sim on its own port and no state left
-over from the one before. Captures and wire estimates are read from the mission's blackboard by
-a tick observer (after a tick, never inside a behaviour): when a capture appears the sim's
-ground truth is queried at once (within a tick of the capture; a wire still swinging after a
-move would otherwise be compared with where it went later), and each estimate is scored against
-the ground truth of the capture it came from.
+Run in its own process (`python -m executive.evaluation.trial SPEC_JSON OUT_FILE RUNS_ROOT`) by
+the evaluation runner, so every trial gets a fresh interpreter, a fresh sim on its own port and
+no state left over from the one before. Captures and wire estimates are read from the mission's
+blackboard by a tick observer (after a tick, never inside a behaviour): when a capture appears
+the sim's ground truth is queried at once (within a tick of the capture; a wire still swinging
+after a move would otherwise be compared with where it went later), and each estimate is scored
+against the ground truth of the capture it came from.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import pathlib
 import signal
 import sys
-import tempfile
 import time
 import traceback
 from collections.abc import Iterable
-from concurrent.futures import ThreadPoolExecutor
+from types import FrameType
 from typing import Any
 
 import numpy as np
 import py_trees
 
+from devices.client.interfaces import SimControl
 from executive.evaluation.classify import classify, trial_success, worst_error
+from executive.evaluation.clearability import trial_clearability
+from executive.evaluation.code import code_identity
 from executive.evaluation.plan import TrialSpec
+from executive.runtime import launch
+from executive.runtime.assembly import MissionOptions, run_on_devices
+from executive.runtime.record import write_json_atomic
 from models.units import INCH_M
+from perception.metrics import marker_truth, wire_errors
+from skills.blackboard import ESTIMATE, FRAME, PLAN, WireEstimateEntry
 
 LAUNCH_ATTEMPTS = 2
 # a trial's mission is stopped after this much wall time (the runner kills the process at 900 s):
 # as executive.runtime.mission's own default; a mission that passes over infeasible candidates
-# spends
-# 30-50 s of allocation on each, and the machine runs several trials at once
+# spends 30-50 s of allocation on each, and the machine runs several trials at once
 MISSION_WALL_CAP_S = 600.0
 
 
 class EstimateWatcher:
     """Tick observer: every new wire estimate and plan on the blackboard, in order."""
 
-    def __init__(self, sim: Any) -> None:
+    def __init__(self, sim: SimControl | None) -> None:
         self.sim = sim
         self.estimates: list[dict[str, Any]] = []
         self.planned_on: list[int] = []
@@ -51,6 +56,8 @@ class EstimateWatcher:
         self._last_plan: object = None
 
     def _truth(self) -> dict[str, Any]:
+        if self.sim is None:  # not on a trial's devices: launch.connect(sim_control=True)
+            return {"error": "no sim control: no ground truth"}
         try:
             return dict(self.sim.ground_truth())
         except Exception as exc:  # noqa: BLE001 - keep the trial; score what can be scored
@@ -63,8 +70,6 @@ class EstimateWatcher:
 
     def on_tick(self, tick: int, root: py_trees.behaviour.Behaviour, sim_s: float,
                 wall_s: float) -> None:
-        from skills.blackboard import ESTIMATE, FRAME, PLAN  # noqa: PLC0415
-
         frame = self._read(FRAME.name)
         if frame is not None and int(frame.index) not in self.truth_by_frame:
             truth = self._truth()
@@ -79,9 +84,7 @@ class EstimateWatcher:
             self._last_plan = plan
             self.planned_on.append(int(plan.estimate_index))
 
-    def _score(self, est: Any, sim_s: float) -> dict[str, Any]:
-        from perception.metrics import marker_truth, wire_errors  # noqa: PLC0415
-
+    def _score(self, est: WireEstimateEntry, sim_s: float) -> dict[str, Any]:
         nodes = np.asarray(est.nodes, dtype=float)
         out: dict[str, Any] = {"index": int(est.index), "frame_index": int(est.frame_index),
                                "good": bool(est.good), "quality": str(est.quality),
@@ -129,45 +132,6 @@ def stage_times(trace_path: pathlib.Path) -> dict[str, dict[str, float]]:
     return {k: {kk: round(vv, 4) for kk, vv in v.items()} for k, v in totals.items()}
 
 
-def write_json_atomic(path: pathlib.Path, obj: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=1)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _mission(devices: Any, spec: TrialSpec, runs_root: pathlib.Path, watcher: EstimateWatcher,
-             max_wall_s: float) -> Any:
-    from executive.cli.mission import wait_for_state  # noqa: PLC0415
-    from executive.runtime.mission import run_mission  # noqa: PLC0415
-    from executive.runtime.tick import DeviceClock  # noqa: PLC0415
-    from skills.context import EstimateQuality, MissionParams, Rig, SkillContext  # noqa: PLC0415
-    from skills.services import default_services  # noqa: PLC0415
-
-    rig = Rig(arms=devices.arms, camera=devices.camera, world_model=devices.world_model)
-    wait_for_state(rig)
-    params = MissionParams()
-    if spec.gate == "none":  # the thesis acted on every estimate: no quality gate
-        anything = EstimateQuality(min_depth_fraction=0.0, max_gap_m=float("inf"),
-                                   max_residual_m=float("inf"))
-        params = MissionParams(quality=anything, held_quality=anything, min_confidence=0.0)
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
-        ctx = SkillContext(rig=rig, services=default_services(spec.method,
-                                                             world_model=rig.world_model),
-                           clock=DeviceClock(rig), executor=pool, params=params)
-        return run_mission("clear_wire", ctx, runs_root=runs_root, scenario=spec.scenario_spec,
-                           header={"method": spec.method, "trial": spec.trial_id,
-                                   "gate": spec.gate},
-                           sim=devices.sim, max_wall_s=max_wall_s, observers=[watcher])
-
-
 def _planned(watcher: EstimateWatcher) -> list[dict[str, Any]]:
     by_index = {e["index"]: e for e in watcher.estimates}
     idx: Iterable[int] = watcher.planned_on or ([watcher.estimates[-1]["index"]]
@@ -178,8 +142,6 @@ def _planned(watcher: EstimateWatcher) -> list[dict[str, Any]]:
 def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISSION_WALL_CAP_S
               ) -> dict[str, Any]:
     """The trial's JSON object (never raises for a mission or rig failure: `error` says)."""
-    from executive.runtime import launch  # noqa: PLC0415
-
     t0 = time.monotonic()
     out: dict[str, Any] = {"spec": spec.to_dict(), "started_utc": time.strftime(
         "%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
@@ -201,7 +163,11 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         devices = launch.connect(sim_proc.endpoint, sim_control=True)
         try:
             watcher = EstimateWatcher(devices.sim)
-            result = _mission(devices, spec, runs_root, watcher, max_wall_s)
+            result = run_on_devices(devices, MissionOptions(
+                tree="clear_wire", scenario=spec.scenario_spec, runs_root=runs_root,
+                method=spec.method, gate=spec.gate,
+                header={"trial": spec.trial_id, "gate": spec.gate}, observers=(watcher,),
+                max_wall_s=max_wall_s))
         finally:
             devices.close()
     except Exception as exc:  # noqa: BLE001 - a trial that cannot run is recorded, not fatal
@@ -211,9 +177,6 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         return out
     finally:
         sim_proc.stop()
-    from executive.evaluation.clearability import trial_clearability  # noqa: PLC0415
-    from executive.evaluation.code import code_identity  # noqa: PLC0415
-
     out["clearability"] = trial_clearability(out)
     out["code"] = code_identity()
     planned = _planned(watcher)
@@ -235,7 +198,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
     return out
 
 
-def _terminate(signum: int, _frame: Any) -> None:
+def _terminate(signum: int, _frame: FrameType | None) -> None:
     raise SystemExit(128 + signum)
 
 
@@ -248,7 +211,9 @@ def main(argv: list[str]) -> int:
     spec = TrialSpec.from_dict(json.loads(argv[0]))
     max_wall = float(argv[3]) if len(argv) == 4 else MISSION_WALL_CAP_S
     obj = run_trial(spec, pathlib.Path(argv[2]), max_wall_s=max_wall)
-    write_json_atomic(pathlib.Path(argv[1]), obj)
+    # indent 1: a trial holds every estimate's nodes, a number a line; NaN and Infinity are kept
+    # (an unclearable scenario's route is inf long, and the summary compares it with a limit)
+    write_json_atomic(pathlib.Path(argv[1]), obj, indent=1, allow_nan=True)
     return 0
 
 

@@ -6,7 +6,7 @@ outcome):
 - rig faults go to the sim's fault channel (`sim/fault`, devices/rig/faults.py): camera_drop,
   depth_corrupt, rgb_blackout, gripper_slip, arm_hung, estop;
 - executive-side faults are wrappers around the executive's own device clients, world model and
-  services (executive/fault_wrappers.py): missed_grasp, estimate_off, ik_infeasible,
+  services (executive/faults/wrappers.py): missed_grasp, estimate_off, ik_infeasible,
   goal_rejected, arm_restart. Skills and trees know nothing of either.
 
 Every fault takes `at=` (when it fires: `start`; a skill's class name, when that skill starts,
@@ -25,7 +25,9 @@ from typing import Any
 import py_trees
 from py_trees.common import Status
 
+from devices.client.interfaces import Side
 from models.errors import InputError
+from skills.blackboard import wire_holder
 
 RIG_FAULTS = ("camera_drop", "depth_corrupt", "rgb_blackout", "gripper_slip", "arm_hung",
               "estop", "clear")  # clear: every rig fault gone (a hung driver came back)
@@ -157,11 +159,9 @@ class FiredFault:
     detail: dict[str, Any] = field(default_factory=dict)
 
 
-def active_side(node: py_trees.behaviour.Behaviour) -> str | None:
+def active_side(node: py_trees.behaviour.Behaviour) -> Side | None:
     """The arm the triggering skill works with: the wire holder for skills that read it, else
     the skill's own `side`."""
-    from skills.blackboard import wire_holder  # noqa: PLC0415
-
     bb = getattr(node, "bb", None)
     if bb is not None:
         try:
@@ -179,11 +179,11 @@ class FaultSchedule:
     the injection (a rig fault over Zenoh, or arming an executive-side wrapper)."""
 
     def __init__(self, specs: list[FaultSpec],
-                 fire: Callable[[FaultSpec, str | None], dict[str, Any]]) -> None:
+                 fire: Callable[[FaultSpec, Side | None], dict[str, Any]]) -> None:
         self.specs = list(specs)
         self.fire = fire
         self.fired: list[FiredFault] = []
-        self._due: dict[int, tuple[float, str | None]] = {}  # spec index -> (sim time, side)
+        self._due: dict[int, tuple[float, Side | None]] = {}  # spec index -> (sim time, side)
         self._done: set[int] = set()
         self._captures = 0
         self._seen: dict[int, Status] = {}

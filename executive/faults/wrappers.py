@@ -12,10 +12,11 @@ from __future__ import annotations
 import dataclasses
 import threading
 import uuid
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from devices.client.interfaces import (
     SIDES,
@@ -24,9 +25,13 @@ from devices.client.interfaces import (
     GoalHandle,
     GoalStatus,
     JointTrajectory,
+    Side,
     SimControl,
 )
-from executive.faults.spec import FaultSpec
+from executive.faults.spec import FaultSchedule, FaultSpec
+from models.geometry.world import WorldModel, parse_world_model
+from perception.frame import RGBDFrame
+from skills.context import Rig
 from skills.services import Services
 
 
@@ -123,20 +128,24 @@ def faulty_services(services: Services, faults: ServiceFaults) -> Services:
     estimate_off: the whole estimate is shifted along world x and turned about world z through
     its centroid."""
 
-    def wire_grasp(nodes: Any, index: int, push: Any, move_m: float) -> Any:
+    def wire_grasp(nodes: npt.NDArray[np.float64], index: int, push: npt.NDArray[np.float64],
+                   move_m: float) -> Any:
         grasp = services.wire_grasp(nodes, index, push, move_m)
         if faults.grasp_left == 0 or grasp is None or not hasattr(grasp, "approach_world"):
             return grasp
         faults.grasp_left -= 1
         shift = -faults.grasp_offset_m * np.asarray(grasp.approach_world, dtype=float)
-        moved = {}
-        for name in ("T_world_pregrasp", "T_world_grasp", "T_world_postgrasp"):
-            T = np.array(getattr(grasp, name), dtype=float)
-            T[:3, 3] += shift
-            moved[name] = T
-        return dataclasses.replace(grasp, **moved)
 
-    def estimate(frame: Any) -> Any:
+        def moved(T_world: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+            T = np.array(T_world, dtype=float)
+            T[:3, 3] += shift
+            return T
+
+        return dataclasses.replace(grasp, T_world_pregrasp=moved(grasp.T_world_pregrasp),
+                                   T_world_grasp=moved(grasp.T_world_grasp),
+                                   T_world_postgrasp=moved(grasp.T_world_postgrasp))
+
+    def estimate(frame: RGBDFrame) -> Any:
         est = services.estimate(frame)
         if faults.estimate_left == 0 or not hasattr(est, "nodes"):
             return est
@@ -153,39 +162,40 @@ def faulty_services(services: Services, faults: ServiceFaults) -> Services:
         changes: dict[str, Any] = {"nodes": out}
         if curve is not None and curve.ndim == 2 and curve.shape[1] == 3:
             changes["curve"] = (curve - c) @ R.T + c + np.array([faults.estimate_offset_m, 0, 0])
-        return dataclasses.replace(est, **changes)
+        # perception's estimates are frozen dataclasses (EstimateResult names what skills read)
+        return dataclasses.replace(est, **changes)  # type: ignore[type-var]
 
     return dataclasses.replace(services, wire_grasp=wire_grasp, estimate=estimate)
 
 
-def unreachable_world(world: Mapping[str, Any], offset_m: float) -> dict[str, Any]:
+def unreachable_world(world: WorldModel, offset_m: float) -> WorldModel:
     """ik_infeasible: the target (and its panel cell) moved `offset_m` further from the robots
     along +x, out of both arms' reach: every target grasp is kinematically infeasible."""
-    out = dict(world)
-    target = dict(out["target"])
+    out = dict(world.source)
+    target = dict(out["target"])  # type: ignore[call-overload]
     pos = [float(v) for v in target["position"]]
     target["position"] = [pos[0] + offset_m, pos[1], pos[2]]
     out["target"] = target
-    return out
+    return parse_world_model(out)
 
 
 class Injector:
     """Does what a FaultSchedule fires: a rig fault over the sim's fault channel, or arming an
     executive-side wrapper."""
 
-    def __init__(self, sim: SimControl | None, arms: Mapping[str, FaultArmClient],
+    def __init__(self, sim: SimControl | None, arms: Mapping[Side, FaultArmClient],
                  services: ServiceFaults) -> None:
         self.sim = sim
         self.arms = arms
         self.services = services
 
-    def sides(self, spec: FaultSpec, active: str | None) -> tuple[str, ...]:
+    def sides(self, spec: FaultSpec, active: Side | None) -> tuple[Side, ...]:
         side = spec.params.get("side", "both")
         if side == "active":
             return (active,) if active is not None else SIDES
         return SIDES if side == "both" else (side,)
 
-    def fire(self, spec: FaultSpec, active: str | None) -> dict[str, Any]:
+    def fire(self, spec: FaultSpec, active: Side | None) -> dict[str, Any]:
         p, name = spec.params, spec.name
         if spec.rig:
             if self.sim is None:
@@ -214,20 +224,18 @@ class Injector:
         return {"armed": True}
 
 
-def inject(rig: Any, services: Services, sim: SimControl | None,
-           specs: list[FaultSpec]) -> tuple[Any, Services, Any]:
-    """The rig and services a faulted mission runs on, and its schedule (a TickObserver)."""
-    from executive.faults.spec import FaultSchedule  # noqa: PLC0415
-    from executive.runtime.tick import DeviceClock  # noqa: PLC0415
-    from skills.context import Rig  # noqa: PLC0415
-
-    clock = DeviceClock(rig)
+def inject(rig: Rig, services: Services, sim: SimControl | None, specs: Sequence[FaultSpec],
+           clock: Callable[[], float]) -> tuple[Rig, Services, FaultSchedule]:
+    """The rig and services a faulted mission runs on, and its schedule (a TickObserver).
+    `clock`: the mission clock of `rig` (executive.runtime.tick.DeviceClock), on which a killed
+    arm's down time runs. The faulted rig is `rig` with the wrapped arms and world model, every
+    other field kept."""
     arms = {side: FaultArmClient(rig.arm(side), clock) for side in SIDES}
     world = rig.world_model
     for spec in specs:
         if spec.name == "ik_infeasible":  # static: the world model is read before the first tick
             world = unreachable_world(world, spec.params["offset_m"])
-    faulted = Rig(arms=arms, camera=rig.camera, world_model=world)
+    faulted = dataclasses.replace(rig, arms=arms, world_model=world)
     service_faults = ServiceFaults()
     injector = Injector(sim, arms, service_faults)
     live = [s for s in specs if s.name != "ik_infeasible"]

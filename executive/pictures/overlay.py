@@ -4,13 +4,25 @@ grasp point where the push leaves it and that point mirrored across the line thr
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Protocol
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from perception.frame import RGBDFrame
+
+if TYPE_CHECKING:  # types only: the picture needs none of their code
+    from models.planning.candidate import Candidate
+    from models.planning.planner import PlanResult
+
+
+class Estimate(Protocol):
+    """What the overlays read of a wire estimate (perception.estimate.WireEstimate): its nodes,
+    and its `debug` mask when it has one."""
+
+    @property
+    def nodes(self) -> npt.ArrayLike: ...  # (N, 3) world [m]
 
 MASK = (0, 255, 255)
 NODES = (255, 255, 0)
@@ -46,8 +58,9 @@ def _pix(uv: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
     return np.round(uv).astype(np.int32)
 
 
-def draw_overlays(frame: RGBDFrame, estimate: Any = None, plan: Any = None,
-                  chosen: Any = None, nodes: Any = None) -> np.ndarray:
+def draw_overlays(frame: RGBDFrame, estimate: Estimate | None = None,
+                  plan: PlanResult | None = None, chosen: Candidate | None = None,
+                  nodes: npt.ArrayLike | None = None) -> np.ndarray:
     """`chosen`: the candidate being tried (default: the plan's best action); `nodes`: the
     wire the tree acts on when it differs from the estimate's (completed through the gripper),
     drawn in white."""

@@ -11,6 +11,7 @@ import py_trees
 
 from devices.client.interfaces import ArmClient, ArmState, CameraClient, GoalHandle, JointTrajectory
 from models.errors import WireclearError
+from models.geometry.world import parse_world_model
 from perception.frame import RGBDFrame
 from skills.context import Rig, SkillContext
 from skills.services import Services
@@ -68,15 +69,24 @@ class _DetachedCamera(CameraClient):
         return None
 
 
+# building a tree reads no world model; the Rig still holds a valid one
+_DETACHED_WORLD = parse_world_model({
+    "version": 1, "units": "m",
+    "panel": {"center": [0.55, 0.0, 0.4], "size": [0.02, 0.9, 0.6]},
+    "target": {"position": [0.53, 0.0, 0.36], "quat_wxyz": [1.0, 0.0, 0.0, 0.0],
+               "size": [0.05, 0.05, 0.05], "grasp_axis": [-1.0, 0.0, 0.0]},
+    "end_effector": {"width": 0.12, "height": 0.06}})
+
+
 def offline_context() -> SkillContext:
     def unavailable(*_a: Any, **_k: Any) -> Any:
         raise Detached("no services offline")
 
-    services = Services(estimate=unavailable, make_scene=unavailable, plan=unavailable,
-                        path_clear=unavailable, allocate=unavailable, wire_grasp=unavailable,
+    services = Services(estimate=unavailable, plan=unavailable, path_clear=unavailable,
+                        allocate=unavailable, wire_grasp=unavailable,
                         motion=None)  # type: ignore[arg-type]
     rig = Rig(arms={"left": _DetachedArm("left"), "right": _DetachedArm("right")},
-              camera=_DetachedCamera(), world_model={})
+              camera=_DetachedCamera(), world_model=_DETACHED_WORLD)
     return SkillContext(rig=rig, services=services, clock=lambda: 0.0,
                         executor=ThreadPoolExecutor(max_workers=1))
 

@@ -6,9 +6,10 @@ and returns once all three devices (left, right, camera) show their liveliness t
 opens one Zenoh session to an endpoint and returns the client bundle. Neither knows, beyond the
 sim control it may add, whether the devices are simulated.
 
-Both use the local credential (devices/security.py), created on first use: the child gets the
-credential directory in its environment (`WIRECLEAR_CREDENTIALS`), never a secret on its command
-line. A `tls/` endpoint adds mutual TLS with the local CA's certificates. docs/security.md.
+Both use the local credential (devices/security/credentials.py), created on first use: the child
+gets the credential directory in its environment (`WIRECLEAR_CREDENTIALS`), never a secret on its
+command line. A `tls/` endpoint adds mutual TLS with the local CA's certificates.
+docs/security.md.
 """
 
 from __future__ import annotations

@@ -114,9 +114,14 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         except Exception as exc:  # noqa: BLE001 - the rig may be the thing that died
             verdict = {"error": f"ground truth unavailable: {exc}"} if verdict_required \
                 else None
+    # the motion plans the mission asked for, by kind (a plan executed as planned counts once):
+    # in the trace and in result.json. A motion service that does not count them has none.
     counts = getattr(ctx.services.motion, "plan_counts", None)
-    extra = {} if counts is None else {"motion_plans": {**counts,
-                                                        "total": sum(counts.values())}}
+    extra: dict[str, Any] = {}
+    if isinstance(counts, dict):
+        plans = {**counts, "total": sum(counts.values())}
+        record.event("motion_plans", **plans)
+        extra["motion_plans"] = plans
     result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                            wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
                            failures=tuple(record.failures), verdict=verdict, extra=extra)

@@ -6,7 +6,7 @@
 - frame_<k>.png: every capture with overlays (mask outline, estimated nodes; once planned, the
   chosen push and the free-space polygon);
 - plan_<k>.json: every plan with all its candidates;
-- result.json: written atomically (tmp file + os.replace) at the end, with the sim's verdict for
+- result.json: written atomically (`write_json_atomic`) at the end, with the sim's verdict for
   sim runs.
 """
 
@@ -17,14 +17,25 @@ import json
 import os
 import pathlib
 import re
+import tempfile
 from typing import Any
 
+import cv2
 import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from executive.pictures.overlay import draw_overlays
-from skills.blackboard import CANDIDATE, ESTIMATE, FRAME, PLAN
+from models.planning.planner import Candidate
+from skills.blackboard import (
+    CANDIDATE,
+    ESTIMATE,
+    FRAME,
+    PLAN,
+    CapturedFrame,
+    PlanEntry,
+    WireEstimateEntry,
+)
 
 
 def behaviour_path(node: py_trees.behaviour.Behaviour) -> str:
@@ -36,29 +47,54 @@ def behaviour_path(node: py_trees.behaviour.Behaviour) -> str:
     return "/".join(reversed(names))
 
 
-def to_jsonable(value: Any) -> Any:
+def to_jsonable(value: Any, *, allow_nan: bool = False) -> Any:
+    """`value` as plain JSON types: numpy arrays and scalars as lists and numbers, tuples as lists,
+    dict keys as strings, anything else as its str(); a non-finite Python float becomes None
+    unless `allow_nan` (then json writes NaN / Infinity, which Python's json reads back)."""
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
+        return {str(k): to_jsonable(v, allow_nan=allow_nan) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [to_jsonable(v) for v in value]
+        return [to_jsonable(v, allow_nan=allow_nan) for v in value]
     if isinstance(value, float) and not np.isfinite(value):
-        return None
+        return value if allow_nan else None
     if isinstance(value, str | int | float | bool) or value is None:
         return value
     return str(value)
 
 
-def write_json_atomic(path: pathlib.Path, obj: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(to_jsonable(obj), fh, indent=2)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+def _umask() -> int:
+    mask = os.umask(0o077)  # os.umask only sets: read it by setting it back at once
+    os.umask(mask)
+    return mask
+
+
+# what open(path, "w") would give a new file; mkstemp's own 0600 would hide records from others
+_FILE_MODE = 0o666 & ~_umask()
+
+
+def write_json_atomic(path: pathlib.Path, obj: Any, *, indent: int = 2,
+                      allow_nan: bool = False) -> None:
+    """Write `obj` (through `to_jsonable`) as JSON so that `path` is always either the old file
+    or the whole new one, also after a crash or a power cut: a temporary file of its own in the
+    same directory (os.replace is atomic only within one file system, and two writers never
+    share it), written, fsync'd, then renamed over `path`; removed if anything fails. The
+    parent directory is created if missing."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.fchmod(fd, _FILE_MODE)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(to_jsonable(obj, allow_nan=allow_nan), fh, indent=indent)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 class TraceWriter:
@@ -160,9 +196,8 @@ class MissionRecord:
                 self._write_frame(frame, est, plan,
                                   None if choice is None else choice.candidate)
 
-    def _write_frame(self, frame: Any, est: Any, plan: Any, chosen: Any = None) -> None:
-        import cv2  # noqa: PLC0415
-
+    def _write_frame(self, frame: CapturedFrame, est: WireEstimateEntry | None,
+                     plan: PlanEntry | None, chosen: Candidate | None = None) -> None:
         suffix = "" if est is None else ("_estimate" if plan is None else "_plan")
         name = f"frame_{frame.index:03d}{suffix}.png"
         image = draw_overlays(frame.frame, None if est is None else est.estimate,
@@ -172,7 +207,7 @@ class MissionRecord:
                     [cv2.IMWRITE_PNG_COMPRESSION, 1])
         self.files.append(name)
 
-    def _write_plan(self, plan: Any) -> None:
+    def _write_plan(self, plan: PlanEntry) -> None:
         result = plan.result
         name = f"plan_{plan.estimate_index:03d}.json"
         obj = {"estimate_index": plan.estimate_index, "nodes": plan.nodes,

@@ -114,9 +114,12 @@ class PathCheck:
 def contains_by_area(free: NDArray, part: Polygon) -> BoolArray:
     """The thesis's test: area(free & part) equals area(part), to AREA_REL_TOL."""
     # GEOS overlay on raw doubles can fail to node nearly-touching edges (TopologyException,
-    # found by hypothesis with subnormal coordinates); on a 1 nm grid it cannot.
-    inter = shapely.area(shapely.intersection(shapely.set_precision(free, GRID_M),
-                                              shapely.set_precision(part, GRID_M)))
+    # found by hypothesis with subnormal coordinates); on a 1 nm grid it cannot. Snapping a
+    # degenerate polygon (zero area, a coordinate near 1e-308) divides by zero inside GEOS: it
+    # snaps to an empty polygon of area 0, which is the right answer, so the warning is noise.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inter = shapely.area(shapely.intersection(shapely.set_precision(free, GRID_M),
+                                                  shapely.set_precision(part, GRID_M)))
     return np.asarray(inter >= part.area * (1 - AREA_REL_TOL), dtype=bool)
 
 

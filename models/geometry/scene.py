@@ -171,7 +171,7 @@ def parse_scene(obj: object) -> Scene:
         * scale,
     )
 
-    wire = _wire(top["wire"], scale) if "wire" in top else None
+    wire = parse_wire(top["wire"], scale) if "wire" in top else None
     return Scene(SCENE_VERSION, panel, floor_z, tuple(obstacles), target, end_effector, wire)
 
 
@@ -255,7 +255,7 @@ def _target(raw: object, scale: float) -> Target:
     return Target(frozen(position), q, frozen(size), frozen(axis / norm))
 
 
-def _wire(raw: object, scale: float) -> Wire:
+def parse_wire(raw: object, scale: float) -> Wire:
     obj = mapping(raw, "wire", ("nodes", "radius"))
     nodes_raw = require(obj, "nodes", "wire")
     if not isinstance(nodes_raw, list) or len(nodes_raw) < 3:

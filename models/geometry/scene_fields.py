@@ -1,4 +1,4 @@
-"""Field validators for hand-validated JSON files (models/scene.py): each error is an
+"""Field validators for hand-validated JSON files (models/geometry/scene.py): each error is an
 `InputError` naming the field path, the value and what is accepted."""
 
 from __future__ import annotations

@@ -217,8 +217,7 @@ class ArmCollisionChecker:
         """`moving`: only that arm's contacts with the scene and the wire count (and arm-arm,
         and the carried target's): the other arm stands still, so a contact of its own (open
         fingers still around a released wire) is the same at every sample and says nothing
-        about the moving arm's path. A left arm was refused every move home while the right
-        arm's open fingers touched the wire estimate (robust 99b8a63, 0.5 in #20)."""
+        about the moving arm's path (docs/decisions.md, "Go home after a release")."""
         self._place(q)
         hits: set[tuple[str, str]] = set()
         for s in SIDES:

@@ -1,5 +1,6 @@
 """A clearing candidate (one grasp node and push) and the rules that judge and rank candidates
-(thesis 3.4.5; see models/planner.py for the pipeline and docs/planner.md for the criteria)."""
+(thesis 3.4.5; see models/planning/planner.py for the pipeline and docs/planner.md for the
+criteria)."""
 
 from __future__ import annotations
 

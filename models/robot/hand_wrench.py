@@ -24,10 +24,9 @@ arm); a servo at its effort limit under-reports. One estimate takes about 0.06 m
 
 Holding a wire, the hand feels both spans' tension, the wire's weight, its resistance to
 bending and the fingers' pressure on it. skills/move_wire.py reports each move's pull at its end
-and its peak, and stops a move when it passes MissionParams.max_pull_N (if set). Over the 77
-wire moves of a full run (f9f6f42) the peaks while moving had a median of 4.7 N and reached
-110 N; in the 11 missions with a peak above 20 N the wire's tension never passed 3.9 N: those
-peaks are the arm's dynamics, not the wire.
+and its peak, and stops a move when it passes MissionParams.max_pull_N (if set). While the arm
+moves, the peaks are mostly the arm's own dynamics, not the wire (docs/decisions.md, "Pull
+limit").
 """
 
 from __future__ import annotations

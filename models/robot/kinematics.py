@@ -8,7 +8,7 @@ base and the fingers are masked; with `hold_other=True` the other arm's joints a
 so its tool frame stays exactly where the seed puts it (holding the wire while this arm reaches).
 
 Starts: placo is a local solver, so it is started from the closed-form solutions of the arm
-(`models/vx300s_ik.py`, up to 8 branches) nearest the seed first, then from the seed itself.
+(`models/robot/vx300s_ik.py`, up to 8 branches) nearest the seed first, then from the seed itself.
 A start succeeds when the residual is within tolerance and the solution is collision-free; the
 first that does is returned. Everything is deterministic (no random restarts). An unreachable
 pose returns `success=False` with the best residual and a reason.

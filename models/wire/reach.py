@@ -5,13 +5,10 @@
 - `longest_move`: the farthest the grasp node goes along a direction within those limits (at
   most `max_move_m`, within the bending budget of models.wire.strain).
 - `tent_prediction`: the moved wire as the perceived one displaced by a tent profile (the
-  move at the grasp node, falling linearly along the wire to 0 at the fixed ends). On the 68
-  wire moves executed in a full robust run (5f75a5e; `python -m executive.evaluation.moves`) its
-  mean node error against the wire seen after the move was 11.2 mm (the force-model
-  prediction scaled to the move: 20.2 mm); its clearance from the target's path erred by 6.3
-  mm median, toward less clearance than seen (median 4.2 mm short), and it never called clear
-  a wire that was seen blocked (it agreed on clear / blocked in 64 of 68; the scaled force
-  prediction in 68).
+  move at the grasp node, falling linearly along the wire to 0 at the fixed ends. Its mean node
+  error against the wire seen after a move is about 11 mm, and it errs toward less clearance
+  than seen (`python -m executive.evaluation.moves` measures it; docs/decisions.md, "Tent
+  prediction").
 """
 
 from __future__ import annotations
@@ -35,8 +32,7 @@ class ReachLimits:
     # the grasp node may move toward the panel, but not nearer than this in front of the
     # target's centre along its grasp axis [m]: the glands' tips stand 35 mm in front of it,
     # and the perceived wires bow 35 - 115 mm out of the panel; only pulled back in can their
-    # length go sideways (offline, on the first estimates of 31 failed trials: a clearing
-    # move in 13 with these floors, 16 with 35 mm everywhere, 7 with 60 mm, 4 with none)
+    # length go sideways (docs/decisions.md, "Reach depth floors", has the offline count)
     depth_floor_m: float = 0.035
     # ... and not nearer than this where the node ends within near_radius_m of the target's
     # axis: the 2 in cube's face is 25.4 mm in front of its centre, which leaves 35 mm for the

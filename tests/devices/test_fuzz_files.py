@@ -1,5 +1,5 @@
-"""Hypothesis on the file parsers: scene JSON (models/scene.py) and scenario SPEC strings and
-files (devices/rig/scenario.py). Every bad input raises InputError naming the field; nothing
+"""Hypothesis on the file parsers: scene JSON (models/geometry/scene.py) and scenario SPEC strings
+and files (devices/rig/scenario.py). Every bad input raises InputError naming the field; nothing
 raises another exception.
 
 `generate` (the MuJoCo settle behind a valid scenario SPEC) is replaced by a stub in these

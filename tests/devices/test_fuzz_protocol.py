@@ -164,7 +164,7 @@ def test_arm_state_shapes(q: list[float], qd: list[float]) -> None:
 @settings(max_examples=50, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_schema_mutations_only_raise_protocol_or_input_errors(seed: int) -> None:
-    """Every mutation class of devices/fuzz.py decodes and validates with only the protocol's
+    """Every mutation class of devices/fuzz/cases.py decodes and validates with only the protocol's
     own errors."""
     cases = F.generate(60, seed, max_bytes=1 << 16)
     for case in cases:

@@ -1,5 +1,5 @@
 """Regressions for fuzzing findings 1 and 2 (docs/fuzzing.md): deep nesting and a ragged
-capture matrix raised RecursionError / ValueError out of devices/protocol.py."""
+capture matrix raised RecursionError / ValueError out of devices/protocol/messages.py."""
 
 from __future__ import annotations
 

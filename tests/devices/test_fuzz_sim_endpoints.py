@@ -14,6 +14,8 @@ from devices.fuzz import cases as F
 from devices.fuzz import driver as D
 from executive.runtime.launch import SimProcess, start_sim
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 SPEC = "seed=0,thickness=0.375in,layout=horizontal"
 
 

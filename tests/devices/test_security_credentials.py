@@ -1,6 +1,6 @@
-"""The local credential and certificates (devices/security.py, `wireclear credentials`): created
-once with mode 0600, reused, agreed on by concurrent creators, refused when others can read it;
-certificates chain to the local CA with the stated common names."""
+"""The local credential and certificates (devices/security/credentials.py, `wireclear
+credentials`): created once with mode 0600, reused, agreed on by concurrent creators, refused when
+others can read it; certificates chain to the local CA with the stated common names."""
 
 from __future__ import annotations
 

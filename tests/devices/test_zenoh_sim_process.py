@@ -25,6 +25,8 @@ from executive.runtime.launch import Devices, LaunchError, SimProcess, connect, 
 from tests.paths import ROOT
 from tests.waiting import waiters
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 SPEC = "seed=11,thickness=0.25in,layout=vertical"
 TIMEOUT_S = 20.0
 

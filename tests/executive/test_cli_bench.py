@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
+from executive.cli import main as cli
 from executive.cli.bench import discover
-from executive.cli.main import main as cli
 
 
 def run_cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],

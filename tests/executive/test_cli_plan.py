@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from executive.cli.main import main as cli
+from executive.cli import main as cli
 from tests.paths import ROOT
 
 EXAMPLES = ROOT / "examples" / "scenes"

@@ -11,6 +11,8 @@ import sys
 import matplotlib.image as mpimg
 import pytest
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 
 def evaluate(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "executive.cli.evaluate", *args],

@@ -16,7 +16,7 @@ from executive.evaluation.runner import Progress, is_done, run_trials, trial_pat
 
 WRITER = """
 import json, sys
-from executive.evaluation.trial import write_json_atomic
+from executive.runtime.record import write_json_atomic
 spec = json.loads(sys.argv[1])
 write_json_atomic(__import__('pathlib').Path(sys.argv[2]),
                   {"spec": spec, "outcome": "success", "success": True, "wall_s": 0.1})
@@ -114,7 +114,7 @@ def test_a_snapshot_run_launches_trials_in_an_archive_of_head(tmp_path: pathlib.
     head = subprocess.run(["git", "-C", str(PACKAGE_ROOT), "rev-parse", "HEAD"],
                           capture_output=True, text=True, check=True).stdout.strip()
     assert ident == {"root": str(code), "commit": head, "dirty": False, "snapshot": True}
-    assert (code / "executive" / "eval_trial.py").is_file()
+    assert (code / "executive" / "evaluation" / "trial.py").is_file()
     assert snapshot_head(tmp_path / "code") == code  # reused, not archived again
     probe = subprocess.run([sys.executable, "-c", "import executive; print(executive.__file__)"],
                            cwd=code, capture_output=True, text=True, check=True).stdout

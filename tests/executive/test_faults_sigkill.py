@@ -15,6 +15,8 @@ import time
 
 import pytest
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 SCENARIO = "seed=4,thickness=0.5in,layout=horizontal"
 MIN_LINES = 40  # well into the mission: sensing done, planning or moving
 

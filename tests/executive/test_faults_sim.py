@@ -13,6 +13,8 @@ import pytest
 
 from executive.faults.matrix import SCENARIO, Row, read_trace, run_row, safe_abort_ran
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 WALL_LIMIT_S = 200.0
 
 

@@ -23,6 +23,8 @@ from executive.faults.wrappers import (
     unreachable_world,
 )
 from models.errors import InputError
+from models.geometry.world import parse_world_model
+from tests.fakes import WORLD
 
 
 def test_defaults_and_trigger() -> None:
@@ -121,7 +123,7 @@ def test_missed_grasp_and_estimate_off_wrappers() -> None:
 
     grasp = _Grasp(np.array([0.0, 0.0, 1.0]), np.eye(4), np.eye(4), np.eye(4))
     nodes = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
-    base = Services(estimate=lambda f: _Est(nodes, nodes), make_scene=None, plan=None,
+    base = Services(estimate=lambda f: _Est(nodes, nodes), plan=None,
                     path_clear=None, allocate=None,
                     wire_grasp=lambda *a: grasp, motion=None)  # type: ignore[arg-type]
     sf = ServiceFaults(grasp_offset_m=0.02, grasp_left=1, estimate_offset_m=0.08,
@@ -133,9 +135,10 @@ def test_missed_grasp_and_estimate_off_wrappers() -> None:
     est = svc.estimate(None)
     np.testing.assert_allclose(est.nodes, [[0.58, -0.5, 0.0], [0.58, 0.5, 0.0]], atol=1e-12)
     assert svc.estimate(None).nodes is nodes
-    world = {"target": {"position": [0.5, 0.1, 0.3]}, "panel": {}}
-    assert unreachable_world(world, 1.5)["target"]["position"] == [2.0, 0.1, 0.3]
-    assert world["target"]["position"] == [0.5, 0.1, 0.3]  # the original is untouched
+    world = parse_world_model(WORLD)
+    moved = unreachable_world(world, 1.5)
+    np.testing.assert_allclose(moved.target_position_m, [0.53 + 1.5, 0.0, 0.36], atol=1e-12)
+    np.testing.assert_allclose(world.target_position_m, [0.53, 0.0, 0.36])  # untouched
 
 
 class _Inner:

@@ -56,6 +56,7 @@ def test_report_renders_a_record(tmp_path: pathlib.Path):
     assert proc.returncode == 0 and (result.record / "report.md").read_text() == text
 
 
+@pytest.mark.sim
 @pytest.mark.timeout(150)
 def test_run_on_the_embedded_sim_prints_json_and_exits_by_the_outcome(tmp_path: pathlib.Path):
     proc = wireclear("mission", "run", "clear_wire", "--scenario",

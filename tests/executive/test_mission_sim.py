@@ -10,13 +10,16 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from executive.cli.mission import wait_for_state
+from executive.runtime.assembly import wait_for_state
 from executive.runtime.launch import connect, start_sim
 from executive.runtime.mission import MissionResult, run_mission
 from executive.runtime.tick import DeviceClock
+from models.geometry.world import parse_world_model
+from skills.bindings import default_services
 from skills.context import Rig, SkillContext
 from skills.grasp_wire import GraspWire
-from skills.services import default_services
+
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
 
 CASES = [  # one per thickness, both layouts
     "seed=20,thickness=0.5in,layout=horizontal",
@@ -27,7 +30,8 @@ CASES = [  # one per thickness, both layouts
 
 def mission(spec: str, runs: pathlib.Path, observers=()) -> tuple[MissionResult, dict]:  # noqa: ANN001
     with start_sim(spec, timeout_s=90.0) as sim, connect(sim.endpoint) as dev:
-        rig = Rig(arms=dev.arms, camera=dev.camera, world_model=dev.world_model)
+        rig = Rig(arms=dev.arms, camera=dev.camera,
+                  world_model=parse_world_model(dev.world_model))
         wait_for_state(rig)
         with ThreadPoolExecutor(max_workers=1) as pool:
             ctx = SkillContext(rig=rig, services=default_services("robust"),

@@ -24,6 +24,7 @@ def _wireclear(*args: str) -> subprocess.CompletedProcess[str]:
                           text=True, timeout=240, env={**os.environ, "MUJOCO_GL": "egl"})
 
 
+@pytest.mark.sim
 def test_perceive_json_on_the_embedded_sim() -> None:
     # --embedded: never touch a sim another process may run on the default endpoint
     result = CliRunner().invoke(perceive, ["--embedded", "--scenario", SPEC, "--json"])
@@ -41,6 +42,7 @@ def test_perceive_json_on_the_embedded_sim() -> None:
     assert "mean_3d_in" in r["error_markers"]
 
 
+@pytest.mark.sim
 def test_perceive_text_and_picture(tmp_path: Path) -> None:
     out = tmp_path / "p.png"
     result = CliRunner().invoke(perceive, ["--in-process", "--scenario", SPEC, "--method",
@@ -52,6 +54,7 @@ def test_perceive_text_and_picture(tmp_path: Path) -> None:
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.sim
 def test_bad_input_and_perception_errors_are_one_line_exit_2() -> None:
     bad = _wireclear("perceive", "--in-process", "--scenario", "seed=x,layout=diagonal")
     assert bad.returncode == 2

@@ -23,11 +23,6 @@ def est() -> HandWrenchEstimator:
     return HandWrenchEstimator()
 
 
-@pytest.fixture(scope="module")
-def kin() -> DualArmKinematics:
-    return DualArmKinematics()
-
-
 def random_q(rng: np.random.Generator, kin: DualArmKinematics, side: str) -> np.ndarray:
     lo, hi = kin.lower[side], kin.upper[side]  # type: ignore[index]
     return lo + (hi - lo) * (0.2 + 0.6 * rng.random(6))
@@ -65,6 +60,7 @@ def test_gravity_alone_is_no_wrench_and_a_wrench_is_recovered(est, kin):
             assert got.residual_Nm < 1e-8
 
 
+@pytest.mark.sim
 def test_a_force_pushed_on_the_rigs_hand_is_measured_from_its_efforts(est, kin):
     """The rig's servos report their torque (position servos with gravity compensation): held
     still under a known force at the tool point, the estimate recovers it within 0.02 N."""

@@ -14,11 +14,6 @@ from models.robot.kinematics import DualArmKinematics, rotation_angle
 Q = np.array([0.0, -0.3, 0.3, 0.0, 0.6, 0.0])
 
 
-@pytest.fixture(scope="module")
-def kin() -> DualArmKinematics:
-    return DualArmKinematics()
-
-
 def _dist_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     d = b - a
     s = float(np.clip((p - a) @ d / (d @ d), 0.0, 1.0))

@@ -14,11 +14,6 @@ from models.robot.kinematics import DualArmKinematics
 HOME = np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0])
 
 
-@pytest.fixture(scope="module")
-def kin() -> DualArmKinematics:
-    return DualArmKinematics()
-
-
 def _env(box_center: list[float] | None, size: list[float] | None = None) -> CollisionGroup:
     env = CollisionGroup()
     env.make_box("floor", [0.0, 0.0, -0.5], [20.0, 20.0, 1.0])

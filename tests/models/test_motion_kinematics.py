@@ -14,11 +14,6 @@ from models.robot.vx300s_ik import LOWER, UPPER, analytic_ik
 HOME = np.array([0.0, -0.5, 0.5, 0.0, 0.5, 0.0])
 
 
-@pytest.fixture(scope="module")
-def kin() -> DualArmKinematics:
-    return DualArmKinematics()
-
-
 def _random_reachable(kin: DualArmKinematics, side: str, rng: np.random.Generator) -> np.ndarray:
     other = "right" if side == "left" else "left"
     while True:

@@ -18,11 +18,6 @@ from tests.paths import EXAMPLE_SCENES as SCENES
 REST = np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0])
 
 
-@pytest.fixture(scope="module")
-def kin() -> DualArmKinematics:
-    return DualArmKinematics()
-
-
 def _planned(kin: DualArmKinematics, scene_name: str):  # type: ignore[no-untyped-def]
     """The scene's best clearing action, its arm allocation, a planner and the wire grasp."""
     scene = load_scene(SCENES / scene_name)

@@ -13,16 +13,11 @@ from models.geometry.scene import load_scene
 from models.motion.planner import MotionPlanner
 from models.planning.planner import plan_clearing
 from models.planning.wire_grasp import GraspParams, plan_wire_grasp
+from models.planning.wire_move import swung, with_move
 from models.robot.kinematics import DualArmKinematics, rotation_angle, wrist_flipped
-from skills.allocate import swung, with_move
 from tests.paths import EXAMPLE_SCENES as SCENES
 
 REST = np.array([0.0, -1.0, 1.2, 0.0, 0.5, 0.0])
-
-
-@pytest.fixture(scope="module")
-def kin() -> DualArmKinematics:
-    return DualArmKinematics()
 
 
 def test_the_other_wrist_branch_is_the_same_pose(kin: DualArmKinematics) -> None:

@@ -432,7 +432,7 @@ def test_the_mission_services_bind_the_clearance_its_path_check_uses(name: str,
                                                                      clear: bool) -> None:
     """`default_services().clearance` (asked by skills/target_reachable.py) is the mission's
     path check as a number: > 0 exactly where `path_clear` says clear."""
-    from skills.services import default_services
+    from skills.bindings import default_services
 
     services = default_services("robust", motion=object())  # type: ignore[arg-type]
     scene = scene_of(name)

@@ -72,7 +72,7 @@ def _cand(nodes: np.ndarray, index: int, displacement: list[float]):  # noqa: AN
 
 
 def test_the_part_of_a_move_toward_the_panel_is_dropped():
-    from skills.allocate import capped_move
+    from models.planning.wire_move import capped_move
     from skills.context import MissionParams
 
     nodes = arc(0.3)  # slack: nothing is taut-limited
@@ -115,9 +115,13 @@ def test_a_move_that_as_made_no_longer_clears_fails_before_any_arm_moves():
                                      near.candidates[0])
     clear = dataclasses.replace(plan, other_clearance_m=-0.004)
     entry = dataclasses.replace(entry, result=clear)
-    alloc, _, move = Allocate(world.ctx)._compute(entry, clear.candidates[0])
+    found = Allocate(world.ctx)._compute(entry, clear.candidates[0])
+    alloc, move = found.entry, found.move_m
     assert np.linalg.norm(move) == pytest.approx(0.08, abs=1e-9)
     assert alloc.wire_arm in ("left", "right")
+    # the roles' motions are kept for the skills that execute them
+    assert found.motions.wire_arm == alloc.wire_arm
+    assert found.motions.target_arm == alloc.target_arm
     # the target arm was checked with the wire arm where the move leaves it
     assert f"{alloc.target_arm}:target_grasp skip=0" in services.motion.calls
 

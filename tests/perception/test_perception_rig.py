@@ -18,6 +18,8 @@ from devices.rig.sim import SimRig  # noqa: E402
 from perception.estimate import estimate_wire  # noqa: E402
 from perception.metrics import wire_errors  # noqa: E402
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 INCH = 0.0254
 TARGET_IN = {"0.5in": 0.10, "0.375in": 0.10, "0.25in": 0.15}
 CASES = [(th, lay, seed) for th in TARGET_IN for lay in ("horizontal", "vertical")

@@ -18,13 +18,6 @@ from skills.timeout import ClockTimeout
 from tests.fakes import FakeConfidence, FakeWorld
 
 
-@pytest.fixture(autouse=True)
-def fresh_blackboard():
-    keys.reset_mission_keys()
-    yield
-    keys.reset_mission_keys()
-
-
 def tick(node: py_trees.behaviour.Behaviour, world: FakeWorld, n: int = 1) -> Status:
     for _ in range(n):
         world.step()

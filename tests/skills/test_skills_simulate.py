@@ -17,13 +17,6 @@ from skills.simulate import Simulate, same_action
 from tests.fakes import FakeWorld, fake_plan, fake_services
 
 
-@pytest.fixture(autouse=True)
-def fresh_blackboard():
-    keys.reset_mission_keys()
-    yield
-    keys.reset_mission_keys()
-
-
 def run(node, world: FakeWorld) -> Status:  # noqa: ANN001
     node.tick_once()
     for _ in range(20):
@@ -124,7 +117,7 @@ def test_a_candidate_leaving_the_hand_clear_of_the_target_is_preferred(radius_m,
     world = FakeWorld(dataclasses.replace(services, plan=plan))
     sense, est, sim = SenseWire(world.ctx), Estimate(world.ctx), Simulate(world.ctx)
     assert run(sense, world) == Status.SUCCESS and run(est, world) == Status.SUCCESS
-    target = np.asarray(world.ctx.rig.world_model["target"]["position"])
+    target = world.ctx.rig.world_model.target_position_m
     far_hand = np.asarray(far_cand.grasp_point) - target
     assert np.linalg.norm(far_hand[1:]) > 0.10  # the premise: across the x grasp axis
     assert run(sim, world) == Status.SUCCESS

@@ -607,7 +607,7 @@ class SceneRecorder(FakeMotion):
         self.home_wires: list[tuple[str, np.ndarray]] = []
 
     def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
-        self.home_wires.append((side, np.asarray(scene["nodes"], dtype=float)))
+        self.home_wires.append((side, np.asarray(scene.wire.nodes_m, dtype=float)))
         return super().joint_move(side, q, q_goal, scene, **kw)
 
 
@@ -693,8 +693,9 @@ def test_a_move_under_the_pull_limit_or_with_none_runs_to_its_end(tmp_path, pull
     # the fake pulls only while the arm moves: 0.3 N once the move has ended, and the end's
     # value is the median of the move's last 0.1 s
     (message,) = _leaf_messages(tmp_path, "MoveWire")
-    got = re.fullmatch(r"done; pull ([0-9.]+) N at the end, ([0-9.]+) N peak while moving",
-                       message)
+    # the move executes Allocate's plan: the arms stand where it starts
+    got = re.fullmatch(r"done; pull ([0-9.]+) N at the end, ([0-9.]+) N peak while moving "
+                       r"\(executed Allocate's plan\)", message)
     assert got is not None, message
     assert float(got[2]) == pytest.approx(pull_N, abs=0.05)
     assert 0.3 - 0.05 <= float(got[1]) < float(got[2])
@@ -759,7 +760,7 @@ def test_a_wire_seen_just_inside_the_path_after_the_move_is_passed_if_the_arm_ca
     asked: list = []
 
     def clearance(scene):  # noqa: ANN001, ANN202
-        asked.append(np.asarray(scene["nodes"]))
+        asked.append(np.asarray(scene.wire.nodes_m))
         motion.armed = True
         return clearance_m
 

@@ -17,6 +17,8 @@ from devices.rig.scenario import generate
 from devices.rig.settle import rod_points
 from devices.rig.sim import SimRig
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 INCH = 0.0254
 
 

@@ -20,6 +20,8 @@ from devices.rig.scenario import generate
 from devices.rig.sim import SimRig
 from models.errors import InputError
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 INCH = 0.0254
 
 

@@ -12,6 +12,8 @@ import pytest
 
 from tests.paths import ROOT
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 ROBOT_DIR = ROOT / "models" / "robot"
 URDF = ROBOT_DIR / "vx300s_dual.urdf"
 JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")

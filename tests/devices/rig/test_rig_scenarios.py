@@ -17,6 +17,8 @@ from devices.rig.sim import SimRig
 from devices.rig.wire_rod import edge_strain, wire_properties
 from models.errors import InputError
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 INCH = 0.0254
 KINDS = [(t, layout) for layout in ("horizontal", "vertical") for t in (0.25, 0.375, 0.5)]
 

@@ -19,6 +19,8 @@ from devices.rig.scenario import generate, scenario_from_dict
 from devices.rig.sim import SimRig
 from models.errors import InputError
 
+pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
+
 INCH = 0.0254
 CLEAR_SCENARIO = {  # wire high above the target: nothing in the way
     "seed": 0, "thickness": "0.375in", "layout": "horizontal",

@@ -1,0 +1,208 @@
+"""Scenario SPECs, parsed without MuJoCo: `parse_scenario_spec(spec) -> ScenarioSpec`.
+
+A SPEC is a JSON file (keys `seed`, `thickness`, `layout`, optionally every explicit field of
+`scenario_to_dict`) or `seed=7,thickness=0.25in,layout=vertical`. Parsing validates it and says
+what it names: a `SeededSpec` (a scenario still to be drawn from the seed) or, when every explicit
+field is given, the `Scenario` itself. Drawing a seeded scenario (the wire settled in MuJoCo) is
+the separate step `devices.rig.scenario_gen.generate`; `devices.rig.scenario` joins the two
+(`parse_spec`, `scenario_from_spec`). Imports numpy and models only: no MuJoCo.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, TypeAlias
+
+import numpy as np
+
+from models.errors import InputError
+from models.units import INCH_M, parse_length
+
+Layout = Literal["horizontal", "vertical"]
+LAYOUTS: tuple[str, ...] = ("horizontal", "vertical")
+SPEC_KEYS = ("seed", "thickness", "layout")
+THICKNESS_RANGE_M = (0.1 * INCH_M, 0.75 * INCH_M)
+EXPLICIT_KEYS = ("end_a_m", "end_b_m", "slack", "bulge_dir", "target_position_m")
+OPTIONAL_KEYS = ("version", "target_quat_wxyz", "exit_a_dir", "exit_b_dir", "attempts")
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One rig set-up, world frame [m] (docs/rig.md: origin midway between the robot bases on the
+    table top, +x toward the panel, +z up)."""
+
+    seed: int
+    thickness_m: float
+    layout: Layout
+    end_a_m: Vec3  # gland tip (wire end) on the first track
+    end_b_m: Vec3
+    slack: float  # wire length / end distance - 1
+    bulge_dir: Vec3  # unit, direction the reference shape bows
+    target_position_m: Vec3  # seated cube centre
+    target_quat_wxyz: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    exit_a_dir: Vec3 = (-1.0, 0.0, 0.0)  # unit, wire leaving gland a
+    exit_b_dir: Vec3 = (-1.0, 0.0, 0.0)
+    attempts: int = 1  # draws it took to find an obstructing scenario
+
+    @property
+    def wire_length_m(self) -> float:
+        chord = float(np.linalg.norm(np.subtract(self.end_b_m, self.end_a_m)))
+        return chord * (1.0 + self.slack)
+
+    @property
+    def name(self) -> str:
+        return f"seed={self.seed},thickness={self.thickness_m / INCH_M:.4g}in,layout={self.layout}"
+
+
+@dataclass(frozen=True)
+class SeededSpec:
+    """A scenario still to be drawn: `devices.rig.scenario_gen.generate(seed, thickness_m,
+    layout)` (MuJoCo) turns it into a `Scenario`."""
+
+    seed: int
+    thickness_m: float  # validated: within THICKNESS_RANGE_M [m]
+    layout: Layout
+
+
+ScenarioSpec: TypeAlias = SeededSpec | Scenario
+"""What a SPEC names: a seed to draw from, or the whole scenario given explicitly."""
+
+
+def _vec(value: Any, field: str, n: int = 3) -> tuple[float, ...]:
+    try:
+        arr = np.asarray(value, dtype=float) if isinstance(value, list) else None
+    except (ValueError, TypeError):  # non-numbers or ragged rows
+        arr = None
+    if arr is None or arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise InputError(field, value, f"a list of {n} finite numbers")
+    return tuple(float(v) for v in arr)
+
+
+def _vec3(value: Any, field: str) -> Vec3:
+    x, y, z = _vec(value, field)
+    return (x, y, z)
+
+
+def _thickness(value: Any) -> float:
+    t = parse_length(value, "scenario.thickness")
+    if not THICKNESS_RANGE_M[0] <= t <= THICKNESS_RANGE_M[1]:
+        raise InputError("scenario.thickness", value,
+                         "0.1in .. 0.75in (the rig's wires: 0.25in, 0.375in, 0.5in)")
+    return t
+
+
+def _layout(value: Any) -> Layout:
+    if value not in LAYOUTS:
+        raise InputError("scenario.layout", value, " | ".join(LAYOUTS))
+    return "horizontal" if value == "horizontal" else "vertical"
+
+
+def _seed(value: Any) -> int:
+    try:
+        seed = int(value)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError("scenario.seed", value, "a non-negative integer") from None
+    if seed < 0 or (isinstance(value, float) and not value.is_integer()):
+        raise InputError("scenario.seed", value, "a non-negative integer")
+    return seed
+
+
+def parse_scenario_spec(spec: str) -> ScenarioSpec:
+    """A JSON scenario file path, or comma-separated key=value pairs; raises InputError.
+    Never draws (no MuJoCo): a seeded SPEC comes back as a SeededSpec."""
+    if not isinstance(spec, str):
+        raise InputError("scenario", spec, "a JSON file path or 'seed=7,thickness=0.25in,...'")
+    path = Path(spec)
+    if spec.endswith(".json") or ("=" not in spec and _is_file(path)):
+        if not _is_file(path):
+            raise InputError("scenario", spec, "an existing JSON scenario file")
+        try:
+            obj = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise InputError("scenario", spec, f"valid JSON ({exc.msg}, line {exc.lineno})") \
+                from None
+        except (UnicodeDecodeError, RecursionError, OSError) as exc:
+            raise InputError("scenario", spec, f"a readable UTF-8 JSON file, not nested too "
+                             f"deeply ({type(exc).__name__})") from None
+        return scenario_spec_from_dict(obj)
+    fields: dict[str, str] = {}
+    for item in filter(None, (s.strip() for s in spec.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise InputError("scenario", item, "key=value pairs, keys: " + ", ".join(SPEC_KEYS))
+        if key not in SPEC_KEYS:
+            raise InputError(f"scenario.{key}", value, "keys: " + ", ".join(SPEC_KEYS))
+        fields[key] = value.strip()
+    return scenario_spec_from_dict(fields)
+
+
+def _is_file(path: Path) -> bool:
+    """False for paths the OS refuses (e.g. a SPEC longer than a file name), not OSError."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
+def _attempts(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError("scenario.attempts", value, "a positive integer")
+    return value
+
+
+def scenario_spec_from_dict(obj: Any) -> ScenarioSpec:
+    """A parsed JSON object (or the key=value fields) -> the spec; raises InputError."""
+    if not isinstance(obj, dict):
+        raise InputError("scenario", obj, "a JSON object")
+    allowed = SPEC_KEYS + EXPLICIT_KEYS + OPTIONAL_KEYS
+    for key in obj:
+        if key not in allowed:
+            raise InputError(f"scenario.{key}", obj[key], "keys: " + ", ".join(allowed))
+    seed = _seed(obj.get("seed", 0))
+    thickness = _thickness(obj.get("thickness", "0.375in"))
+    layout = _layout(obj.get("layout", "horizontal"))
+    given = [k for k in EXPLICIT_KEYS if k in obj]
+    if not given:
+        return SeededSpec(seed, thickness, layout)
+    missing = [k for k in EXPLICIT_KEYS if k not in obj]
+    if missing:
+        raise InputError(f"scenario.{missing[0]}", None,
+                         "all of " + ", ".join(EXPLICIT_KEYS) + " when any is given")
+    slack = obj["slack"]
+    if isinstance(slack, bool) or not isinstance(slack, int | float) or not 0.0 < slack < 1.0:
+        raise InputError("scenario.slack", slack, "a fraction in (0, 1)")
+    bulge = _vec3(obj["bulge_dir"], "scenario.bulge_dir")
+    if np.linalg.norm(bulge) < 1e-6:
+        raise InputError("scenario.bulge_dir", obj["bulge_dir"], "a non-zero vector")
+    exits = [_unit(obj.get(k, [-1.0, 0.0, 0.0]), f"scenario.{k}")
+             for k in ("exit_a_dir", "exit_b_dir")]
+    return Scenario(seed, thickness, layout,
+                    _vec3(obj["end_a_m"], "scenario.end_a_m"),
+                    _vec3(obj["end_b_m"], "scenario.end_b_m"),
+                    float(slack), bulge,
+                    _vec3(obj["target_position_m"], "scenario.target_position_m"),
+                    exit_a_dir=exits[0], exit_b_dir=exits[1],
+                    attempts=_attempts(obj.get("attempts", 1)))
+
+
+def _unit(value: Any, field: str) -> Vec3:
+    v = np.array(_vec(value, field))
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        raise InputError(field, value, "a non-zero vector")
+    x, y, z = (float(c) for c in v / n)
+    return (x, y, z)
+
+
+def scenario_to_dict(s: Scenario) -> dict[str, Any]:
+    return {"version": 1, "seed": s.seed, "thickness": f"{s.thickness_m:.6g}m",
+            "layout": s.layout, "end_a_m": list(s.end_a_m), "end_b_m": list(s.end_b_m),
+            "slack": s.slack, "bulge_dir": list(s.bulge_dir),
+            "target_position_m": list(s.target_position_m),
+            "target_quat_wxyz": list(s.target_quat_wxyz), "exit_a_dir": list(s.exit_a_dir),
+            "exit_b_dir": list(s.exit_b_dir), "attempts": s.attempts}
