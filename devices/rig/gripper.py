@@ -6,9 +6,17 @@ open limit with the same force. Finger damping limits the speed (about 0.08 m/s 
 The grasp is pure friction between the pads and whatever is between them, so it slips when the
 pull exceeds what the squeeze can hold. The goal ends when the fingers stop moving: SUCCEEDED
 with the opening and effort in its result (`grasped`: something stopped the fingers).
+
+The effort reported is what a current-sensing servo reads: the force the fingers actually push
+with against what stops them, not the command echoed. It is the normal force of the pads'
+contacts (mean of the two fingers), low-passed as a current sense is (EFFORT_FILTER_S): about
+the commanded force when the fingers stall on a wire or the target, near 0 while they move
+freely or close on nothing, and it falls as a wire slips out from between them.
 """
 
 from __future__ import annotations
+
+import math
 
 import mujoco
 import numpy as np
@@ -23,6 +31,7 @@ HOLD_OPEN_N = 3.0  # effort that holds the fingers open at start-up
 STILL_SPEED_M_S = 0.002
 MIN_TIME_S = 0.15
 TIMEOUT_S = 3.0
+EFFORT_FILTER_S = 0.02  # [s] the squeeze reading's low-pass, as the arms' current sense
 
 
 class GripperDriver:
@@ -37,6 +46,12 @@ class GripperDriver:
                                    if model.body(model.geom_bodyid[g]).name in
                                    (f"{side}_left_finger_link", f"{side}_right_finger_link")])
         self.base_friction = model.geom_friction[self.pad_geoms].copy()
+        finger_bodies = [model.body(f"{side}_{f}_finger_link").id for f in ("left", "right")]
+        # geom id -> finger (0 left, 1 right); contacts between the two fingers are not a squeeze
+        self._finger_of = {int(g): finger_bodies.index(int(model.geom_bodyid[g]))
+                           for g in self.pad_geoms}
+        self._squeeze_N: float | None = None
+        self._wrench = np.zeros(6)
         self.status = GoalStatus.SUCCEEDED
         self.message = ""
         self.progress = 1.0
@@ -50,11 +65,38 @@ class GripperDriver:
     def opening_m(self, data: mujoco.MjData) -> float:
         return float(2.0 * (np.mean(data.qpos[self.qadr]) - PAD_INSET_M))
 
+    def squeeze_raw_N(self, data: mujoco.MjData) -> float:
+        """The pads' contact normal force now [N]: per finger the sum over its contacts with
+        anything but the other finger, then the mean of the two fingers."""
+        per_finger = [0.0, 0.0]
+        for i in range(data.ncon):
+            c = data.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            f1, f2 = self._finger_of.get(g1), self._finger_of.get(g2)
+            finger = f1 if f2 is None else f2 if f1 is None else None
+            if finger is None:  # neither is a pad, or a pad against a pad
+                continue
+            mujoco.mj_contactForce(self.model, data, i, self._wrench)
+            per_finger[finger] += abs(float(self._wrench[0]))
+        return float(np.mean(per_finger))
+
+    def sense(self, data: mujoco.MjData, dt_s: float) -> None:
+        """Fold the last `dt_s` of physics into the filtered squeeze."""
+        raw = self.squeeze_raw_N(data)
+        if self._squeeze_N is None:
+            self._squeeze_N = raw
+            return
+        self._squeeze_N += (1.0 - math.exp(-dt_s / EFFORT_FILTER_S)) * (raw - self._squeeze_N)
+
     def effort_N(self, data: mujoco.MjData) -> float:
-        return float(np.mean(np.abs(data.actuator_force[self.act])))
+        """The squeeze as the servo's current sense reads it [N] (see the module docstring)."""
+        if self._squeeze_N is None:
+            self._squeeze_N = self.squeeze_raw_N(data)
+        return float(self._squeeze_N)
 
     def set_open(self, data: mujoco.MjData) -> None:
         data.qpos[self.qadr] = OPEN_Q
+        self._squeeze_N = None
         self.command = "open"
         self.max_force_N = HOLD_OPEN_N
 

@@ -108,6 +108,7 @@ class SimRig:
             mujoco.mj_step(self.model, self.data, k)
             for s in SIDES:
                 self.arms[s].sense_effort(self.data, k * ts)
+                self.grippers[s].sense(self.data, k * ts)
             self.tracker.update(self.data, self.time_s, self.data.flexvert_xpos)
             n -= k
 

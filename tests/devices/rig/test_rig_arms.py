@@ -204,6 +204,26 @@ def test_weak_grip_slips_under_the_slip_fault() -> None:
     _wait(rig, lambda: rig.trajectory_status("left"))
     wire1 = rod_points(rig.data)[i]
     assert np.linalg.norm(wire1 - wire0) < 0.035
+    # the squeeze is read from the pads' contacts, not echoed: 10 % of 5 N, and less as the
+    # wire slides out, below the mission's grasp-check floor (30 % of the command)
+    assert rig.arm_state("left").gripper_effort_N < 0.3 * 5.0
+    rig.close()
+
+
+def test_the_squeeze_reads_near_zero_closing_on_nothing() -> None:
+    """A current-sensing servo reads what the fingers push against: nothing while they close
+    freely and once they have met (the command is 5 N all the while)."""
+    rig = SimRig(generate(1, 0.5 * INCH, "horizontal"), noise=False)
+    rig.start_gripper("right", "close", 5.0)
+    moving = []
+    for _ in range(10):
+        rig.step(0.02)
+        moving.append(rig.arm_state("right").gripper_effort_N)
+    _wait(rig, lambda: rig.gripper_status("right"))
+    state = rig.arm_state("right")
+    assert state.gripper_opening_m < 0.003  # closed on nothing
+    assert max(moving) < 0.1 and state.gripper_effort_N < 0.1
+    assert rig.gripper_result("right")["grasped"] is False
     rig.close()
 
 
