@@ -17,6 +17,7 @@ from executive.runtime.errors import RigUnavailable
 
 if TYPE_CHECKING:
     from executive.faults.spec import FaultSpec
+    from models.geometry.world import WorldModel
 
 DEFAULT_TREE = "clear_wire"
 DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README demo
@@ -66,9 +67,13 @@ def show(name: str, out_dir: pathlib.Path, as_ascii: bool) -> None:
 @click.option("--fault", "fault_specs", multiple=True, metavar="NAME[:k=v,...]",
               help="Inject a fault (repeatable; see docs/faults.md), e.g. "
                    "gripper_slip:at=MoveWire or estop:delay_s=0.3.")
+@click.option("--world", "world_file", type=click.Path(dir_okay=False, path_type=pathlib.Path),
+              default=None,
+              help="World file (docs/world-model.md; `wireclear sim --export-world` writes "
+                   "one): the executive uses it alone and never asks the rig for its world.")
 def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, realtime: bool,
         method: str, runs_root: pathlib.Path, max_wall_s: float,
-        fault_specs: tuple[str, ...] = ()) -> None:
+        fault_specs: tuple[str, ...] = (), world_file: pathlib.Path | None = None) -> None:
     """Run mission NAME on the embedded sim (started and stopped here) or on --rig ENDPOINT.
 
     Exit code 0 on success, 1 on mission failure, 2 on bad input."""
@@ -80,11 +85,17 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
     from executive.faults.spec import parse_fault_spec  # noqa: PLC0415
 
     faults = [parse_fault_spec(s) for s in fault_specs]  # bad input: exit 2 naming the field
+    world = None
+    if world_file is not None:
+        from models.geometry.world import load_world_model  # noqa: PLC0415
+
+        world = load_world_model(world_file)  # bad input: exit 2 naming the field
     t0 = time.monotonic()
     try:
         out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
                          runs_root=runs_root, max_wall_s=max_wall_s,
-                         live=sys.stdout.isatty() and not as_json, faults=faults)
+                         live=sys.stdout.isatty() and not as_json, faults=faults,
+                         world=world)
     except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
         if as_json:
             click.echo(json.dumps({"success": False, "tree": name, "reason": str(exc),
@@ -102,8 +113,10 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
 
 def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realtime: bool,
                method: str, runs_root: pathlib.Path, max_wall_s: float,
-               live: bool = False, faults: Sequence[FaultSpec] = ()) -> dict[str, Any]:
-    """Start the sim when no rig is given, connect, run, stop; returns the --json object."""
+               live: bool = False, faults: Sequence[FaultSpec] = (),
+               world: WorldModel | None = None) -> dict[str, Any]:
+    """Start the sim when no rig is given, connect, run, stop; returns the --json object.
+    With `world` (a world file) the rig's `world` key is never asked."""
     if rig_endpoint is None:
         from devices.rig.scenario_spec import parse_scenario_spec  # noqa: PLC0415
 
@@ -122,13 +135,13 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             endpoint = sim_proc.endpoint
         else:
             endpoint = rig_endpoint
-        devices = launch.connect(endpoint, sim_control=True)
+        devices = launch.connect(endpoint, sim_control=True, fetch_world=world is None)
         try:
             # a rig given with --rig may be hardware: no answer there means no verdict
             result = run_on_devices(devices, MissionOptions(
                 tree=name, scenario=scenario_spec if rig_endpoint is None else endpoint,
                 runs_root=runs_root, method=method, faults=tuple(faults), live=live,
-                max_wall_s=max_wall_s, verdict_required=rig_endpoint is None))
+                max_wall_s=max_wall_s, verdict_required=rig_endpoint is None, world=world))
         finally:
             devices.close()
     except launch.LaunchError as exc:

@@ -21,11 +21,27 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 @click.option("--rig-id", default="sim", show_default=True, help="Key prefix wireclear/<id>.")
 @click.option("--snapshot", "snapshot_path", type=click.Path(dir_okay=False),
               help="Write a picture of the scene (camera view and overview) to this PNG and exit.")
+@click.option("--export-world", "world_path", type=click.Path(dir_okay=False),
+              help="Write the scenario's world file (what a user knows of the rack from CAD: "
+                   "docs/world-model.md) to this JSON file and exit.")
 @click.option("--backend", type=click.Choice(["sim", "fake"]), default="sim", hidden=True)
 @click.option("--log-level", default="INFO", show_default=True)
 def sim(scenario_spec: str, realtime: bool, endpoint: str, rig_id: str,
-        snapshot_path: str | None, backend: str, log_level: str) -> None:
+        snapshot_path: str | None, backend: str, log_level: str,
+        world_path: str | None = None) -> None:
     """Run the simulated rig (left arm, right arm, camera) over Zenoh until SIGINT/SIGTERM."""
+    if world_path:
+        import json  # noqa: PLC0415
+        import pathlib  # noqa: PLC0415
+
+        from devices.rig.scenario import parse_spec  # noqa: PLC0415
+        from devices.rig.world_model import world_model_dict  # noqa: PLC0415
+
+        out = pathlib.Path(world_path)
+        out.write_text(json.dumps(world_model_dict(parse_spec(scenario_spec)), indent=1) + "\n",
+                       encoding="utf-8")
+        click.echo(f"wrote {out}")
+        return
     if snapshot_path:
         from devices.rig.scenario import parse_spec
         from devices.rig.snapshot import write_snapshot

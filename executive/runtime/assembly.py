@@ -53,6 +53,8 @@ class MissionOptions:
     # the sim's verdict is asked for at the end; a rig that does not answer is recorded as an
     # error when required (the embedded sim), as no verdict when not (--rig: maybe hardware)
     verdict_required: bool = True
+    # the world model from the user's world file; None: the one the rig serves (`world` key)
+    world: WorldModel | None = None
 
 
 def mission_params(gate: str) -> MissionParams:
@@ -87,14 +89,16 @@ def mission_services(method: str, world: WorldModel,
 
 
 def skill_context(devices: Devices, method: str, params: MissionParams,
-                  faults: Sequence[FaultSpec], executor: Executor
+                  faults: Sequence[FaultSpec], executor: Executor,
+                  world: WorldModel | None = None
                   ) -> tuple[SkillContext, FaultSchedule | None]:
     """What the skills are given, and the fault schedule (None without faults). With
     `mission_services`, the one place in the executive that builds a mission's Rig, services and
     SkillContext."""
     # the world model is parsed once, here at connect: a malformed one is an InputError naming
     # the field, before anything moves
-    world = parse_world_model(devices.world_model)
+    if world is None:
+        world = parse_world_model(devices.world_model)
     rig = Rig(arms=devices.arms, camera=devices.camera, world_model=world)
     wait_for_state(rig)
     services = mission_services(method, world, params)
@@ -112,7 +116,7 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
     # one worker: a skill's computations run one at a time, never inside a tick
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
         ctx, schedule = skill_context(devices, options.method, mission_params(options.gate),
-                                      options.faults, pool)
+                                      options.faults, pool, options.world)
         if schedule is not None:
             observers.append(schedule)
             header["faults"] = [f.text() for f in options.faults]

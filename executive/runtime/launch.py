@@ -195,8 +195,12 @@ class Devices:
 
 
 def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = True,
-            timeout_s: float = 10.0, identity: security.Identity | None = None) -> Devices:
-    """Open a session to `endpoint`, connect the arm and camera clients, fetch the world model.
+            timeout_s: float = 10.0, identity: security.Identity | None = None,
+            fetch_world: bool = True) -> Devices:
+    """Open a session to `endpoint`, connect the arm and camera clients, fetch the world model
+    (unless `fetch_world` is False: the executive has a world file, and never asks the rig's
+    `world` key; `Devices.world_model` is then empty and the arms' first states tell that
+    the rig is there).
 
     `identity` defaults to the local executive credential (`SimProcess.identity` is the one
     a process from `start_sim` accepts). Raises LaunchError if the world model does not arrive
@@ -211,7 +215,8 @@ def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = T
             device.connect()
         info = ZenohRigInfo(session, rig_id)
         deadline = time.monotonic() + timeout_s
-        while True:
+        world: dict[str, Any] = {}
+        while fetch_world:
             try:
                 world = info.world_model(timeout_s=min(2.0, timeout_s))
                 break

@@ -9,6 +9,8 @@ file"; the sim's `world` key, a real rig's world file). `parse_world_model` vali
 from __future__ import annotations
 
 import dataclasses
+import json
+import pathlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -60,6 +62,24 @@ class WorldModel:
         nodes = np.asarray(nodes_m, dtype=float).tolist()
         wire = parse_wire({"nodes": nodes, "radius": radius_m}, 1.0)
         return dataclasses.replace(self.scene, wire=wire)
+
+
+def load_world_model(path: pathlib.Path | str) -> WorldModel:
+    """Read and validate a world file (docs/world-model.md). A missing file or bad JSON is an
+    InputError naming `world` too."""
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError("world", str(path), f"a readable JSON file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError("world", str(path), f"a UTF-8 JSON file (byte {exc.start})") from None
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError("world", str(path), f"valid JSON ({exc.msg} at line {exc.lineno} "
+                                              f"column {exc.colno})") from None
+    return parse_world_model(obj)
 
 
 def parse_world_model(obj: object) -> WorldModel:

@@ -4,13 +4,15 @@
 from __future__ import annotations
 
 import copy
+import json
+import pathlib
 import re
 
 import numpy as np
 import pytest
 
 from models.errors import InputError
-from models.geometry.world import parse_world_model
+from models.geometry.world import load_world_model, parse_world_model
 from models.planning.ladder import PLAN_LADDER, REACH_LEVEL, plan_ladder
 from models.wire.reach import ReachLimits
 from tests.fakes import WORLD, hanging_wire
@@ -79,3 +81,15 @@ def test_the_ladder_is_the_thesis_search_first_and_robust_adds_the_reach_level()
     assert thesis == robust[:-1]
     with pytest.raises(InputError, match="method.*thesis | robust"):
         plan_ladder("fancy", reach)
+
+
+def test_a_world_file_that_is_missing_or_not_json_is_bad_input(tmp_path: pathlib.Path) -> None:
+    with pytest.raises(InputError, match="^world: .*readable JSON file"):
+        load_world_model(tmp_path / "nope.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{ not json")
+    with pytest.raises(InputError, match="^world: .*valid JSON"):
+        load_world_model(bad)
+    good = tmp_path / "world.json"
+    good.write_text(json.dumps(WORLD))
+    np.testing.assert_allclose(load_world_model(good).target_position_m, [0.53, 0.0, 0.36])
