@@ -195,3 +195,37 @@ def test_parsing_a_scenario_spec_imports_no_mujoco() -> None:
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)
     assert run.returncode == 0, run.stderr
+
+
+DECISION_SIDE = ("skills", "trees", "perception", "models", "executive.runtime")
+SIM_SIDE = ("devices.rig", "devices.server")  # the MuJoCo rig and the device process
+
+
+def _reach(graph: dict[str, set[str]], start: str) -> set[str]:
+    seen, todo = {start}, [start]
+    while todo:
+        for nxt in graph[todo.pop()]:
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
+
+
+def test_the_decision_side_never_reaches_the_sim() -> None:
+    """Nothing under skills/, trees/, perception/, models/ or the executive's runtime imports
+    mujoco or the rig package, directly or through another module: it gets only what a real
+    rig gives (frames, joint states, efforts, the world model)."""
+    graph = _graph()
+    bad: dict[str, list[str]] = {}
+    for module in MODULES:
+        if not any(module == p or module.startswith(p + ".") for p in DECISION_SIDE):
+            continue
+        reached = _reach(graph, module)
+        hits = sorted(m for m in reached if any(m == s or m.startswith(s + ".")
+                                                for s in SIM_SIDE))
+        hits += sorted(f"{m} imports mujoco" for m in reached if "mujoco" in _external(m))
+        if hits:
+            bad[module] = hits
+    assert not bad, bad
+    # the check sees such a path where there is one: the CLI may start and draw the sim
+    assert any(m.startswith("devices.rig") for m in _reach(graph, "executive.cli.sim"))

@@ -123,11 +123,19 @@ def _print_text(r: dict[str, Any]) -> None:
 @click.option("--in-process", is_flag=True,
               help="Evaluation only: capture from an in-process SimRig instead of the device "
                    "process (same capture, no Zenoh).")
+@click.option("--world", "world_file", type=click.Path(dir_okay=False), default=None,
+              help="World file (docs/world-model.md): perception takes the panel and the "
+                   "glands from it alone and never asks the rig for its world.")
 def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bool,
              picture_path: str | None, endpoint: str | None, embedded: bool, rig_id: str,
-             in_process: bool) -> None:
+             in_process: bool, world_file: str | None = None) -> None:
     """Capture from the rig and estimate the wire (nodes, length, confidence, timings)."""
     config = EstimateConfig(node_mode=node_mode)  # type: ignore[arg-type]
+    world: dict[str, object] | None = None
+    if world_file is not None:
+        from models.geometry.world import load_world_model
+
+        world = dict(load_world_model(world_file).source)  # bad input: exit 2 naming the field
     spec: str | None
     if in_process:
         from devices.rig.scenario import parse_spec
@@ -140,7 +148,8 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
             t0 = time.perf_counter()
             frame = rig.capture()
             cap_ms = (time.perf_counter() - t0) * 1e3
-            report = run_perceive(frame, rig.world_model(), method, config, rig.ground_truth())
+            report = run_perceive(frame, world if world is not None else rig.world_model(),
+                                  method, config, rig.ground_truth())
         finally:
             rig.close()
         report.update(rig="in-process SimRig", scenario=spec, capture_ms=cap_ms)
@@ -159,7 +168,7 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
         else:
             spec, endpoint_used, rig_label = scenario_spec, endpoint, endpoint
         try:
-            with connect(endpoint_used, rig_id=rig_id) as dev:
+            with connect(endpoint_used, rig_id=rig_id, fetch_world=world is None) as dev:
                 if endpoint is not None and scenario_spec and dev.sim is not None:
                     dev.sim.reset(scenario_spec)
                 frame, cap_ms = _capture(dev.camera)
@@ -169,7 +178,8 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
                         gt = dev.sim.ground_truth()
                     except WireclearError:
                         gt = None  # a real rig has no ground truth
-                report = run_perceive(frame, dev.world_model, method, config, gt)
+                report = run_perceive(frame, world if world is not None else dev.world_model,
+                                      method, config, gt)
         finally:
             if sim_proc is not None:
                 sim_proc.stop()
