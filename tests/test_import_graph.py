@@ -229,3 +229,24 @@ def test_the_decision_side_never_reaches_the_sim() -> None:
     assert not bad, bad
     # the check sees such a path where there is one: the CLI may start and draw the sim
     assert any(m.startswith("devices.rig") for m in _reach(graph, "executive.cli.sim"))
+
+
+SIM_READS = ("ground_truth",)  # SimControl.ground_truth: the sim's truth and its verdict
+
+
+def test_the_decision_side_never_reads_the_sims_truth() -> None:
+    """No call of the sim control's readers (the `sim/*` keys: ground truth, the verdict) in
+    skills/, trees/, perception/, models/ or the executive's runtime: the verdict is read by the
+    evaluation side (executive.evaluation.verdict) after a mission."""
+    bad = []
+    for module, path in MODULES.items():
+        if not any(module == p or module.startswith(p + ".") for p in DECISION_SIDE):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Attribute) and node.attr in SIM_READS:
+                bad.append(f"{module}:{node.lineno} .{node.attr}")
+    assert not bad, bad
+    # and the evaluation side does read it there
+    verdict = ast.parse(MODULES["executive.evaluation.verdict"].read_text(encoding="utf-8"))
+    assert any(isinstance(n, ast.Attribute) and n.attr == "ground_truth"
+               for n in ast.walk(verdict))

@@ -122,6 +122,7 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
 
         # bad input: InputError naming the field, exit 2 (parsed only: the sim draws it)
         parse_scenario_spec(scenario_spec)
+    from executive.evaluation.verdict import sim_verdict, with_verdict  # noqa: PLC0415
     from executive.runtime import launch  # noqa: PLC0415
     from executive.runtime.assembly import MissionOptions, run_on_devices  # noqa: PLC0415
 
@@ -137,11 +138,14 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             endpoint = rig_endpoint
         devices = launch.connect(endpoint, sim_control=True, fetch_world=world is None)
         try:
-            # a rig given with --rig may be hardware: no answer there means no verdict
             result = run_on_devices(devices, MissionOptions(
                 tree=name, scenario=scenario_spec if rig_endpoint is None else endpoint,
                 runs_root=runs_root, method=method, faults=tuple(faults), live=live,
-                max_wall_s=max_wall_s, verdict_required=rig_endpoint is None, world=world))
+                max_wall_s=max_wall_s, world=world))
+            # the evaluation side, after the mission: a rig given with --rig may be hardware,
+            # and no answer there means no verdict
+            result = with_verdict(result, sim_verdict(devices.sim,
+                                                      required=rig_endpoint is None))
         finally:
             devices.close()
     except launch.LaunchError as exc:

@@ -30,6 +30,7 @@ from executive.evaluation.classify import classify, trial_success, worst_error
 from executive.evaluation.clearability import trial_clearability
 from executive.evaluation.code import code_identity
 from executive.evaluation.plan import TrialSpec
+from executive.evaluation.verdict import sim_verdict, with_verdict
 from executive.runtime import launch
 from executive.runtime.assembly import MissionOptions, run_on_devices
 from executive.runtime.record import write_json_atomic
@@ -168,6 +169,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
                 method=spec.method, gate=spec.gate,
                 header={"trial": spec.trial_id, "gate": spec.gate}, observers=(watcher,),
                 max_wall_s=max_wall_s))
+            result = with_verdict(result, sim_verdict(devices.sim, required=True))
         finally:
             devices.close()
     except Exception as exc:  # noqa: BLE001 - a trial that cannot run is recorded, not fatal

@@ -50,9 +50,6 @@ class MissionOptions:
     observers: Sequence[TickObserver] = ()  # after the record's own, before the fault schedule
     live: bool = False  # redraw the tree with its statuses on the terminal
     max_wall_s: float = 600.0  # halt the mission after this much wall time
-    # the sim's verdict is asked for at the end; a rig that does not answer is recorded as an
-    # error when required (the embedded sim), as no verdict when not (--rig: maybe hardware)
-    verdict_required: bool = True
     # the world model from the user's world file; None: the one the rig serves (`world` key)
     world: WorldModel | None = None
 
@@ -110,7 +107,8 @@ def skill_context(devices: Devices, method: str, params: MissionParams,
 
 
 def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
-    """Run one mission on connected devices (the sim's verdict from `devices.sim`, if any)."""
+    """Run one mission on connected devices. The sim's verdict is not read here: the caller
+    adds it (executive.evaluation.verdict), so the runtime reads only what a real rig gives."""
     header: dict[str, Any] = {"method": options.method, **options.header}
     observers = list(options.observers)
     # one worker: a skill's computations run one at a time, never inside a tick
@@ -121,10 +119,9 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
             observers.append(schedule)
             header["faults"] = [f.text() for f in options.faults]
         result = run_mission(options.tree, ctx, runs_root=options.runs_root,
-                             scenario=options.scenario, header=header, sim=devices.sim,
+                             scenario=options.scenario, header=header,
                              live=options.live, observers=observers,
-                             max_wall_s=options.max_wall_s,
-                             verdict_required=options.verdict_required)
+                             max_wall_s=options.max_wall_s)
     if schedule is not None:
         add_fault_report(result, schedule)
     return result

@@ -12,7 +12,6 @@ from typing import Any, TextIO
 
 import py_trees
 
-from devices.client.interfaces import SimControl
 from executive.runtime.record import MissionRecord, new_run_dir
 from executive.runtime.tick import TickLoop, TickObserver
 from skills.blackboard import reset_mission_keys
@@ -82,14 +81,14 @@ def failure_reason(failures: Sequence[dict[str, Any]], halted: str) -> str:
 
 def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                 scenario: str = "rig", header: dict[str, Any] | None = None,
-                sim: SimControl | None = None, live: bool = False, period_s: float = 0.005,
+                live: bool = False, period_s: float = 0.005,
                 before_tick: Callable[[], None] | None = None,
                 stall_timeout_s: float | None = 30.0, max_wall_s: float | None = 600.0,
                 max_ticks: int | None = None,
-                observers: Sequence[TickObserver] = (),
-                verdict_required: bool = True) -> MissionResult:
-    """Build `tree` fresh, tick it to the end, write the record; the sim's verdict is read (by
-    this evaluation step only, never by a skill) when `sim` is given."""
+                observers: Sequence[TickObserver] = ()) -> MissionResult:
+    """Build `tree` fresh, tick it to the end, write the record. The runtime reads only what a
+    real rig gives; a sim's verdict is added afterwards by the evaluation side
+    (executive.evaluation.verdict)."""
     reset_mission_keys()
     ctx.capture_home()
     root = registry.build(tree, ctx)
@@ -107,13 +106,6 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
     outcome = loop.run()
     success = outcome.status == py_trees.common.Status.SUCCESS
     reason = "" if success else failure_reason(record.failures, outcome.halted)
-    verdict = None
-    if sim is not None:
-        try:
-            verdict = sim.ground_truth().get("verdict")
-        except Exception as exc:  # noqa: BLE001 - the rig may be the thing that died
-            verdict = {"error": f"ground truth unavailable: {exc}"} if verdict_required \
-                else None
     # the motion plans the mission asked for, by kind (a plan executed as planned counts once):
     # in the trace and in result.json. A motion service that does not count them has none.
     counts = getattr(ctx.services.motion, "plan_counts", None)
@@ -124,7 +116,7 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         extra["motion_plans"] = plans
     result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                            wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
-                           failures=tuple(record.failures), verdict=verdict, extra=extra)
+                           failures=tuple(record.failures), extra=extra)
     payload = result.to_json()
     payload["failures"] = list(record.failures)
     if outcome.error:

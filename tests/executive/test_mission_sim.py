@@ -10,6 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
+from executive.evaluation.verdict import sim_verdict, with_verdict
 from executive.runtime.assembly import wait_for_state
 from executive.runtime.launch import connect, start_sim
 from executive.runtime.mission import MissionResult, run_mission
@@ -38,8 +39,9 @@ def mission(spec: str, runs: pathlib.Path, observers=()) -> tuple[MissionResult,
                                clock=DeviceClock(rig), executor=pool)
             obs = [o(sim) for o in observers]
             result = run_mission("clear_wire", ctx, runs_root=runs, scenario=spec,
-                                 sim=None if observers else dev.sim, observers=obs,
-                                 stall_timeout_s=10.0, max_wall_s=120.0)
+                                 observers=obs, stall_timeout_s=10.0, max_wall_s=120.0)
+            if not observers:  # the evaluation side reads the sim's verdict afterwards
+                result = with_verdict(result, sim_verdict(dev.sim, required=True))
     return result, json.loads((result.record / "result.json").read_text())
 
 

@@ -11,6 +11,7 @@ from click.testing import CliRunner
 
 from devices.client.zenoh_clients import ZenohRigInfo
 from executive.cli.sim import sim
+from executive.evaluation.verdict import sim_verdict, with_verdict
 from executive.runtime.assembly import MissionOptions, run_on_devices
 from executive.runtime.launch import connect, start_sim
 from models.geometry.world import load_world_model
@@ -36,5 +37,7 @@ def test_a_mission_runs_from_the_exported_world_file_alone(
         assert devices.world_model == {}
         out = run_on_devices(devices, MissionOptions(tree="clear_wire", scenario=SPEC,
                                                      runs_root=tmp_path, world=world))
+        assert out.verdict is None  # the runtime reads no sim truth; the evaluation adds it
+        out = with_verdict(out, sim_verdict(devices.sim, required=True))
     assert out.success, out.reason
     assert out.verdict is not None and out.verdict["success"], out.verdict
