@@ -7,14 +7,12 @@ Reports medians of the readings; nothing here asserts.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from devices.client.interfaces import GoalStatus
-from devices.rig.mj_ik import ArmIK, joint_move
+from devices.rig.grasp_setup import grasp_middle, wait_goal
 from devices.rig.scenario import generate
 from devices.rig.settle import rod_points
 from devices.rig.sim import SimRig
@@ -22,46 +20,13 @@ from devices.rig.sim import SimRig
 NAME = "gripper"
 INCH_M = 0.0254
 FORCE_N = 5.0
-F64 = npt.NDArray[np.float64]
-
-
-def _wait(rig: SimRig, status: Callable[[], tuple[GoalStatus, float, str]],
-          max_s: float = 10.0) -> None:
-    t0 = rig.time_s
-    while status()[0] == GoalStatus.ACTIVE and rig.time_s - t0 < max_s:
-        rig.step(0.05)
-
-
-def _grasp_frame(rod: F64, i: int) -> F64:
-    """The tool approaching along +x, the fingers closing across the wire at node i."""
-    t = rod[i + 1] - rod[i - 1]
-    t /= np.linalg.norm(t)
-    x = np.array([1.0, 0.0, 0.0]) - t[0] * t
-    x /= np.linalg.norm(x)
-    y = np.cross(x, t)
-    T = np.eye(4)
-    T[:3, :3] = np.c_[x, y, np.cross(x, y)]
-    T[:3, 3] = rod[i]
-    return T
 
 
 def _pull(thickness_in: float, slip: tuple[float, float] | None) -> dict[str, float]:
     rig = SimRig(generate(1, thickness_in * INCH_M, "horizontal"), noise=False)
     try:
-        ik = ArmIK(rig.model, "left")
-        rod = rod_points(rig.data)
-        i = len(rod) // 2
-        T_grasp = _grasp_frame(rod, i)
-        T_pre = T_grasp.copy()
-        T_pre[:3, 3] -= 0.08 * T_grasp[:3, 0]
-        pre = ik.solve(T_pre, rig.arm_state("left").q_rad)
-        rig.start_trajectory("left", joint_move(rig.arm_state("left").q_rad, pre.q))
-        _wait(rig, lambda: rig.trajectory_status("left"))
-        approach, _ = ik.line(T_pre, T_grasp, pre.q, 1.5)
-        rig.start_trajectory("left", approach)
-        _wait(rig, lambda: rig.trajectory_status("left"))
-        rig.start_gripper("left", "close", FORCE_N)
-        _wait(rig, lambda: rig.gripper_status("left"))
+        held = grasp_middle(rig, "left", FORCE_N)
+        ik, i, T_grasp = held.ik, held.node, held.T_world_grasp
         closed = rig.arm_state("left").gripper_effort_N
         if slip is not None:
             rig.set_fault("gripper_slip", {"side": "left", "force_scale": slip[0],
@@ -96,7 +61,7 @@ def _closing_on_nothing() -> dict[str, float]:
         for _ in range(10):
             rig.step(0.02)
             moving.append(rig.arm_state("right").gripper_effort_N)
-        _wait(rig, lambda: rig.gripper_status("right"))
+        wait_goal(rig, lambda: rig.gripper_status("right"))
         return {"moving_max_N": round(max(moving), 3),
                 "closed_N": round(rig.arm_state("right").gripper_effort_N, 3)}
     finally:

@@ -1,7 +1,6 @@
 """Hand-wrench benchmark: the cost of one estimate from the joint efforts
-(models.robot.hand_wrench),
-which `Move wire` makes on every tick of a move, and how often a random arm pose is near enough
-a singular one for the estimate to blow up.
+(models.robot.hand_wrench), which `Move wire` makes on every tick of a move, and how often a
+random arm pose is near enough a singular one for the estimate to blow up.
 
 - Estimates on random joint vectors within the limits (1,000 per arm; 100 with --quick), with
   efforts made from gravity and a random wrench; their time per call, and the worst error of

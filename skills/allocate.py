@@ -18,7 +18,6 @@ import numpy.typing as npt
 
 from devices.client.interfaces import Side
 from models.errors import WireclearError
-from models.geometry.world import WorldModel
 from models.planning.candidate import Candidate
 from models.planning.wire_grasp import WireGrasp
 from models.planning.wire_move import (
@@ -66,11 +65,6 @@ class AllocationLike(Protocol):
     def reason(self) -> str: ...
 
 
-def target_position(world: WorldModel) -> F64:
-    """The target's origin from the rig's world model, in metres."""
-    return world.target_position_m
-
-
 @dataclasses.dataclass(frozen=True)
 class _Allocated:
     entry: AllocationEntry
@@ -106,7 +100,7 @@ class Allocate(Skill):
         move = self._within_strain(plan, cand, move)
         distance = float(np.linalg.norm(move))
         self._check_executed(plan, cand, distance)
-        target = target_position(self.ctx.rig.world_model)
+        target = self.ctx.rig.world_model.target_position_m
         alloc = services.allocate(np.asarray(cand.grasp_point, dtype=float), move / distance,
                                   distance, target)
         grasp = services.wire_grasp(plan.nodes, int(cand.grasp_index), push, distance)

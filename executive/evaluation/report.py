@@ -46,11 +46,10 @@ def success_section(summary: dict[str, Any]) -> list[str]:
               "length, the mission's taut limit for a span (out of a single grasp's reach "
               "within it). One-grasp route > 92 %: the shortest route of two straight spans, "
               "end to hand to end, with the hand 30 mm outside the area, needs more than 92 % "
-              "(models.planning.clearability.single_grasp_route): out of reach of a single grasp "
-              "moved "
-              "within the taut limit, up to the mission's tolerances (it accepts a wire 5 mm "
-              "into the path and applies the limit to the perceived wire's length), so a few "
-              "just beyond 92 % are cleared."]
+              "(models.planning.clearability.single_grasp_route): out of reach of a single "
+              "grasp moved within the taut limit, up to the mission's tolerances (it accepts a "
+              "wire 5 mm into the path and applies the limit to the perceived wire's length), "
+              "so a few just beyond 92 % are cleared."]
     return lines
 
 

@@ -5,8 +5,7 @@ method and estimate gate (it is
 written atomically, so a killed run leaves either a whole file or none). A trial whose harness
 failed (the sim did not start) is written too but not counted as done: resuming retries it.
 Each worker is `python -m executive.evaluation.trial`, one process per trial, whose sim process
-picks
-its own free loopback port.
+picks its own free loopback port.
 """
 
 from __future__ import annotations

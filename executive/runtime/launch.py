@@ -1,10 +1,9 @@
 """Launch the simulated rig as a device process, and connect the executive's clients to a rig.
 
-`start_sim` runs `python -m devices.server.process ...` as a subprocess listening on a loopback
-endpoint
-and returns once all three devices (left, right, camera) show their liveliness tokens. `connect`
-opens one Zenoh session to an endpoint and returns the client bundle. Neither knows, beyond the
-sim control it may add, whether the devices are simulated.
+`start_sim` runs `python -m devices.server.process ...` as a subprocess listening on a
+loopback endpoint and returns once all three devices (left, right, camera) show their
+liveliness tokens. `connect` opens one Zenoh session to an endpoint and returns the client
+bundle. Neither knows, beyond the sim control it may add, whether the devices are simulated.
 
 Both use the local credential (devices/security/credentials.py), created on first use: the child
 gets the credential directory in its environment (`WIRECLEAR_CREDENTIALS`), never a secret on its

@@ -116,24 +116,28 @@ def quat_to_matrix(q_wxyz: FloatArray) -> FloatArray:
 # ---------------------------------------------------------------- reading
 
 
-def load_scene(path: pathlib.Path | str) -> Scene:
-    """Read and validate a scene file. Missing file or bad JSON is an InputError too."""
+def read_json_file(path: pathlib.Path | str, field: str) -> object:
+    """A JSON file's object; a missing file or bad JSON is an InputError naming `field`."""
     path = pathlib.Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise InputError("scene", str(path), f"a readable JSON file ({exc.strerror})") from None
+        raise InputError(field, str(path), f"a readable JSON file ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
-        raise InputError("scene", str(path), f"a UTF-8 JSON file (byte {exc.start})") from None
+        raise InputError(field, str(path), f"a UTF-8 JSON file (byte {exc.start})") from None
     try:
-        obj = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(
-            "scene", str(path), f"valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
+            field, str(path), f"valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
         ) from None
     except RecursionError:
-        raise InputError("scene", str(path), "JSON nested less deeply") from None
-    return parse_scene(obj)
+        raise InputError(field, str(path), "JSON nested less deeply") from None
+
+
+def load_scene(path: pathlib.Path | str) -> Scene:
+    """Read and validate a scene file. Missing file or bad JSON is an InputError too."""
+    return parse_scene(read_json_file(path, "scene"))
 
 
 def parse_scene(obj: object) -> Scene:

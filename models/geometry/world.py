@@ -9,7 +9,6 @@ file"; the sim's `world` key, a real rig's world file). `parse_world_model` vali
 from __future__ import annotations
 
 import dataclasses
-import json
 import pathlib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -19,7 +18,15 @@ import numpy as np
 import numpy.typing as npt
 
 from models.errors import InputError
-from models.geometry.scene import SCENE_VERSION, Box, Scene, Target, parse_scene, parse_wire
+from models.geometry.scene import (
+    SCENE_VERSION,
+    Box,
+    Scene,
+    Target,
+    parse_scene,
+    parse_wire,
+    read_json_file,
+)
 
 F64 = npt.NDArray[np.float64]
 FIXTURE_PREFIX = "gland"  # obstacles named gland*: the boxes that hold the wire's ends
@@ -67,19 +74,7 @@ class WorldModel:
 def load_world_model(path: pathlib.Path | str) -> WorldModel:
     """Read and validate a world file (docs/world-model.md). A missing file or bad JSON is an
     InputError naming `world` too."""
-    path = pathlib.Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError("world", str(path), f"a readable JSON file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise InputError("world", str(path), f"a UTF-8 JSON file (byte {exc.start})") from None
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError("world", str(path), f"valid JSON ({exc.msg} at line {exc.lineno} "
-                                              f"column {exc.colno})") from None
-    return parse_world_model(obj)
+    return parse_world_model(read_json_file(path, "world"))
 
 
 def parse_world_model(obj: object) -> WorldModel:

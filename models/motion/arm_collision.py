@@ -3,9 +3,8 @@
 Link shapes come from the URDF's collision elements: each cylinder becomes a capsule of the same
 radius and length (the caps add a margin of one radius at the ends), each box stays a box. Link
 poses come from the placo model (`DualArmKinematics`). The environment is the scene's FCL group
-(`models.geometry.collision.environment_from_scene`: panel, floor, target, obstacles); the wire,
-when
-given, is one sphere of the wire radius per node. The bases are not checked against the
+(`models.geometry.collision.environment_from_scene`: panel, floor, target, obstacles); the
+wire, when given, is one sphere of the wire radius per node. The bases are not checked against the
 environment (they stand on the floor by construction).
 
 Allowed contacts: a side's gripper and fingers may touch the wire when that side holds it

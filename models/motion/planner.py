@@ -15,10 +15,9 @@ known) and the other arm, with no arm point moving more than 1 cm between checks
 - `plan_move_wire`: the grasp -> post-grasp line along the push vector, turning the tool as the
   post-grasp is turned from the grasp (the wire travels with the gripper, so it is not an
   obstacle on that line).
-- `plan_target_grasp`: predefined grasps (models/motion/target_grasp.py) tried in order until one
-has
-  IK solutions and collision-free approach, grasp and extraction with the wire in its moved
-  position and the other arm holding it.
+- `plan_target_grasp`: predefined grasps (models/motion/target_grasp.py) tried in order until
+  one has IK solutions and collision-free approach, grasp and extraction with the wire in its
+  moved position and the other arm holding it.
 """
 
 from __future__ import annotations
@@ -86,10 +85,10 @@ WIRE_MOVE_DEVIATION_M = 0.006
 WIRE_MOVE_LIFTS_M = (0.04, 0.07)  # a wire move whose fingers collide is retried out and back
 # the target arm's pre-grasp and its approach and extraction lines: the fingers open 31 mm
 # wider than the 50.8 mm cube on each side, so a few mm off do not matter. Measured: with the
-# wire arm near, the IK's 5 mm arm-arm margin (models/robot/kinematics.py, a hard constraint) held
-# the
-# tool 2.0 - 5.0 mm off its pose, failing the 2 mm line check once the wire arm stood a little
-# differently from allocation time; the arms then keep their margin and the tool strays instead
+# wire arm near, the IK's 5 mm arm-arm margin (models/robot/kinematics.py, a hard constraint)
+# held the tool 2.0 - 5.0 mm off its pose, failing the 2 mm line check once the wire arm stood a
+# little differently from allocation time; the arms then keep their margin and the tool strays
+# instead
 TARGET_LINE_DEVIATION_M = 0.006
 
 

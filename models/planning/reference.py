@@ -3,10 +3,9 @@
 It follows the thesis step by step with Python loops: eq 35-36 node by node, Algorithm 2
 (`simulate_thesis`: one candidate after another, node by node), one wire collision group built per
 candidate and collided with the environment (3.4.5), and one shapely polygon per candidate.
-It applies the same verdict rules as `models.planning.planner` (so the two can be compared answer
-for
-answer) and is deliberately not optimised: `bench/planner.py` reports the speed-up measured
-against it in the same run.
+It applies the same verdict rules as `models.planning.planner` (so the two can be compared
+answer for answer) and is deliberately not optimised: `bench/planner.py` reports the speed-up
+measured against it in the same run.
 """
 
 from __future__ import annotations

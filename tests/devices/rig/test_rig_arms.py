@@ -12,6 +12,7 @@ import pytest
 
 from devices.client.interfaces import GoalStatus, JointTrajectory
 from devices.rig.arms import EFFORT_FILTER_S, GOAL_TOLERANCE_RAD, HOME_Q
+from devices.rig.grasp_setup import grasp_frame, grasp_middle, wait_goal
 from devices.rig.mj_ik import ArmIK, joint_move
 from devices.rig.scenario import generate
 from devices.rig.settle import rod_points
@@ -20,12 +21,6 @@ from devices.rig.sim import SimRig
 pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
 
 INCH = 0.0254
-
-
-def _wait(rig: SimRig, status_fn, max_s: float = 10.0, dt: float = 0.05) -> None:  # noqa: ANN001
-    t0 = rig.time_s
-    while status_fn()[0] == GoalStatus.ACTIVE and rig.time_s - t0 < max_s:
-        rig.step(dt)
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +42,7 @@ def test_trajectory_reaches_goal_within_tolerance(rig: SimRig) -> None:
     assert rig.start_trajectory("right", traj) is None
     assert rig.trajectory_status("right")[0] == GoalStatus.ACTIVE
     t_start = rig.time_s
-    _wait(rig, lambda: rig.trajectory_status("right"))
+    wait_goal(rig, lambda: rig.trajectory_status("right"))
     status, progress, message = rig.trajectory_status("right")
     assert status == GoalStatus.SUCCEEDED, message
     assert progress == 1.0
@@ -94,7 +89,7 @@ def test_hung_arm_estop_and_preempt(rig: SimRig) -> None:
     rig.step(0.2)
     assert rig.start_trajectory("left", joint_move(rig.arm_state("left").q_rad, q0)) is None
     assert rig.trajectory_status("left")[0] == GoalStatus.ACTIVE  # the new goal preempted
-    _wait(rig, lambda: rig.trajectory_status("left"))
+    wait_goal(rig, lambda: rig.trajectory_status("left"))
     assert rig.trajectory_status("left")[0] == GoalStatus.SUCCEEDED
     rig.set_fault("arm_hung", {"side": "left"})
     assert rig.start_trajectory("left", far) is None
@@ -109,21 +104,8 @@ def test_hung_arm_estop_and_preempt(rig: SimRig) -> None:
     assert "e-stop" in (rig.start_gripper("left", "close", 5.0) or "")
     rig.set_fault("clear", {})
     assert rig.start_trajectory("left", joint_move(rig.arm_state("left").q_rad, q0)) is None
-    _wait(rig, lambda: rig.trajectory_status("left"))
+    wait_goal(rig, lambda: rig.trajectory_status("left"))
     assert rig.trajectory_status("left")[0] == GoalStatus.SUCCEEDED
-
-
-def _grasp_frame(rod: np.ndarray, i: int) -> np.ndarray:
-    """Gripper approaching along +x, fingers closing across the wire's tangent at node i."""
-    t = rod[i + 1] - rod[i - 1]
-    t /= np.linalg.norm(t)
-    x = np.array([1.0, 0.0, 0.0]) - t[0] * t
-    x /= np.linalg.norm(x)
-    y = np.cross(x, t)
-    T = np.eye(4)
-    T[:3, :3] = np.c_[x, y, np.cross(x, y)]
-    T[:3, 3] = rod[i]
-    return T
 
 
 @pytest.mark.parametrize("thickness_in", [0.25, 0.5])
@@ -133,19 +115,19 @@ def test_gripper_holds_wire_through_a_5cm_move(thickness_in: float) -> None:
     ik = ArmIK(rig.model, "left")
     rod = rod_points(rig.data)
     i = len(rod) // 2
-    T_grasp = _grasp_frame(rod, i)
+    T_grasp = grasp_frame(rod, i)
     T_pre = T_grasp.copy()
     T_pre[:3, 3] -= 0.08 * T_grasp[:3, 0]
     pre = ik.solve(T_pre, rig.arm_state("left").q_rad)
     assert pre.ok
     assert rig.start_trajectory("left", joint_move(rig.arm_state("left").q_rad, pre.q)) is None
-    _wait(rig, lambda: rig.trajectory_status("left"))
+    wait_goal(rig, lambda: rig.trajectory_status("left"))
     approach, ok = ik.line(T_pre, T_grasp, pre.q, 1.5)
     assert ok and rig.start_trajectory("left", approach) is None
-    _wait(rig, lambda: rig.trajectory_status("left"))
+    wait_goal(rig, lambda: rig.trajectory_status("left"))
     assert rig.trajectory_status("left")[0] == GoalStatus.SUCCEEDED
     assert rig.start_gripper("left", "close", 5.0) is None
-    _wait(rig, lambda: rig.gripper_status("left"))
+    wait_goal(rig, lambda: rig.gripper_status("left"))
     assert rig.gripper_status("left")[0] == GoalStatus.SUCCEEDED
     assert rig.gripper_result("left")["grasped"] is True
     # move 5 cm toward the chord's midpoint (and never toward the panel)
@@ -159,7 +141,7 @@ def test_gripper_holds_wire_through_a_5cm_move(thickness_in: float) -> None:
     pinch0 = ik.fk(rig.arm_state("left").q_rad)[:3, 3]
     move, ok = ik.line(T_grasp, T_move, rig.arm_state("left").q_rad, 1.5)
     assert ok and rig.start_trajectory("left", move) is None
-    _wait(rig, lambda: rig.trajectory_status("left"))
+    wait_goal(rig, lambda: rig.trajectory_status("left"))
     assert rig.trajectory_status("left")[0] == GoalStatus.SUCCEEDED
     rig.step(0.3)
     state = rig.arm_state("left")
@@ -181,27 +163,15 @@ def test_weak_grip_slips_under_the_slip_fault() -> None:
     """With the squeeze cut to 10 % and slick pads, the same move drags much less wire."""
     scenario = generate(1, 0.5 * INCH, "horizontal")
     rig = SimRig(scenario, noise=False)
-    ik = ArmIK(rig.model, "left")
-    rod = rod_points(rig.data)
-    i = len(rod) // 2
-    T_grasp = _grasp_frame(rod, i)
-    T_pre = T_grasp.copy()
-    T_pre[:3, 3] -= 0.08 * T_grasp[:3, 0]
-    pre = ik.solve(T_pre, rig.arm_state("left").q_rad)
-    rig.start_trajectory("left", joint_move(rig.arm_state("left").q_rad, pre.q))
-    _wait(rig, lambda: rig.trajectory_status("left"))
-    approach, _ = ik.line(T_pre, T_grasp, pre.q, 1.5)
-    rig.start_trajectory("left", approach)
-    _wait(rig, lambda: rig.trajectory_status("left"))
-    rig.start_gripper("left", "close", 5.0)
-    _wait(rig, lambda: rig.gripper_status("left"))
+    held = grasp_middle(rig, "left", 5.0)
+    ik, i, T_grasp = held.ik, held.node, held.T_world_grasp
     rig.set_fault("gripper_slip", {"side": "left", "force_scale": 0.1, "friction_scale": 0.2})
     T_move = T_grasp.copy()
     T_move[:3, 3] += np.array([-0.05, 0.0, 0.0])  # straight out, against the wire's tension
     wire0 = rod_points(rig.data)[i]
     move, _ = ik.line(T_grasp, T_move, rig.arm_state("left").q_rad, 1.5)
     rig.start_trajectory("left", move)
-    _wait(rig, lambda: rig.trajectory_status("left"))
+    wait_goal(rig, lambda: rig.trajectory_status("left"))
     wire1 = rod_points(rig.data)[i]
     assert np.linalg.norm(wire1 - wire0) < 0.035
     # the squeeze is read from the pads' contacts, not echoed: 10 % of 5 N, and less as the
@@ -219,7 +189,7 @@ def test_the_squeeze_reads_near_zero_closing_on_nothing() -> None:
     for _ in range(10):
         rig.step(0.02)
         moving.append(rig.arm_state("right").gripper_effort_N)
-    _wait(rig, lambda: rig.gripper_status("right"))
+    wait_goal(rig, lambda: rig.gripper_status("right"))
     state = rig.arm_state("right")
     assert state.gripper_opening_m < 0.003  # closed on nothing
     assert max(moving) < 0.1 and state.gripper_effort_N < 0.1
