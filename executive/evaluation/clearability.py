@@ -31,14 +31,20 @@ def scenario_clearability(scenario: Scenario) -> Clearability:
     if planner.swept_rolled is not None:
         swept["rolled"] = planner.swept_rolled
     uv = planner.plane.to_2d(ends)
-    return clearability(uv[0], uv[1], scenario.wire_length_m, radius_m, swept)
+    normal = np.asarray(planner.plane.normal, dtype=float)
+    exits = tuple(float(np.arcsin(min(1.0, abs(float(np.dot(d, normal))) / float(
+        np.linalg.norm(d))))) for d in (np.asarray(scenario.exit_a_dir, dtype=float),
+                                         np.asarray(scenario.exit_b_dir, dtype=float)))
+    return clearability(uv[0], uv[1], scenario.wire_length_m, radius_m, swept,
+                        exit_angles_rad=(exits[0], exits[1]))
 
 
 def clearability_dict(c: Clearability) -> dict[str, Any]:
     return {"wire_length_m": c.wire_length_m, "straight_m": c.straight_m,
             "geodesic_m": c.geodesic_m, "length_needed": c.length_needed,
             "footprint": c.footprint, "clearable": c.clearable,
-            "single_grasp_m": c.single_grasp_m, "single_grasp_needed": c.single_grasp_needed}
+            "single_grasp_m": c.single_grasp_m, "single_grasp_needed": c.single_grasp_needed,
+            "pin_loss_m": c.pin_loss_m}
 
 
 def trial_clearability(trial: dict[str, Any]) -> dict[str, Any]:

@@ -9,8 +9,17 @@ infeasible. The bound holds for the mission's clearance test, which judges the w
 along the plane normal (models.geometry.free_space.wire_clearance).
 
 The geodesic is the shortest path in a visibility graph over the obstacle's vertices: exact for
-a polygonal obstacle (the swept area is a union of rectangles; it is grown with mitred corners,
-which contains the round-cornered growth, so the route found is never too short).
+a polygonal obstacle. The swept area (a union of rectangles) is grown by the wire's radius with
+round corners (`growth="round"`, the exact Minkowski sum up to its polygon: chords of
+`ROUND_QUAD_SEGS` per quarter circle, at most r (1 - cos(pi/16)) = 0.2 mm inside it for a 0.5 in
+wire). `growth="mitre"` keeps the earlier, looser bound (mitred corners contain the round growth
+and lengthen the route by up to 2.2 mm on the rig's configurations).
+
+The gland pin: each end leaves its gland along the gland's axis, tilted out of the target plane
+(51 deg on the rig), and the wire cannot turn into the plane tighter than its minimum bend radius
+(`MIN_BEND_RADII` wire radii: the 0.125 bend-strain cap). Turning by theta at that radius R takes
+R theta of wire and covers only R sin(theta) in the plane, so R (theta - sin theta) per end never
+counts toward the projected route (`pin_loss`): 2.2 - 3.6 % of the rig's wires.
 
 A single grasp makes the route two straight spans, end -> hand -> end, once the spans are taut
 (`single_grasp_route`): where the geodesic wraps two corners of the area, one grasp needs more
@@ -41,6 +50,11 @@ _EPS_M = 1e-9
 # and close to the wire's width, so about 30 mm of finger and pad stand beside a held wire
 HAND_MARGIN_M = 0.03
 _FAR_M = 100.0  # shadows are cast this far [m]; the rig's geometry spans under 2 m
+# minimum bend radius in wire radii: four diameters, the cable rule the rig's damage limit uses
+# (bend strain r / R = 0.125)
+MIN_BEND_RADII = 8.0
+ROUND_QUAD_SEGS = 8  # polygon segments per quarter circle of the round growth
+GROWTHS = ("round", "mitre")
 
 
 @dataclass(frozen=True)
@@ -52,21 +66,38 @@ class Clearability:
     # shortest end -> hand -> end route in two straight spans, the hand HAND_MARGIN_M outside
     # the grown area (`single_grasp_route`), over the footprints given; inf when none exists
     single_grasp_m: float = float("inf")
+    pin_loss_m: float = 0.0  # wire at both ends that cannot lie in the plane (`pin_loss`)
 
     @property
     def length_needed(self) -> float:
-        """geodesic / wire length: above 1, no move of the wire can clear the path."""
-        return self.geodesic_m / self.wire_length_m
+        """(geodesic + pin loss) / wire length: above 1, no move of the wire can clear the
+        path."""
+        return (self.geodesic_m + self.pin_loss_m) / self.wire_length_m
 
     @property
     def single_grasp_needed(self) -> float:
-        """single-grasp route / wire length: above a taut limit, no single grasp moved within
-        it clears the path."""
-        return self.single_grasp_m / self.wire_length_m
+        """(single-grasp route + pin loss) / wire length: above a taut limit, no single grasp
+        moved within it clears the path."""
+        return (self.single_grasp_m + self.pin_loss_m) / self.wire_length_m
 
     @property
     def clearable(self) -> bool:
-        return self.geodesic_m <= self.wire_length_m
+        return self.geodesic_m + self.pin_loss_m <= self.wire_length_m
+
+
+def pin_loss(exit_angle_rad: float, radius_m: float,
+             min_bend_radii: float = MIN_BEND_RADII) -> float:
+    """Wire [m] spent turning from `exit_angle_rad` out of the plane into it at the minimum
+    bend radius (min_bend_radii x radius_m) beyond what that turn covers in the plane:
+    R (theta - sin theta). 0 for an end that leaves in the plane."""
+    theta = abs(float(exit_angle_rad))
+    if not (math.isfinite(theta) and theta <= math.pi / 2 + 1e-9):
+        raise InputError("clearability.exit_angle_rad", exit_angle_rad,
+                         "an angle out of the plane in [-pi/2, pi/2] [rad]")
+    if not (math.isfinite(radius_m) and radius_m >= 0):
+        raise InputError("clearability.radius_m", radius_m, "a radius >= 0 [m]")
+    bend_m = min_bend_radii * radius_m
+    return bend_m * (theta - math.sin(theta))
 
 
 def _visible(a: FloatArray, b: FloatArray, inner: Polygon) -> bool:
@@ -184,10 +215,13 @@ def single_grasp_route(a_uv: Sequence[float] | FloatArray, b_uv: Sequence[float]
 
 def clearability(end_a_uv: Sequence[float], end_b_uv: Sequence[float], wire_length_m: float,
                  radius_m: float, swept: dict[str, Polygon],
-                 hand_margin_m: float = HAND_MARGIN_M) -> Clearability:
+                 hand_margin_m: float = HAND_MARGIN_M, *,
+                 exit_angles_rad: tuple[float, float] = (0.0, 0.0),
+                 growth: str = "round") -> Clearability:
     """The bound for a wire with ends at end_a/end_b (projected onto the target plane, [m]),
     against each swept area in `swept` (e.g. fixed and rolled gripper): the best one counts,
-    since the mission may use either."""
+    since the mission may use either. `exit_angles_rad`: how far each end leaves its gland out
+    of the plane (the gland pin, `pin_loss`)."""
     if not (np.isfinite(wire_length_m) and wire_length_m > 0):
         raise InputError("clearability.wire_length_m", wire_length_m, "a length > 0 [m]")
     if not (np.isfinite(radius_m) and radius_m >= 0):
@@ -196,12 +230,17 @@ def clearability(end_a_uv: Sequence[float], end_b_uv: Sequence[float], wire_leng
         raise InputError("clearability.hand_margin_m", hand_margin_m, "a margin >= 0 [m]")
     if not swept:
         raise InputError("clearability.swept", swept, "at least one named swept polygon")
+    if growth not in GROWTHS:
+        raise InputError("clearability.growth", growth, " | ".join(GROWTHS))
     a = np.asarray(end_a_uv, dtype=float)
     b = np.asarray(end_b_uv, dtype=float)
-    grown = {name: poly.buffer(radius_m, join_style="mitre") for name, poly in swept.items()}
+    grown = {name: poly.buffer(radius_m, quad_segs=ROUND_QUAD_SEGS, join_style=growth)
+             for name, poly in swept.items()}
     best = min(((geodesic_around(a, b, g), name) for name, g in grown.items()),
                key=lambda t: t[0])
-    single = min(single_grasp_route(a, b, g, g.buffer(hand_margin_m, join_style="mitre"))
+    single = min(single_grasp_route(a, b, g, g.buffer(hand_margin_m, quad_segs=ROUND_QUAD_SEGS,
+                                                      join_style=growth))
                  for g in grown.values())
+    loss = sum(pin_loss(t, radius_m) for t in exit_angles_rad)
     return Clearability(float(wire_length_m), float(np.linalg.norm(b - a)), best[0], best[1],
-                        single)
+                        single, loss)

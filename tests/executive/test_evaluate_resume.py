@@ -83,11 +83,14 @@ def test_resuming_adds_the_clearability_bound_to_trials_recorded_without_it(
     # the bound of the trial's own scenario: a route at least as long as the straight line
     assert rec["geodesic_m"] >= rec["straight_m"] > 0.1
     assert rec["clearable"] == (rec["geodesic_m"] <= rec["wire_length_m"])
-    assert rec["length_needed"] == rec["geodesic_m"] / rec["wire_length_m"]
+    assert rec["length_needed"] == pytest.approx(
+        (rec["geodesic_m"] + rec["pin_loss_m"]) / rec["wire_length_m"], rel=1e-12)
+    assert 0.002 < rec["pin_loss_m"] < 0.02  # both glands tilted 51 deg out of the panel
     # one grasp's two straight spans are never shorter than the geodesic (1 um: the geodesic
     # runs on the area's edge, the spans 0.1 um off it)
     assert rec["single_grasp_m"] >= rec["geodesic_m"] - 1e-6
-    assert rec["single_grasp_needed"] == rec["single_grasp_m"] / rec["wire_length_m"]
+    assert rec["single_grasp_needed"] == pytest.approx(
+        (rec["single_grasp_m"] + rec["pin_loss_m"]) / rec["wire_length_m"], rel=1e-12)
     row = ev.summary["thickness"]["0.5in"]
     assert row["unclearable"] == (0 if rec["clearable"] else 1)
     assert row["beyond_taut_single"] == int(rec["single_grasp_needed"] > 0.92)

@@ -11,7 +11,13 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon, box
 
 from models.errors import InputError
-from models.planning.clearability import clearability, geodesic_around, single_grasp_route
+from models.planning.clearability import (
+    MIN_BEND_RADII,
+    clearability,
+    geodesic_around,
+    pin_loss,
+    single_grasp_route,
+)
 
 SQUARE = box(-0.5, -0.5, 0.5, 0.5)
 
@@ -59,12 +65,13 @@ def test_the_wire_radius_grows_the_obstacle_and_the_best_footprint_counts():
     # ends (-1, 0), (1, 0); radius 0.1 grows the square to 1.2 across: 2 sqrt(0.4^2 + 0.6^2) + 1.2
     # = 2.642 (the tall box grown: 2 sqrt(0.8^2 + 1.1^2) + 0.4 = 3.12)
     tall = box(-0.1, -1.0, 0.1, 1.0)
-    c = clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.1, {"fixed": SQUARE, "tall": tall})
+    c = clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.1, {"fixed": SQUARE, "tall": tall},
+                     growth="mitre")
     assert c.footprint == "fixed"
     assert c.geodesic_m == pytest.approx(1.2 + 2 * math.sqrt(0.52), abs=1e-6)
     assert c.straight_m == pytest.approx(2.0)
     assert c.clearable and c.length_needed == pytest.approx(c.geodesic_m / 2.7)
-    short = clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.4, {"fixed": SQUARE})
+    short = clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.4, {"fixed": SQUARE}, growth="mitre")
     assert not short.clearable  # 1.8 + 2 sqrt(0.1^2 + 0.9^2) = 3.61 > 2.7
 
 
@@ -138,3 +145,38 @@ def test_clearability_reports_the_single_grasp_route():
     assert c.single_grasp_needed == pytest.approx(c.single_grasp_m / 3.0)
     with pytest.raises(InputError, match="clearability.hand_margin_m"):
         clearability((0, 0), (1, 0), 1.0, 0.0, {"fixed": SQUARE}, hand_margin_m=-0.1)
+
+
+def test_round_growth_wraps_the_corner_arcs():
+    # the square grown by 0.1 with round corners: from (-1, 0) a tangent of sqrt(0.5 - 0.01) =
+    # 0.7 to the corner circle at (-0.5, 0.5), its arc from 53.13 deg to level (0.9273 rad x
+    # 0.1), the top edge (1.0), and the same down: 2.5855, against the mitred 2.6422. The
+    # polygon's chords lie inside the arcs, so it may be short by r (1 - cos(pi/16)) per corner
+    c = clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.1, {"fixed": SQUARE})
+    exact = 2 * 0.7 + 2 * 0.1 * math.atan2(4.0, 3.0) + 1.0
+    assert c.geodesic_m == pytest.approx(exact, abs=2e-3)
+    mitre = clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.1, {"fixed": SQUARE}, growth="mitre")
+    assert mitre.geodesic_m - c.geodesic_m == pytest.approx(2.6422 - exact, abs=3e-3)
+    with pytest.raises(InputError, match=r"clearability.growth.*round \| mitre"):
+        clearability((-1.0, 0.0), (1.0, 0.0), 2.7, 0.1, {"fixed": SQUARE}, growth="bevel")
+
+
+def test_the_gland_pin_costs_r_theta_minus_sin_theta_per_end():
+    r = 0.00635
+    bend = MIN_BEND_RADII * r
+    assert pin_loss(0.0, r) == 0.0
+    assert pin_loss(math.pi / 2, r) == pytest.approx(bend * (math.pi / 2 - 1.0), rel=1e-12)
+    theta = math.atan2(1.0, 0.8)  # the rig's glands: 51.3 deg out of the panel
+    assert pin_loss(theta, r) == pytest.approx(5.85e-3, abs=0.01e-3)  # 50.8 mm x 0.1152
+    free = clearability((-1.0, 1.0), (1.0, 1.0), 2.5, r, {"fixed": SQUARE})
+    pinned = clearability((-1.0, 1.0), (1.0, 1.0), 2.5, r, {"fixed": SQUARE},
+                          exit_angles_rad=(theta, -theta))
+    assert pinned.pin_loss_m == pytest.approx(2 * pin_loss(theta, r))
+    assert pinned.length_needed - free.length_needed == pytest.approx(
+        pinned.pin_loss_m / 2.5, rel=1e-9)
+    # a wire just long enough for the route is not, once its ends are pinned
+    just = clearability((-1.0, 1.0), (1.0, 1.0), 2.0 + 0.5 * pinned.pin_loss_m, r,
+                        {"fixed": SQUARE}, exit_angles_rad=(theta, theta))
+    assert not just.clearable
+    with pytest.raises(InputError, match="clearability.exit_angle_rad"):
+        pin_loss(2.0, r)
