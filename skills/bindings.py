@@ -9,6 +9,7 @@ import numpy as np
 from models.geometry.scene import Scene
 from models.geometry.world import WorldModel
 from models.planning import allocation, planner, wire_grasp
+from models.planning.wire_clearability import estimate_clearability
 from models.planning.ladder import mission_params, plan_ladder
 from models.robot.hand_wrench import HandWrenchEstimator
 from perception import estimate as perception_estimate
@@ -57,4 +58,5 @@ def default_services(method: str = "robust", motion: MotionService | None = None
         motion=motion if motion is not None else RealMotion(),
         hand_wrench=HandWrenchEstimator().estimate,
         clearance=clearance,
+        clearability=estimate_clearability,
     )

@@ -153,6 +153,20 @@ class HeldTarget:
     extracted: bool
 
 
+@dataclass(frozen=True)
+class ClearabilityEntry:
+    """The clearability bound (models.planning.clearability) on one estimate, and the verdict."""
+
+    estimate_index: int  # the WireEstimateEntry it was computed on
+    wire_length_m: float  # as estimated
+    radius_m: float  # as estimated (or the planning radius when perception gives none)
+    length_needed: float  # (geodesic + gland pin) / length
+    single_grasp_needed: float  # (one grasp's route + gland pin) / length
+    taut_fraction: float  # the mission's limit both are judged against
+    refused: bool  # even the geodesic needs more than the limit: nothing can clear the path
+    reason: str  # one line with the numbers
+
+
 # ---- keys ---------------------------------------------------------------------------------
 FRAME: Key[CapturedFrame] = Key("/wire/frame", CapturedFrame, "SenseWire",
                                 "latest RGB-D capture")
@@ -181,9 +195,13 @@ HELD_TARGET: Key[HeldTarget] = Key("/grasp/target", HeldTarget, "GraspTarget",
 EXTRACTED: Key[HeldTarget] = Key("/grasp/extracted", HeldTarget, "ExtractTarget",
                                  "the target after extraction")
 
+CLEARABILITY: Key[ClearabilityEntry] = Key("/plan/clearability", ClearabilityEntry,
+                                           "Clearable", "the clearability bound on the "
+                                           "latest estimate judged, and the refusal")
+
 ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, ANCHORS, PLAN, CANDIDATE, ALLOCATION,
                                   MOTIONS, TARGET_WAY, GRASP_POSES, HELD_WIRE, RELEASED,
-                                  HELD_TARGET, EXTRACTED)
+                                  HELD_TARGET, EXTRACTED, CLEARABILITY)
 
 
 def released_by(bb: BB) -> Side | None:

@@ -15,6 +15,7 @@ import numpy.typing as npt
 from devices.client.interfaces import Side
 from models.geometry.scene import Scene
 from models.planning.allocation import Allocation
+from models.planning.clearability import Clearability
 from models.planning.planner import PlanResult
 from models.planning.wire_grasp import WireGrasp
 from models.robot.hand_wrench import HandWrench
@@ -117,6 +118,9 @@ class Services:
     # the wire's clearance [m] from the target's swept area (> 0 clear, < 0 its depth inside);
     # None: not known, and no arm looks for a way past a wire just inside
     clearance: Callable[[Scene], float] | None = None
+    # scene (with the estimated wire), nodes [m], wire length [m], radius [m] -> the bound on
+    # clearing the target's path at all (models.planning.wire_clearability); None: not checked
+    clearability: Callable[[Scene, Array, float, float], Clearability] | None = None
 
 
 def scalar_confidence(confidence: Any) -> float:

@@ -325,7 +325,10 @@ class FakeMotion:
     def joint_move(self, side: Side, q: Mapping[Side, np.ndarray], q_goal: np.ndarray,
                    scene: Any, *, holding_wire: Side | None = None,
                    grasping_target: Side | None = None) -> FakeMotion.Plan:
-        return self._plan(q[side], f"{side}:home")
+        plan = self._plan(q[side], f"{side}:home")
+        # a joint move ends where it was asked to: home is home (the outcome reads it)
+        return FakeMotion.Plan(plan.t_s, np.vstack([plan.q_rad[0], np.asarray(q_goal, float)]),
+                               plan.ok, plan.reason)
 
     def wire_grasp_motion(self, side: Side, q: Mapping[Side, np.ndarray], grasp: Any,
                           scene: Any) -> tuple[FakeMotion.Plan, FakeMotion.Plan, Any]:

@@ -4,9 +4,11 @@
     mission or safe abort
       mission
         next candidate (Retry)
-          attempt: perceive (re-sense on poor estimate)
+          attempt: not refused before? (a refusal ends the retries)
+                   perceive (re-sense on poor estimate)
                    path clear already? -> skip clearing
-                   or clear it: simulate (best untried candidate) and allocate, retried on
+                   or clearable at all? (else refuse: nothing can clear it), then clear it:
+                                simulate (best untried candidate) and allocate, retried on
                                 the same estimate until a candidate has an arm assignment,
                                 grasp wire (retry, then swap arms),
                                 move wire and verify (re-sense, path clear)
@@ -19,7 +21,8 @@
         effort: out of the wire's swing back), release the wire, look at it (best effort:
         the park plans against where it is), park the wire arm (best effort); the target
         arm keeps the part
-      safe abort: let go of the wire (open, back off), open both grippers, home both arms,
+      safe abort: refused with nothing moved -> FAILURE at once (nothing may move); else
+                  let go of the wire (open, back off), open both grippers, home both arms,
                   FAILURE (each step best effort)
 """
 
@@ -31,6 +34,7 @@ from py_trees.composites import Selector, Sequence
 from py_trees.decorators import FailureIsRunning, FailureIsSuccess, Retry
 
 from skills.allocate import Allocate
+from skills.clearable import Clearable
 from skills.context import SkillContext
 from skills.device_alive import DeviceAlive
 from skills.extract_target import ExtractTarget
@@ -40,6 +44,7 @@ from skills.grasp_wire import GraspWire
 from skills.move_wire import MoveWire
 from skills.no_estop import NoEstop
 from skills.path_clear import PathClear
+from skills.refused import NotRefused
 from skills.release import Release
 from skills.simulate import Simulate
 from skills.target_reachable import TargetReachable
@@ -93,11 +98,15 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
             Failure("Try another candidate"),
         ]),
     ])
+    # a refusal (nothing can clear the path, on the robot's own estimate) ends the retries at
+    # once: the next attempt fails on its first leaf, before it senses again
     attempt = Sequence("Attempt", memory=True, children=[
+        NotRefused(ctx),
         perceive(ctx),
         Selector("Path clear or clear it", memory=True, children=[
             PathClear(ctx, name="Already clear?"),
-            clear_path(ctx),
+            Sequence("Clearable, then clear it", memory=True, children=[
+                Clearable(ctx), clear_path(ctx)]),
         ]),
         take,
     ])
@@ -143,6 +152,9 @@ def safe_abort(ctx: SkillContext) -> Sequence:
     """Release first, then home: the wire is never left pulled taut. After a fault the wire is let
     go where it is (no take-back: nothing moves the held wire once the mission is aborted)."""
     return Sequence("Safe abort", memory=True, children=[
+        # refused with the arms where they started and nothing held: nothing to undo, and
+        # nothing may move
+        NotRefused(ctx, at_rest=True, name="Not refused with nothing moved?"),
         FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, unload=False,
                                                                  name="Let go of the wire"))),
         FailureIsSuccess("Best effort: grippers", timed(ctx, Release(

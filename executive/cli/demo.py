@@ -22,7 +22,13 @@ EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples" / "scenes"
               help="Also plan the example scenes and write their pictures.")
 def demo(scenario_spec: str | None, runs_root: pathlib.Path, plans: bool) -> None:
     """Run the clear-wire mission on the simulated rig and print where its record is."""
-    from executive.cli.mission import DEFAULT_SCENARIO, DEFAULT_TREE, run_on_rig, summary
+    from executive.cli.mission import (  # noqa: PLC0415
+        DEFAULT_SCENARIO,
+        DEFAULT_TREE,
+        exit_code,
+        run_on_rig,
+        summary,
+    )
 
     if plans:
         from executive.cli.plan import run_plan  # noqa: PLC0415 (lazy: heavy imports)
@@ -40,4 +46,4 @@ def demo(scenario_spec: str | None, runs_root: pathlib.Path, plans: bool) -> Non
     result["wall_s"] = round(time.monotonic() - t0, 3)
     click.echo(summary(result))
     click.echo(f"report: wireclear report {result['record']}")
-    raise click.exceptions.Exit(0 if result["success"] else 1)
+    raise click.exceptions.Exit(exit_code(result))

@@ -84,7 +84,9 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         calibrate: bool = True, via_drivers: bool = False) -> None:
     """Run mission NAME on the embedded sim (started and stopped here) or on --rig ENDPOINT.
 
-    Exit code 0 on success, 1 on mission failure, 2 on bad input."""
+    Exit code 0 success, 3 refused (nothing moved: nothing can clear the path), 4 aborted
+    (the rig was made safe), 5 failed (the rig is not known safe), 1 the mission could not run
+    (no rig), 2 bad input."""
     from trees import registry  # noqa: PLC0415
 
     if name not in registry.names():
@@ -106,7 +108,8 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
                          world=world, calibrate=calibrate, via_drivers=via_drivers)
     except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
         if as_json:
-            click.echo(json.dumps({"success": False, "tree": name, "reason": str(exc),
+            click.echo(json.dumps({"success": False, "outcome": None, "tree": name,
+                                   "reason": str(exc),
                                    "record": None, "wall_s": round(time.monotonic() - t0, 3)}))
         else:
             click.echo(f"mission {name}: FAILURE ({exc})", err=True)
@@ -116,7 +119,15 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         click.echo(json.dumps(out))
     else:
         click.echo(summary(out))
-    raise click.exceptions.Exit(0 if out["success"] else 1)
+    raise click.exceptions.Exit(exit_code(out))
+
+
+def exit_code(out: dict[str, Any]) -> int:
+    """executive.runtime.outcome.EXIT_CODES of the result's outcome."""
+    from executive.runtime.outcome import EXIT_CODES  # noqa: PLC0415
+
+    outcome = out.get("outcome")
+    return EXIT_CODES[outcome] if outcome in EXIT_CODES else EXIT_CODES["failed"]
 
 
 def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realtime: bool,
@@ -196,11 +207,15 @@ def _calibrated(scenario_spec: str) -> tuple[WorldModel | None, dict[str, Any]]:
 
 
 def summary(out: dict[str, Any]) -> str:
-    lines = [f"mission {out['tree']}: {'SUCCESS' if out['success'] else 'FAILURE'}"
+    outcome = str(out.get("outcome") or ("success" if out["success"] else "failed"))
+    decision = out.get("decision_s")
+    lines = [f"mission {out['tree']}: {outcome.upper()}"
              + ("" if out["success"] else f" ({out['reason']})"),
              f"  wall {out['wall_s']:.1f} s (mission {out.get('mission_wall_s', 0):.1f} s, "
              f"launch {out.get('launch_s', 0):.1f} s), sim {out['sim_s']:.1f} s, "
-             f"{out['ticks']} ticks"]
+             f"{out['ticks']} ticks"
+             + ("" if decision is None else f"; decided in {decision:.1f} s (first estimate to "
+                                            "first motion)")]
     verdict = out.get("verdict")
     if isinstance(verdict, dict):
         failed = verdict.get("failed") or []

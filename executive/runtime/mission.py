@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 import sys
 import time
@@ -12,6 +13,8 @@ from typing import Any, TextIO
 
 import py_trees
 
+from executive.runtime.motion_log import EstimateStamp, MotionLog
+from executive.runtime.outcome import EXIT_CODES, Outcome, judge
 from executive.runtime.record import MissionRecord, new_run_dir
 from executive.runtime.tick import TickLoop, TickObserver
 from skills.blackboard import reset_mission_keys
@@ -34,10 +37,21 @@ class MissionResult:
     failures: tuple[dict[str, Any], ...]
     verdict: dict[str, Any] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    # executive.runtime.outcome: success | refused | aborted | failed, from the robot's own
+    # sensing; `reason` says why in one line
+    outcome: Outcome = "failed"
+    decision_s: float | None = None  # wall [s], first estimate to first arm motion
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES[self.outcome]
 
     def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"success": self.success, "tree": self.tree,
+        out: dict[str, Any] = {"success": self.success, "outcome": self.outcome,
+                               "tree": self.tree,
                                "reason": self.reason, "record": str(self.record),
+                               "decision_s": None if self.decision_s is None
+                               else round(self.decision_s, 3),
                                "wall_s": round(self.wall_s, 3), "sim_s": round(self.sim_s, 3),
                                "ticks": self.ticks}
         if self.verdict is not None:
@@ -85,11 +99,15 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                 before_tick: Callable[[], None] | None = None,
                 stall_timeout_s: float | None = 30.0, max_wall_s: float | None = 600.0,
                 max_ticks: int | None = None,
-                observers: Sequence[TickObserver] = ()) -> MissionResult:
+                observers: Sequence[TickObserver] = (),
+                wall_clock: Callable[[], float] = time.monotonic) -> MissionResult:
     """Build `tree` fresh, tick it to the end, write the record. The runtime reads only what a
     real rig gives; a sim's verdict is added afterwards by the evaluation side
-    (executive.evaluation.verdict)."""
+    (executive.evaluation.verdict). The arms are reached through a MotionLog, so the outcome
+    knows whether anything moved, and when."""
     reset_mission_keys()
+    log = MotionLog(wall_clock)
+    ctx = dataclasses.replace(ctx, rig=log.wrap(ctx.rig), home_q={})
     ctx.capture_home()
     root = registry.build(tree, ctx)
     root.setup_with_descendants()
@@ -98,14 +116,19 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                                      "wall_clock_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
                                                                      time.gmtime()),
                                      **(header or {})})
-    obs: list[TickObserver] = [record, *observers]
+    obs: list[TickObserver] = [record, EstimateStamp(log), *observers]
     if live:
         obs.append(LiveStatus())
     loop = TickLoop(root, ctx.clock, period_s=period_s, observers=obs, before_tick=before_tick,
                     stall_timeout_s=stall_timeout_s, max_wall_s=max_wall_s, max_ticks=max_ticks)
     outcome = loop.run()
     success = outcome.status == py_trees.common.Status.SUCCESS
-    reason = "" if success else failure_reason(record.failures, outcome.halted)
+    judged = judge(ctx, success, log.moved(),
+                   "" if success else failure_reason(record.failures, outcome.halted))
+    reason = judged.reason
+    record.event("outcome", outcome=judged.outcome, reason=reason,
+                 trajectory_goals=log.trajectories, gripper_goals=log.gripper_goals,
+                 decision_s=log.decision_s())
     # the motion plans the mission asked for, by kind (a plan executed as planned counts once):
     # in the trace and in result.json. A motion service that does not count them has none.
     counts = getattr(ctx.services.motion, "plan_counts", None)
@@ -116,7 +139,8 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         extra["motion_plans"] = plans
     result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                            wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
-                           failures=tuple(record.failures), extra=extra)
+                           failures=tuple(record.failures), extra=extra,
+                           outcome=judged.outcome, decision_s=log.decision_s())
     payload = result.to_json()
     payload["failures"] = list(record.failures)
     if outcome.error:

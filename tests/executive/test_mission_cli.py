@@ -11,6 +11,7 @@ import pytest
 
 from executive.cli.report import render
 from executive.runtime.mission import run_mission
+from executive.runtime.outcome import EXIT_CODES, OUTCOMES
 from tests.fakes import FakeWorld
 
 
@@ -63,7 +64,8 @@ def test_run_on_the_embedded_sim_prints_json_and_exits_by_the_outcome(tmp_path: 
                      "seed=4,thickness=0.5in,layout=horizontal", "--json",
                      "--runs", str(tmp_path), timeout=140.0)
     out = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert proc.returncode == (0 if out["success"] else 1), proc.stderr
+    assert out["outcome"] in OUTCOMES and proc.returncode == EXIT_CODES[out["outcome"]], \
+        proc.stderr
     assert {"success", "record", "wall_s", "verdict"} <= set(out)
     assert out["verdict"]["checks"]["target_extracted"] is True or not out["success"]
     record = pathlib.Path(out["record"])

@@ -58,7 +58,10 @@ def test_a_held_estop_gets_nothing_sent_after_the_halt(tmp_path: pathlib.Path) -
             counts.update({s: len(a.sent) for s, a in w.arms.items()})
     world.hooks.append(press)
     result = run(world, tmp_path)
-    assert result.reason == "halted: e-stop engaged on right"
+    # the e-stop stays pressed while the right arm holds the wire: not safe, by its own readings
+    assert result.outcome == "failed"
+    assert result.reason == ("halted: e-stop engaged on right; rig not safe: the right arm "
+                             "still holds the wire")
     assert {s: len(a.sent) for s, a in world.arms.items()} == counts
     assert any(f["kind"] == "ClockTimeout" and "While an arm answers" in f["path"]
                for f in result.failures)  # waited 10 s, then gave up

@@ -239,7 +239,9 @@ def test_estop_halts_the_mission_and_sends_nothing_more(tmp_path):
     world.hooks.append(_at(5.0, press))
     result = run(world, tmp_path)
     assert not result.success
-    assert result.reason == "halted: e-stop engaged on right"
+    assert result.outcome == "failed"  # the e-stop still pressed, the wire still held
+    assert result.reason == ("halted: e-stop engaged on right; rig not safe: the right arm "
+                             "still holds the wire")
     assert {s: len(a.sent) for s, a in world.arms.items()} == counts
 
 
@@ -271,7 +273,9 @@ def test_device_dies_mid_mission_leaves_a_clear_failure_and_an_intact_trace(tmp_
     grab = RootGrab()
     result = run(world, tmp_path, grab=grab)
     assert not result.success
-    assert result.reason == "halted: liveliness lost: left"
+    assert result.outcome == "failed"  # an arm that does not answer is not known safe
+    assert result.reason == ("halted: liveliness lost: left; rig not safe: no answer from the "
+                             "left arm")
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     assert lines[0]["event"] == "start" and lines[-1] == {"event": "end", "success": False}
     result_json = json.loads((result.record / "result.json").read_text())

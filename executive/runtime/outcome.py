@@ -1,0 +1,82 @@
+"""The mission's outcome, one a user can act on, judged from what the robot itself knows (never a
+sim's truth):
+
+- `success`: the tree succeeded (its last steps confirm the part out and the wire clear of it);
+- `refused`: the mission judged from its own estimate that nothing can clear the path
+  (skills.clearable) and no arm moved;
+- `aborted`: it tried, and the rig is safe: both arms answer, no arm holds the wire, and both
+  are back within `loaded_tolerance_rad` of where they started (a silent camera makes nothing
+  unsafe);
+- `failed`: it tried, and the rig is not known safe (the reason says what is not).
+
+Exit codes of `wireclear mission run` follow `EXIT_CODES`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import py_trees
+
+from devices.client.interfaces import SIDES
+from skills.blackboard import CLEARABILITY, HELD_WIRE, RELEASED, ClearabilityEntry
+from skills.context import SkillContext
+
+Outcome = Literal["success", "refused", "aborted", "failed"]
+OUTCOMES: tuple[Outcome, ...] = ("success", "refused", "aborted", "failed")
+# 1: the mission could not run (no rig); 2: bad input or usage
+EXIT_CODES: dict[Outcome, int] = {"success": 0, "refused": 3, "aborted": 4, "failed": 5}
+
+
+@dataclass(frozen=True)
+class Judged:
+    outcome: Outcome
+    reason: str  # one line; "" on success
+
+
+def _read(name: str) -> object:
+    bb = py_trees.blackboard.Client(name="mission outcome")
+    bb.register_key(key=name, access=py_trees.common.Access.READ)
+    return bb.get(name) if bb.exists(name) else None
+
+
+def refusal() -> ClearabilityEntry | None:
+    entry = _read(CLEARABILITY.name)
+    return entry if isinstance(entry, ClearabilityEntry) and entry.refused else None
+
+
+def unsafe_because(ctx: SkillContext) -> str:
+    """Why the rig is not known safe, from its own readings; "" when it is."""
+    dead = [s for s in SIDES if not ctx.rig.arm(s).alive()]
+    if dead:
+        return f"no answer from the {' and '.join(dead)} arm"
+    held, released = _read(HELD_WIRE.name), _read(RELEASED.name)
+    if held is not None and (released is None
+                             or getattr(released, "grasp_id", None) != getattr(held, "grasp_id",
+                                                                               None)):
+        return f"the {getattr(held, 'side', '?')} arm still holds the wire"
+    q = ctx.rig.joint_state()
+    if q is None:
+        return "no joint state from the arms"
+    if not ctx.home_q:
+        return "the arms' start pose is unknown"
+    tol = ctx.params.loaded_tolerance_rad
+    away = [f"{s} {float(np.max(np.abs(q[s] - ctx.home_q[s]))):.2f} rad" for s in SIDES
+            if float(np.max(np.abs(q[s] - ctx.home_q[s]))) > tol]
+    if away:
+        return f"arms away from their start pose ({', '.join(away)}; tolerance {tol:g} rad)"
+    return ""
+
+
+def judge(ctx: SkillContext, tree_succeeded: bool, moved: bool, tree_reason: str) -> Judged:
+    if tree_succeeded:
+        return Judged("success", "")
+    refused = refusal()
+    if refused is not None and not moved:
+        return Judged("refused", f"refused: {refused.reason}")
+    why = unsafe_because(ctx)
+    if why:
+        return Judged("failed", f"{tree_reason}; rig not safe: {why}")
+    return Judged("aborted", tree_reason if refused is None else
+                  f"refused after moving: {refused.reason}")
