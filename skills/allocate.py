@@ -115,7 +115,13 @@ class Allocate(Skill):
                              "now (before any wire move): the target grasp is infeasible")
         why: list[str] = []
         self._grasps = {}
-        for flip, swing_deg in variants(grasp):
+        clock = self.ctx.compute_clock
+        deadline_s = clock() + p.allocation_budget_s
+        for n, (flip, swing_deg) in enumerate(variants(grasp)):
+            if n and clock() > deadline_s:
+                raise StepFailed(f"no arm assignment within the {p.allocation_budget_s:g} s "
+                                 f"budget ({n} of {len(variants(grasp))} variants tried): "
+                                 + "; ".join(dict.fromkeys(why)))
             g = swung(grasp, float(np.radians(swing_deg)))
             if flip:
                 g = dataclasses.replace(g, wrist_flip=True)

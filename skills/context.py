@@ -4,6 +4,7 @@ executor for computations that must not run inside a tick."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
@@ -131,6 +132,9 @@ class MissionParams:
     candidate_attempts: int = 4  # candidates tried before the mission gives up
     plan_attempts: int = 6  # per attempt: candidates allocated (no re-sense) until one has a
                             # feasible arm assignment
+    # [s, SkillContext.compute_clock] one candidate's allocation (its variants x roles x motion
+    # plans) stops trying after this: a failing allocation took 30 - 110 s before the bound
+    allocation_budget_s: float = 5.0
     target_grasp_attempts: int = 3  # entries of the grasp repository tried
     home_q: Mapping[Side, npt.NDArray[np.float64]] | None = None  # None: the start pose
 
@@ -155,6 +159,9 @@ class SkillContext:
     executor: Executor
     params: MissionParams = field(default_factory=MissionParams)
     home_q: dict[Side, npt.NDArray[np.float64]] = field(default_factory=dict)
+    # [s] what the computations on the executor budget their own time with (off the tick: the
+    # wall's monotonic clock by default; a test injects its own)
+    compute_clock: Callable[[], float] = time.monotonic
 
     def wire_scene(self, nodes_m: npt.ArrayLike) -> Scene:
         """The world model with this wire (N, 3) [m] in it, at the mission's planning radius:
