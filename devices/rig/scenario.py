@@ -50,7 +50,8 @@ def scenario_from_spec(spec: ScenarioSpec) -> Scenario:
     raises ScenarioError when no draw obstructs)."""
     if isinstance(spec, Scenario):
         return spec
-    return generate(spec.seed, spec.thickness_m, spec.layout, sensing=spec.sensing)
+    return generate(spec.seed, spec.thickness_m, spec.layout, sensing=spec.sensing,
+                    slack_range=spec.slack_range)
 
 
 def parse_spec(spec: str) -> Scenario:

@@ -1,7 +1,9 @@
 """Scenario SPECs, parsed without MuJoCo: `parse_scenario_spec(spec) -> ScenarioSpec`.
 
 A SPEC is a JSON file (keys `seed`, `thickness`, `layout`, optionally every explicit field of
-`scenario_to_dict`) or `seed=7,thickness=0.25in,layout=vertical`. Parsing validates it and says
+`scenario_to_dict`) or `seed=7,thickness=0.25in,layout=vertical`. `slack=LO-HI` (fractions,
+`slack=0.15-0.35`) draws the wire's slack from that range instead of `SLACK_RANGE`; in a JSON
+file a string `slack` is that range and a number the explicit field. Parsing validates it and says
 what it names: a `SeededSpec` (a scenario still to be drawn from the seed) or, when every explicit
 field is given, the `Scenario` itself. Drawing a seeded scenario (the wire settled in MuJoCo) is
 the separate step `devices.rig.scenario_gen.generate`; `devices.rig.scenario` joins the two
@@ -22,15 +24,23 @@ from models.units import INCH_M, parse_length
 
 Layout = Literal["horizontal", "vertical"]
 LAYOUTS: tuple[str, ...] = ("horizontal", "vertical")
-SPEC_KEYS = ("seed", "thickness", "layout", "sensing")
+SPEC_KEYS = ("seed", "thickness", "layout", "sensing", "slack")
 EFFECTS: tuple[str, ...] = ("camera", "cad", "depth", "rgb", "distractors")
 SENSING_PROFILES: tuple[str, ...] = ("realistic", "ideal")
 DEFAULT_SENSING = "realistic"  # a SPEC that does not say: the sim as unkind as a real rig
 THICKNESS_RANGE_M = (0.1 * INCH_M, 0.75 * INCH_M)
+# extra length over the gland-to-gland distance, as a fraction, that a seed draws from when its
+# SPEC names no `slack` range (devices.rig.scenario_gen; here so parsing needs no MuJoCo)
+SLACK_RANGE = (0.06, 0.22)
 EXPLICIT_KEYS = ("end_a_m", "end_b_m", "slack", "bulge_dir", "target_position_m")
-OPTIONAL_KEYS = ("version", "target_quat_wxyz", "exit_a_dir", "exit_b_dir", "attempts")
+# slack_range: the range an explicit scenario's slack was drawn from (provenance: its name
+# re-draws it), never used to draw
+OPTIONAL_KEYS = ("version", "target_quat_wxyz", "exit_a_dir", "exit_b_dir", "attempts",
+                 "slack_range")
+SLACK_ACCEPTED = "LO-HI, two fractions with 0 < LO < HI < 1 (e.g. 0.15-0.35)"
 
 Vec3 = tuple[float, float, float]
+SlackRange = tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -51,6 +61,7 @@ class Scenario:
     exit_b_dir: Vec3 = (-1.0, 0.0, 0.0)
     attempts: int = 1  # draws it took to find an obstructing scenario
     sensing: str = DEFAULT_SENSING  # canonical (sensing_name): realistic, ideal or effects
+    slack_range: SlackRange | None = None  # drawn from this range (None: SLACK_RANGE)
 
     @property
     def wire_length_m(self) -> float:
@@ -60,7 +71,8 @@ class Scenario:
     @property
     def name(self) -> str:
         return (f"seed={self.seed},thickness={self.thickness_m / INCH_M:.4g}in,"
-                f"layout={self.layout},sensing={self.sensing}")
+                f"layout={self.layout},sensing={self.sensing}"
+                + slack_spec_suffix(self.slack_range))
 
     @property
     def effects(self) -> frozenset[str]:
@@ -76,6 +88,7 @@ class SeededSpec:
     thickness_m: float  # validated: within THICKNESS_RANGE_M [m]
     layout: Layout
     sensing: str = DEFAULT_SENSING
+    slack_range: SlackRange | None = None  # None: SLACK_RANGE, the draw every seed had before
 
 
 ScenarioSpec: TypeAlias = SeededSpec | Scenario
@@ -108,6 +121,39 @@ def sensing_name(effects: frozenset[str]) -> str:
         return "ideal"
     return "+".join(e for e in EFFECTS if e in effects)
 
+
+def parse_slack_range(value: object, field: str = "scenario.slack") -> SlackRange:
+    """A SPEC's `slack=LO-HI` (or a (LO, HI) pair): the range a seed draws its wire's slack
+    from. Raises InputError naming `field`."""
+    if isinstance(value, str):
+        parts = value.strip().split("-")
+        if len(parts) != 2:
+            raise InputError(field, value, SLACK_ACCEPTED)
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise InputError(field, value, SLACK_ACCEPTED) from None
+    elif isinstance(value, tuple | list) and len(value) == 2 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        lo, hi = float(value[0]), float(value[1])
+    else:
+        raise InputError(field, value, SLACK_ACCEPTED)
+    # written so that NaN fails too; 1 and above would be a wire twice its chord or more
+    if not 0.0 < lo < hi < 1.0:
+        raise InputError(field, value, SLACK_ACCEPTED)
+    return (lo, hi)
+
+
+def slack_range_name(slack_range: SlackRange) -> str:
+    """The canonical SPEC value `LO-HI` (`parse_slack_range`'s inverse: positional digits, the
+    shortest that read back as the same floats, so a name re-draws the same wire)."""
+    return "-".join(np.format_float_positional(v, trim="-") for v in slack_range)
+
+
+def slack_spec_suffix(slack_range: SlackRange | None) -> str:
+    """`,slack=LO-HI` for a SPEC string, "" for the default range (a SPEC without the key keeps
+    the name it always had)."""
+    return "" if slack_range is None else f",slack={slack_range_name(slack_range)}"
 
 
 def _vec(value: Any, field: str, n: int = 3) -> tuple[float, ...]:
@@ -205,16 +251,26 @@ def scenario_spec_from_dict(obj: Any) -> ScenarioSpec:
     thickness = _thickness(obj.get("thickness", "0.375in"))
     layout = _layout(obj.get("layout", "horizontal"))
     sensing = sensing_name(parse_sensing(obj.get("sensing", DEFAULT_SENSING)))
-    given = [k for k in EXPLICIT_KEYS if k in obj]
+    # a string `slack` is the range to draw from (a key=value SPEC's values are all strings), a
+    # number is the explicit field
+    slack_is_range = isinstance(obj.get("slack"), str)
+    given = [k for k in EXPLICIT_KEYS if k in obj and not (k == "slack" and slack_is_range)]
     if not given:
-        return SeededSpec(seed, thickness, layout, sensing)
+        if "slack_range" in obj:
+            raise InputError("scenario.slack_range", obj["slack_range"],
+                             "only beside the explicit fields (a seeded SPEC says slack=LO-HI)")
+        slack_range = parse_slack_range(obj["slack"]) if slack_is_range else None
+        return SeededSpec(seed, thickness, layout, sensing, slack_range)
     missing = [k for k in EXPLICIT_KEYS if k not in obj]
     if missing:
         raise InputError(f"scenario.{missing[0]}", None,
                          "all of " + ", ".join(EXPLICIT_KEYS) + " when any is given")
     slack = obj["slack"]
     if isinstance(slack, bool) or not isinstance(slack, int | float) or not 0.0 < slack < 1.0:
-        raise InputError("scenario.slack", slack, "a fraction in (0, 1)")
+        raise InputError("scenario.slack", slack, "a fraction in (0, 1) (a LO-HI range only "
+                         "in a seeded SPEC)" if slack_is_range else "a fraction in (0, 1)")
+    drawn_from = (parse_slack_range(obj["slack_range"], "scenario.slack_range")
+                  if obj.get("slack_range") is not None else None)
     bulge = _vec3(obj["bulge_dir"], "scenario.bulge_dir")
     if np.linalg.norm(bulge) < 1e-6:
         raise InputError("scenario.bulge_dir", obj["bulge_dir"], "a non-zero vector")
@@ -226,7 +282,8 @@ def scenario_spec_from_dict(obj: Any) -> ScenarioSpec:
                     float(slack), bulge,
                     _vec3(obj["target_position_m"], "scenario.target_position_m"),
                     exit_a_dir=exits[0], exit_b_dir=exits[1],
-                    attempts=_attempts(obj.get("attempts", 1)), sensing=sensing)
+                    attempts=_attempts(obj.get("attempts", 1)), sensing=sensing,
+                    slack_range=drawn_from)
 
 
 def _unit(value: Any, field: str) -> Vec3:
@@ -244,4 +301,6 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
             "slack": s.slack, "bulge_dir": list(s.bulge_dir),
             "target_position_m": list(s.target_position_m),
             "target_quat_wxyz": list(s.target_quat_wxyz), "exit_a_dir": list(s.exit_a_dir),
-            "exit_b_dir": list(s.exit_b_dir), "attempts": s.attempts, "sensing": s.sensing}
+            "exit_b_dir": list(s.exit_b_dir), "attempts": s.attempts, "sensing": s.sensing,
+            # only when drawn from a range of its own: every other scenario's file is unchanged
+            **({} if s.slack_range is None else {"slack_range": slack_range_name(s.slack_range)})}

@@ -1,6 +1,6 @@
 """`wireclear evaluate [--trials N] [--thickness LIST] [--layout LIST] [--seed S]
-[--workers W] [--method thesis|robust] [--gate auto|mission|none] [--snapshot] [--json]
-[--out DIR]`."""
+[--workers W] [--method thesis|robust] [--gate auto|mission|none] [--sensing PROFILE]
+[--slack LO-HI] [--snapshot] [--json] [--out DIR]`."""
 
 from __future__ import annotations
 
@@ -39,12 +39,16 @@ from models.errors import WireclearError
               help="The sim's sensing profile for every trial: realistic, ideal (the rig as "
                    "first built), or effects joined by '+' (camera, cad, depth, rgb, "
                    "distractors) to measure one alone.")
+@click.option("--slack", default=None,
+              help="Draw every trial's wire slack (extra length over the gland-to-gland "
+                   "distance) from LO-HI, e.g. 0.15-0.35 for looser wires with service loops; "
+                   "the SPEC key slack=LO-HI. Default: the scenario generator's range.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path),
               default=None, help="Trial files and report [default: out/eval-METHOD].")
 def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, method: str,
              gate: str, snapshot: bool, as_json: bool, out_dir: pathlib.Path | None,
-             sensing: str = "realistic") -> None:
+             sensing: str = "realistic", slack: str | None = None) -> None:
     """Run the thesis's experiment in simulation: N missions per wire thickness, failures
     classed as vision or planning, vision accuracy tables, DIR/report.md with charts.
 
@@ -60,22 +64,30 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
 
     signal.signal(signal.SIGTERM, _stop)
     try:
-        from devices.rig.scenario_spec import parse_sensing, sensing_name  # noqa: PLC0415
+        from devices.rig.scenario_spec import (  # noqa: PLC0415
+            parse_sensing,
+            parse_slack_range,
+            sensing_name,
+            slack_range_name,
+        )
 
         sensing = sensing_name(parse_sensing(sensing))
+        # checked here, before any trial is planned: bad input exits 2 with one line
+        slack = None if slack is None else slack_range_name(parse_slack_range(slack, "slack"))
         thicknesses = parse_thicknesses(thickness)
         layouts = parse_layouts(layout)
         out = out_dir or pathlib.Path("out") / f"eval-{method}"
         command = "wireclear evaluate " + shlex.join(
             [f"--trials={trials}", f"--thickness={thickness}", f"--layout={layout}",
              f"--seed={seed}", f"--workers={workers}", f"--method={method}", f"--gate={gate}",
-             f"--sensing={sensing}", *(["--snapshot"] if snapshot else []), f"--out={out}"])
+             f"--sensing={sensing}", *([f"--slack={slack}"] if slack else []),
+             *(["--snapshot"] if snapshot else []), f"--out={out}"])
         from executive.evaluation.plan import plan_trials  # noqa: PLC0415
 
         total = len(plan_trials(trials, thicknesses, layouts, seed, method))
         result = run_evaluation(out, trials=trials, thicknesses_in=thicknesses,
                                 layouts=layouts, seed=seed, workers=workers, method=method,
-                                gate=gate, snapshot=snapshot, sensing=sensing,
+                                gate=gate, snapshot=snapshot, sensing=sensing, slack=slack,
                                 command=command.strip(), progress=Progress(total))
     except WireclearError as exc:  # bad input: one line, exit 2
         click.echo(f"error: {exc}", err=True)
@@ -84,14 +96,42 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         click.echo(json.dumps(result.summary))
         return
     s = result.summary
-    click.echo(f"evaluate {method} (gate {s['gate']}, sim sensing {sensing}): {s['trials_done']}/"
+    click.echo(f"evaluate {method} (gate {s['gate']}, sim sensing {sensing}"
+               + (f", slack {slack}" if slack else "") + f"): {s['trials_done']}/"
                f"{s['trials_planned']} trials "
                f"({result.stats.launched} run now, {result.stats.skipped} already done)")
     for key, v in s["thickness"].items():
         rate = "-" if v["success_rate"] is None else f"{100 * v['success_rate']:.1f} %"
         click.echo(f"  {key}: {rate} success of {v['trials']}; failures vision "
                    f"{v['failures']['vision']}, planning {v['failures']['planning']}")
+        click.echo("    " + band_line(s["bands"]["thickness"][key]))
+    click.echo("  all: " + band_line(s["bands"]["overall"]))
+    d, w = s["timing"]["decision_s"], s["timing"]["non_success_wall_s"]
+    click.echo(f"  decision time: median {_sec(d['median_s'])}, p95 {_sec(d['p95_s'])} "
+               f"({d['n']} trials); not successes' wall time: median {_sec(w['median_s'])}, "
+               f"p95 {_sec(w['p95_s'])}, max {_sec(w['max_s'])} ({w['n']} trials)")
     click.echo(f"report: {result.report}")
+
+
+def _sec(x: float | None) -> str:
+    return "-" if x is None else f"{x:.1f} s"
+
+
+def band_line(table: dict[str, object]) -> str:
+    """One line of a thickness's bands (executive.evaluation.bands.band_table)."""
+    def of(b: str, key: str) -> str:
+        row = table[b]
+        if not isinstance(row, dict) or not row["n"]:
+            return "-"
+        k = row[key]
+        if k is None:  # outcomes not recorded (older trials): at least the successes
+            return f">= {row['success']}/{row['n']} ({row['outcome_unknown']} outcomes unknown)"
+        return f"{k}/{row['n']}"
+
+    return (f"within: success {of('within', 'success')}; beyond: success "
+            f"{of('beyond', 'success')}, refused {of('beyond', 'refused')}; infeasible: success "
+            f"or correct refusal {of('infeasible', 'good')}; false successes "
+            f"{of('all', 'false_success')}, unsafe {of('all', 'unsafe')}")
 
 
 if __name__ == "__main__":

@@ -9,34 +9,27 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from models.planning.clearability import Clearability, clearability
+from models.planning.clearability import Clearability
 
 if TYPE_CHECKING:
     from devices.rig.scenario import Scenario
 
 
 def scenario_clearability(scenario: Scenario) -> Clearability:
+    """The bound from the ground truth: the gland tips, their axes, the true length and radius
+    (models.planning.wire_clearability, which the mission uses on its estimate)."""
     # lazy: the sim's world model (MuJoCo) and the planner are heavy
     from devices.rig.sim import world_model_dict  # noqa: PLC0415
     from models.geometry.world import parse_world_model  # noqa: PLC0415
-    from models.planning.ladder import mission_params  # noqa: PLC0415
-    from models.planning.planner import ClearingPlanner  # noqa: PLC0415
+    from models.planning.wire_clearability import wire_clearability  # noqa: PLC0415
 
     world = parse_world_model(world_model_dict(scenario, as_built=True))
     ends = np.array([scenario.end_a_m, scenario.end_b_m], dtype=float)
     straight = ends[0] + np.linspace(0.0, 1.0, 20)[:, None] * (ends[1] - ends[0])
     radius_m = scenario.thickness_m / 2
-    planner = ClearingPlanner(world.scene_with_wire(straight, radius_m), mission_params())
-    swept = {"fixed": planner.swept}
-    if planner.swept_rolled is not None:
-        swept["rolled"] = planner.swept_rolled
-    uv = planner.plane.to_2d(ends)
-    normal = np.asarray(planner.plane.normal, dtype=float)
-    exits = tuple(float(np.arcsin(min(1.0, abs(float(np.dot(d, normal))) / float(
-        np.linalg.norm(d))))) for d in (np.asarray(scenario.exit_a_dir, dtype=float),
-                                         np.asarray(scenario.exit_b_dir, dtype=float)))
-    return clearability(uv[0], uv[1], scenario.wire_length_m, radius_m, swept,
-                        exit_angles_rad=(exits[0], exits[1]))
+    return wire_clearability(world.scene_with_wire(straight, radius_m), ends,
+                             np.array([scenario.exit_a_dir, scenario.exit_b_dir], dtype=float),
+                             scenario.wire_length_m, radius_m)
 
 
 def clearability_dict(c: Clearability) -> dict[str, Any]:

@@ -42,14 +42,20 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
              workers: int = 1, method: str = "robust", gate: str = "auto",
              command: str = "wireclear evaluate",
              progress: Progress | None = None, launcher: Launcher | None = None,
-             snapshot: bool = False, sensing: str = "realistic") -> Evaluation:
+             snapshot: bool = False, sensing: str = "realistic",
+             slack: str | None = None) -> Evaluation:
     """`snapshot`: run every trial from a `git archive` of HEAD in DIR/code/<commit>
-    (executive.evaluation.code), not from the working tree."""
+    (executive.evaluation.code), not from the working tree. `slack`: `LO-HI`, every trial's
+    SPEC gets `slack=LO-HI` (None: the default range)."""
+    from devices.rig.scenario_spec import parse_slack_range, slack_range_name  # noqa: PLC0415
+
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError("workers", workers, "an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("seed", seed, "a non-negative integer")
-    specs = plan_trials(trials, thicknesses_in, layouts, seed, method, gate, sensing)
+    slack_range = None if slack is None else slack_range_name(parse_slack_range(slack, "slack"))
+    specs = plan_trials(trials, thicknesses_in, layouts, seed, method, gate, sensing,
+                        slack_range)
     out_dir.mkdir(parents=True, exist_ok=True)
     code_root = snapshot_head(out_dir / "code") if snapshot else None
     if launcher is None:
@@ -69,6 +75,7 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
     summary = summarize(results, method, planned=len(specs))
     summary["gate"] = specs[0].gate
     summary["sensing"] = sensing
+    summary["slack"] = slack_range
     summary["run"] = {"launched": stats.launched, "skipped": stats.skipped,
                       "wall_s": round(stats.wall_s, 1), "workers": workers, "seed": seed,
                       "command": command,

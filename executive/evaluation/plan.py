@@ -33,7 +33,9 @@ class TrialSpec:
     eval_seed: int
     gate: str = "mission"  # "mission": the mission's estimate-quality gate; "none": act on any
     sensing: str = "realistic"  # the sim's sensing profile (devices.rig.sensing)
-
+    # the SPEC's `slack=LO-HI`, canonical (devices.rig.scenario_spec.slack_range_name); None:
+    # the default range, and a scenario SPEC exactly as before the key existed
+    slack_range: str | None = None
 
     @property
     def trial_id(self) -> str:
@@ -42,7 +44,8 @@ class TrialSpec:
     @property
     def scenario_spec(self) -> str:
         return (f"seed={self.seed},thickness={self.thickness_in:.4g}in,layout={self.layout},"
-                f"sensing={self.sensing}")
+                f"sensing={self.sensing}"
+                + ("" if self.slack_range is None else f",slack={self.slack_range}"))
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "trial_id": self.trial_id, "scenario": self.scenario_spec}
@@ -58,7 +61,9 @@ class TrialSpec:
                          layout=str(obj["layout"]), index=int(obj["index"]),
                          seed=int(obj["seed"]), eval_seed=int(obj["eval_seed"]),
                          gate=str(obj.get("gate", "mission")),
-                         sensing=str(obj.get("sensing", "realistic")))
+                         sensing=str(obj.get("sensing", "realistic")),
+                         slack_range=(None if obj.get("slack_range") is None
+                                      else str(obj["slack_range"])))
 
 
 def trial_seed(eval_seed: int, thickness_in: float, layout: str, index: int) -> int:
@@ -106,8 +111,10 @@ def resolve_gate(gate: str, method: str) -> str:
 
 def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[str],
                 eval_seed: int, method: str, gate: str = "mission",
-                sensing: str = "realistic") -> list[TrialSpec]:
-    """Trials ordered index-major, so an interrupted run has covered every thickness evenly."""
+                sensing: str = "realistic", slack_range: str | None = None) -> list[TrialSpec]:
+    """Trials ordered index-major, so an interrupted run has covered every thickness evenly.
+    `slack_range`: canonical `LO-HI` or None; it leaves every trial's seed as it is, so a looser
+    family meets the same seeds (its own wires: the slack is drawn from the other range)."""
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise InputError("trials", trials, "an integer >= 1")
     if method not in METHODS:
@@ -121,5 +128,5 @@ def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[
             specs.append(TrialSpec(method=method, thickness_in=float(t_in), layout=layout,
                                    index=i, seed=trial_seed(eval_seed, t_in, layout, i),
                                    eval_seed=eval_seed, gate=resolve_gate(gate, method),
-                                   sensing=sensing))
+                                   sensing=sensing, slack_range=slack_range))
     return specs

@@ -1,11 +1,13 @@
-"""DIR/report.md: success by thickness beside the thesis, failure classes, the vision tables
-(thesis Tables 1-6 format, two ground truths), time per stage, and the two charts."""
+"""DIR/report.md: success by thickness beside the thesis, the clearability bands, failure
+classes, the vision tables (thesis Tables 1-6 format, two ground truths), the mission's decision
+time, time per stage, and the two charts."""
 
 from __future__ import annotations
 
 import pathlib
 from typing import Any
 
+from executive.evaluation.bands import ALL, UNBANDED, UNSAFE_CHECKS, mission_taut_fraction
 from executive.evaluation.classify import VISION_THRESHOLD_IN
 from executive.evaluation.summary import THESIS_TRIALS
 
@@ -21,11 +23,18 @@ def _f(x: Any, fmt: str = ".3f") -> str:
     return "?" if x is None else format(x, fmt)
 
 
+def _taut(summary: dict[str, Any]) -> float:
+    """The limit the summary's bands used (a summary written before them: the mission's)."""
+    bands = summary.get("bands") or {}
+    return float(bands.get("taut_fraction", mission_taut_fraction()))
+
+
 def success_section(summary: dict[str, Any]) -> list[str]:
+    limit = f"{100 * _taut(summary):.4g} %"
     lines = ["| wire | trials | success (ours) | success (thesis, 30 trials) | failures: vision "
              "| failures: planning | thesis failures (vision / planning) | unclearable "
-             "| success where clearable | route > 92 % of the wire "
-             "| one-grasp route > 92 % |",
+             f"| success where clearable | route > {limit} of the wire "
+             f"| one-grasp route > {limit} |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, v in summary["thickness"].items():
         th = v.get("thesis") or {}
@@ -42,14 +51,99 @@ def success_section(summary: dict[str, Any]) -> list[str]:
     lines += ["", "Unclearable: the scenario's wire is shorter than the shortest route from "
               "gland to gland around the target's swept area (models.planning.clearability), so no "
               "move of any kind can clear the path; ? where a trial has no bound recorded. "
-              "Route > 92 %: even that shortest route needs more than 92 % of the wire's "
-              "length, the mission's taut limit for a span (out of a single grasp's reach "
-              "within it). One-grasp route > 92 %: the shortest route of two straight spans, "
-              "end to hand to end, with the hand 30 mm outside the area, needs more than 92 % "
-              "(models.planning.clearability.single_grasp_route): out of reach of a single "
-              "grasp moved within the taut limit, up to the mission's tolerances (it accepts a "
-              "wire 5 mm into the path and applies the limit to the perceived wire's length), "
-              "so a few just beyond 92 % are cleared."]
+              f"Route > {limit}: even that shortest route needs more than {limit} of the "
+              "wire's length, the mission's taut limit for a span (out of a single grasp's "
+              f"reach within it). One-grasp route > {limit}: the shortest route of two straight "
+              "spans, end to hand to end, with the hand 30 mm outside the area, needs more than "
+              f"{limit} (models.planning.clearability.single_grasp_route): out of reach of a "
+              "single grasp moved within the taut limit, up to the mission's tolerances (it "
+              "accepts a wire 5 mm into the path and applies the limit to the perceived wire's "
+              f"length), so a few just beyond {limit} are cleared."]
+    return lines
+
+
+def _of(k: int | None, n: int) -> str:
+    """`k/n (rate)`; `-` for an empty band, `?` when the count is not known."""
+    if n == 0:
+        return "-"
+    if k is None:
+        return "?"
+    return f"{k}/{n} ({100 * k / n:.0f} %)"
+
+
+def _good(row: dict[str, Any]) -> str:
+    """Success or correct refusal; while outcomes are unknown, what is known: the successes."""
+    if row["good"] is not None or row["n"] == 0:
+        return _of(row["good"], row["n"])
+    return f"? ({row['success']}/{row['n']} successes, {row['outcome_unknown']} outcomes unknown)"
+
+
+def _band_row(label: str, table: dict[str, Any], thesis: str) -> str:
+    w, b, i, a = table["within"], table["beyond"], table["infeasible"], table[ALL]
+    return (f"| {label} | {w['n']} | {_of(w['success'], w['n'])} | {b['n']} "
+            f"| {_of(b['success'], b['n'])} | {_of(b['refused'], b['n'])} | {i['n']} "
+            f"| {_good(i)} | {_of(a['false_success'], a['n'])} "
+            f"| {_of(a['unsafe'], a['n'])} | {_of(a['success'], a['n'])} | {thesis} |")
+
+
+def bands_section(summary: dict[str, Any]) -> list[str]:
+    """Success by clearability band (executive.evaluation.bands), per wire and overall."""
+    bands = summary.get("bands")
+    if not bands:
+        return ["No bands: this summary was written before they existed."]
+    limit = f"{100 * float(bands['taut_fraction']):.4g} %"
+    lines = ["| wire | within: n | within: success | beyond: n | beyond: success "
+             "| beyond: refused | infeasible: n | infeasible: success or correct refusal "
+             "| false successes | unsafe | success, raw (ours) | success (thesis) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for key, table in bands["thickness"].items():
+        th = (summary["thickness"].get(key) or {}).get("thesis") or {}
+        lines.append(_band_row(key, table, _pct(th.get("success_rate"))))
+    overall = bands["overall"]
+    lines.append(_band_row("all", overall, "-"))
+    unknown = overall[ALL]["outcome_unknown"]
+    unbanded = overall[UNBANDED]["n"]
+    lines += ["", f"Bands by the trial's clearability bound against the mission's taut limit "
+              f"({limit} of the wire per span): *within*, a single grasp's route needs at most "
+              f"{limit}; *beyond*, only the shortest route (geodesic) does; *infeasible*, not "
+              "even the geodesic. Success is the sim's verdict. A refusal (the mission judged "
+              "the wire unclearable and moved nothing) is correct only in *infeasible*; in "
+              "*beyond* it is counted as refused, not as a success. False success: the mission "
+              "said success, the verdict did not. Unsafe: the mission left the rig unsafe "
+              "(outcome `failed`) or the verdict failed one of " + ", ".join(UNSAFE_CHECKS)
+              + ". Raw success: over every trial, as in the table above."]
+    if unknown:
+        lines += ["", f"{unknown} trial(s) recorded no mission outcome (run before missions "
+                  "reported one): not counted as refused; `?` where that leaves a figure "
+                  "unknown, and their unsafe count is the verdict's alone."]
+    if unbanded:
+        lines += ["", f"{unbanded} trial(s) have no clearability bound and are in no band "
+                  "(counted in the raw success and the false successes / unsafe)."]
+    return lines
+
+
+def _s(x: float | None) -> str:
+    return "-" if x is None else f"{x:.1f}"
+
+
+def timing_section(summary: dict[str, Any]) -> list[str]:
+    """The mission's decision time and how long its failures and refusals took."""
+    rows = [(key, v.get("timing")) for key, v in summary["thickness"].items()]
+    rows.append(("all", summary.get("timing")))
+    if not all(t for _, t in rows):
+        return ["No timing: this summary was written before it existed."]
+    lines = ["| wire | decision: trials | decision median [s] | decision p95 [s] "
+             "| no arm moved | not recorded | not successes | their wall median [s] "
+             "| p95 [s] | max [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for key, t in rows:
+        d, w = t["decision_s"], t["non_success_wall_s"]
+        lines.append(f"| {key} | {d['n']} | {_s(d['median_s'])} | {_s(d['p95_s'])} "
+                     f"| {d['no_motion']} | {d['unrecorded']} | {w['n']} | {_s(w['median_s'])} "
+                     f"| {_s(w['p95_s'])} | {_s(w['max_s'])} |")
+    lines += ["", "Decision: wall seconds from the mission's first wire estimate to its first "
+              "arm motion, over the trials where an arm moved. Not successes: the mission's "
+              "wall time of every trial the sim's verdict failed (refusals, aborts, failures, "
+              "false successes)."]
     return lines
 
 
@@ -132,6 +226,15 @@ def code_lines(summary: dict[str, Any]) -> list[str]:
     return [f"Code: commit {commits} (all {code['trials_recorded']} trials).", ""]
 
 
+def slack_lines(summary: dict[str, Any]) -> list[str]:
+    """Which wires were drawn: a `--slack` range is a different family, not the thesis's."""
+    slack = summary.get("slack")
+    if not slack:
+        return []
+    return [f"Wire slack drawn from {slack} (SPEC `slack={slack}`), not the default range: "
+            "a looser family of wires than the thesis's.", ""]
+
+
 def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -> pathlib.Path:
     from executive.evaluation.charts import failures_chart, successes_chart  # noqa: PLC0415
 
@@ -143,7 +246,7 @@ def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -
              "Gate `mission`: the mission re-senses a poor estimate and gives up after "
              "3 poor ones; gate `none`: it acts on every estimate, as the thesis did.", "",
              f"Command: `{command}`", "",
-             *code_lines(summary),
+             *slack_lines(summary), *code_lines(summary),
              f"Trials finished: {done} of {planned} planned"
              + (f" ({summary['harness_errors']} could not run: the sim did not start; a "
                 "resumed run retries them)" if summary["harness_errors"] else "") + ".", "",
@@ -154,11 +257,13 @@ def write_report(summary: dict[str, Any], out_dir: pathlib.Path, command: str) -
              "against the rod (or no estimate was made), otherwise due to *planning*. Thesis: "
              f"hardware, {THESIS_TRIALS} trials per wire (4.2).", "",
              "## Success by wire thickness", "", *success_section(summary), "",
+             "## Success by clearability band", "", *bands_section(summary), "",
              f"![successes vs failures]({SUCCESS_PNG})", "",
              f"![failures due to vision vs planning]({FAILURES_PNG})", "",
              "## Targets", "", *targets_section(summary), "",
              "## Why the failures", "", *causes_section(summary), "",
              "## Vision accuracy (thesis Tables 1-6)", *vision_section(summary), "",
+             "## Decision time and time to give up", "", *timing_section(summary), "",
              "## Time per stage", "",
              "Wall time the leaf was running, summed over its runs within a mission; "
              "sim time likewise.", "", *stage_section(summary), ""]

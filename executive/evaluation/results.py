@@ -17,11 +17,14 @@ from typing import Any
 from executive.evaluation.report import (
     FAILURES_PNG,
     SUCCESS_PNG,
+    bands_section,
     causes_section,
     code_lines,
+    slack_lines,
     stage_section,
     success_section,
     targets_section,
+    timing_section,
     vision_section,
 )
 
@@ -33,13 +36,15 @@ def method_section(summary: dict[str, Any], charts: dict[str, str]) -> list[str]
              f"Trials finished: **{summary['trials_done']} of {summary['trials_planned']}**"
              + (f" ({summary['harness_errors']} could not run)" if summary["harness_errors"]
                 else "") + f". Command: `{run.get('command', '?')}`.", "",
-             *code_lines(summary), *success_section(summary), ""]
+             *slack_lines(summary), *code_lines(summary), *success_section(summary), "",
+             f"### {m}: success by clearability band", "", *bands_section(summary), ""]
     if charts:
         lines += [f"![{m}: successes vs failures]({charts[SUCCESS_PNG]})", "",
                   f"![{m}: failures due to vision vs planning]({charts[FAILURES_PNG]})", ""]
     lines += ["### Targets", "", *targets_section(summary), "",
               f"### {m}: why the failures", "", *causes_section(summary), "",
               *[x.replace("### ", "### " + m + ": ") for x in vision_section(summary)], "",
+              f"### {m}: decision time and time to give up", "", *timing_section(summary), "",
               f"### {m}: time per stage", "", *stage_section(summary), ""]
     return lines
 

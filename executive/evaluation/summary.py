@@ -1,5 +1,6 @@
 """Aggregate trial JSONs into the evaluation's numbers: success and failure classes per
-thickness, the vision tables (thesis Tables 1-6) and time per stage.
+thickness, the clearability bands (executive.evaluation.bands), the vision tables (thesis
+Tables 1-6), the mission's decision time and time per stage.
 
 Vision tables use each trial's first estimate (the pipeline on one capture of the untouched
 wire, as in the thesis's vision experiment), scored two ways: against the rod's points and
@@ -16,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from executive.evaluation.bands import bands_summary, mission_taut_fraction, timing
+
 # thesis 4.2 and Tables 1-6 (rig.md); failure split: only "one failure [of 0.5 in] was a
 # result of the vision system" survives in the text, the figure with the others is lost
 THESIS_SUCCESS = {0.5: 0.86667, 0.375: 0.70000, 0.25: 0.56667}
@@ -30,7 +33,6 @@ THESIS_VISION = {  # (thickness_in, layout): (2D mean, 2D var, 3D mean, 3D var) 
     (0.25, "vertical"): (0.669, 2.4e-2, 1.18, 4.3e-2),
 }
 TRUTHS = ("rod", "markers")
-TAUT_FRACTION = 0.92  # skills.context.MissionParams.taut_fraction (a test keeps them equal)
 STAGE_ORDER = ("SenseWire", "Estimate", "Simulate", "Allocate", "GraspWire", "MoveWire",
                "Release", "GraspTarget", "ExtractTarget", "GoHome")
 
@@ -126,9 +128,12 @@ def _clearable(trial: dict[str, Any]) -> bool | None:
     return bool(c["clearable"]) if "clearable" in c else None
 
 
-def clearable_counts(ts: Sequence[dict[str, Any]]) -> dict[str, Any]:
+def clearable_counts(ts: Sequence[dict[str, Any]], taut_fraction: float | None = None
+                     ) -> dict[str, Any]:
     """How many trials a bound says no move of the wire can clear, and the success rate over
-    the others (None while any trial has no bound recorded)."""
+    the others (None while any trial has no bound recorded). `taut_fraction`: None for the
+    mission's (skills.context.MissionParams)."""
+    taut = mission_taut_fraction() if taut_fraction is None else taut_fraction
     flags = [_clearable(t) for t in ts]
     if not ts or any(f is None for f in flags):
         return {"unclearable": None, "success_rate_clearable": None, "beyond_taut": None,
@@ -137,19 +142,21 @@ def clearable_counts(ts: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return {"unclearable": len(ts) - len(ok),
             # even the shortest route needs more of the wire than the mission's taut limit
             # lets a span take (skills.context.MissionParams.taut_fraction)
-            "beyond_taut": sum(float(t["clearability"]["length_needed"]) > TAUT_FRACTION
-                               for t in ts),
+            "beyond_taut": sum(float(t["clearability"]["length_needed"]) > taut for t in ts),
             # ... and the route of one grasp (two straight spans, the hand outside the area)
             "beyond_taut_single": (sum(float(t["clearability"]["single_grasp_needed"])
-                                       > TAUT_FRACTION for t in ts)
+                                       > taut for t in ts)
                                    if all("single_grasp_needed" in t["clearability"]
                                           for t in ts) else None),
             "success_rate_clearable": (sum(t["outcome"] == "success" for t in ok) / len(ok)
                                        if ok else None)}
 
 
-def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> dict[str, Any]:
-    """`trials`: finished trial objects (harness errors are counted apart, not as results)."""
+def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int,
+              taut_fraction: float | None = None) -> dict[str, Any]:
+    """`trials`: finished trial objects (harness errors are counted apart, not as results).
+    `taut_fraction`: the bands' limit, None for the mission's (skills.context.MissionParams)."""
+    taut = mission_taut_fraction() if taut_fraction is None else taut_fraction
     good = [t for t in trials if "harness_error" not in t]
     per: dict[str, Any] = {}
     for t_in in sorted({float(t["spec"]["thickness_in"]) for t in good}, reverse=True):
@@ -166,10 +173,11 @@ def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> di
                         for lay in sorted({t["spec"]["layout"] for t in ts})},
             "mean_3d_in_rod": (float(np.mean([e["rod"]["mean_3d_in"] for e in errs]))
                                if errs else None),
-            **clearable_counts(ts),
+            **clearable_counts(ts, taut),
             "mission_disagrees": sum(bool(t.get("mission_success")) != bool(t["success"])
                                      for t in ts),
             "median_wall_s": float(np.median([t["wall_s"] for t in ts])) if ts else None,
+            "timing": timing(ts),
             "thesis": ({"success_rate": THESIS_SUCCESS[round(t_in, 4)],
                         "trials": THESIS_TRIALS, "failures": thesis_failures(t_in)}
                        if round(t_in, 4) in THESIS_SUCCESS else None),
@@ -181,5 +189,6 @@ def summarize(trials: Sequence[dict[str, Any]], method: str, planned: int) -> di
             "code": {"commits": sorted({str(c.get("commit")) for c in codes}),
                      "trials_recorded": len(codes), "mixed": mixed_code(codes)},
             "harness_errors": len(trials) - len(good), "thickness": per,
+            "bands": bands_summary(good, taut), "timing": timing(good),
             "vision_tables": vision_tables(good), "stages": stage_table(good),
             "failure_causes": failure_causes(good)}

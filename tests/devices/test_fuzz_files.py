@@ -131,7 +131,8 @@ def no_settle(monkeypatch: pytest.MonkeyPatch) -> list[tuple[Any, ...]]:
     calls: list[tuple[Any, ...]] = []
 
     def fake_generate(seed: int, thickness_m: float, layout: str,
-                      sensing: str = "realistic") -> tuple[Any, ...]:
+                      sensing: str = "realistic",
+                      slack_range: tuple[float, float] | None = None) -> tuple[Any, ...]:
         calls.append((seed, thickness_m, layout, sensing))
         return ("generated", seed, thickness_m, layout, sensing)
 

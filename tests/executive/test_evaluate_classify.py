@@ -224,7 +224,12 @@ def test_success_where_clearable_leaves_out_only_unclearable_trials():
 
 
 def test_the_reports_taut_fraction_is_the_missions():
-    from executive.evaluation.summary import TAUT_FRACTION
+    from executive.evaluation.summary import clearable_counts
     from skills.context import MissionParams
 
-    assert MissionParams().taut_fraction == TAUT_FRACTION
+    limit = MissionParams().taut_fraction
+    at, past = ({"outcome": "success", "clearability": {
+        "clearable": True, "length_needed": v, "single_grasp_needed": v}}
+        for v in (limit, limit + 1e-9))
+    assert clearable_counts([at, past])["beyond_taut"] == 1  # read from the mission's params
+    assert clearable_counts([at, past], taut_fraction=limit + 1e-6)["beyond_taut"] == 0
