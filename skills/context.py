@@ -124,6 +124,9 @@ class MissionParams:
     extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth
                              # and clear of where the wire springs back when released
     extract_short_m: float = 0.12  # the fallback when that line cannot be planned or stops
+    # the final look confirms the wire at least this far (plus the planning radius) from both
+    # tool centres [m]: not left on a gripper or on the part held there
+    wire_off_arm_m: float = 0.03
     capture_timeout_s: float = 10.0  # [s] on the mission clock
     settle_s: float = 0.5  # still arms for this long before a capture [s, mission clock]
     motion_timeout_s: float = 60.0  # [s] per motion skill, on the mission clock

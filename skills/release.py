@@ -2,7 +2,9 @@
 it; a release that knows no move (nothing to take back) backs off along the tool's approach axis
 instead (each best effort: once the fingers are open the wire is released; a move that cannot
 be planned or stops short is only reported).
-`sides` given explicitly (safe abort) opens those grippers whatever they hold.
+`sides` given explicitly (safe abort) opens those grippers whatever they hold, except, with
+`keep_extracted`, the arm holding a part it has already extracted: the part is out of its
+socket, and dropping it in the rack would undo the job.
 
 Why the wire goes back first (`unload`): released where the move left it, the wire springs back
 against one finger, and whatever move then takes the fingers off it drags it by friction along
@@ -28,6 +30,7 @@ from skills.base import Skill, StepFn
 from skills.blackboard import (
     BB,
     ESTIMATE,
+    EXTRACTED,
     GRASP_POSES,
     HELD_WIRE,
     PLAN,
@@ -44,13 +47,15 @@ APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches 
 
 class Release(Skill):
     def __init__(self, ctx: SkillContext, sides: tuple[Side, ...] | None = None,
-                 name: str | None = None, back_off: bool = True, unload: bool = True) -> None:
+                 name: str | None = None, back_off: bool = True, unload: bool = True,
+                 keep_extracted: bool = False) -> None:
         label = "wire arm" if sides is None else "+".join(sides)
         super().__init__(name or f"Release ({label})", ctx)
         self.sides = sides
         self.back_off = back_off
         self.unload = unload and sides is None  # only the wire arm's release knows the move
-        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN, GRASP_POSES),
+        self.keep_extracted = keep_extracted
+        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN, GRASP_POSES, EXTRACTED),
                      writes=(RELEASED,))
         self._released: tuple[Side, ...] = ()
 
@@ -59,7 +64,9 @@ class Release(Skill):
             holder = wire_holder(self.bb)
             self._released = () if holder is None else (holder,)
         else:
-            self._released = tuple(s for s in SIDES if s in self.sides)
+            extracted = self.bb.get(EXTRACTED) if self.keep_extracted else None
+            kept = None if extracted is None or not extracted.extracted else extracted.side
+            self._released = tuple(s for s in SIDES if s in self.sides and s != kept)
         if not self._released:
             return [("nothing held", DoneOp)]
         force = self.ctx.params.gripper_force_N

@@ -20,10 +20,11 @@
         extract target (0.22 m, else a shorter line and then carry the target home, best
         effort: out of the wire's swing back), release the wire, look at it (best effort:
         the park plans against where it is), park the wire arm (best effort); the target
-        arm keeps the part
+        arm keeps the part; confirm: a final look finds the wire clear of the part's path and
+        of both tools, else FAILURE
       safe abort: refused with nothing moved -> FAILURE at once (nothing may move); else
-                  let go of the wire (open, back off), open both grippers, home both arms,
-                  FAILURE (each step best effort)
+                  let go of the wire (open, back off), open both grippers (not one holding an
+                  extracted part), home both arms, FAILURE (each step best effort)
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ from skills.release import Release
 from skills.simulate import Simulate
 from skills.target_reachable import TargetReachable
 from skills.was_halted import WasHalted
+from skills.wire_off_arms import WireOffArms
 from trees.common import guarded, look_after_release, perceive, timed, with_safe_abort
 
 HALT_WAIT_S = 10.0  # [s] mission clock: how long a halted mission waits for its devices
@@ -128,6 +130,7 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         look_after_release(ctx, "Look at the released wire"),
         FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
             ctx, "wire", name="Park the wire arm", retreat_if_stuck=True))),
+        confirm(ctx),
     ])
     body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission, safe_abort(ctx)))
     # After the guard halted it (a device gone, an e-stop): once every device is back and the
@@ -148,6 +151,17 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     return Selector("clear_wire", memory=True, children=[body, after_halt])
 
 
+def confirm(ctx: SkillContext) -> Sequence:
+    """The mission's own sensing confirms the job before it says success: a final look (after
+    the park, so the wire arm is out of the view) finds the wire clear of the part's path and of
+    both tools. Not confirmed, the mission fails and the safe abort keeps the extracted part."""
+    return Sequence("Confirm", memory=True, children=[
+        perceive(ctx, "Final look"),
+        PathClear(ctx, name="Part's path clear of the wire?"),
+        WireOffArms(ctx),
+    ])
+
+
 def safe_abort(ctx: SkillContext) -> Sequence:
     """Release first, then home: the wire is never left pulled taut. After a fault the wire is let
     go where it is (no take-back: nothing moves the held wire once the mission is aborted)."""
@@ -158,7 +172,8 @@ def safe_abort(ctx: SkillContext) -> Sequence:
         FailureIsSuccess("Best effort: wire", timed(ctx, Release(ctx, unload=False,
                                                                  name="Let go of the wire"))),
         FailureIsSuccess("Best effort: grippers", timed(ctx, Release(
-            ctx, sides=("left", "right"), back_off=False, name="Open both grippers"))),
+            ctx, sides=("left", "right"), back_off=False, keep_extracted=True,
+            name="Open both grippers"))),
         FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, "both",
                                                                 name="Home both arms"))),
         Failure("Mission aborted"),

@@ -34,8 +34,25 @@ class RootGrab:
         self.root = root
 
 
+class EstimateLog:
+    """Every estimate the mission made, by index, and the latest one when each leaf, by name,
+    first ran."""
+
+    def __init__(self) -> None:
+        self.by_index: dict[int, keys.WireEstimateEntry] = {}
+        self.at_start: dict[str, keys.WireEstimateEntry] = {}
+
+    def on_tick(self, tick, root, sim_s, wall_s) -> None:  # noqa: ANN001
+        est = bb(keys.ESTIMATE)
+        if isinstance(est, keys.WireEstimateEntry):
+            self.by_index.setdefault(est.index, est)
+            for node in root.iterate():
+                if node.status == Status.RUNNING and not node.children:
+                    self.at_start.setdefault(node.name, est)
+
+
 def run(world: FakeWorld, tmp_path: pathlib.Path, tree: str = "clear_wire",
-        grab: RootGrab | None = None) -> MissionResult:
+        grab: RootGrab | EstimateLog | None = None) -> MissionResult:
     return run_mission(tree, world.ctx, runs_root=tmp_path, scenario="fake",
                        before_tick=world.step, period_s=0.0, stall_timeout_s=None,
                        max_ticks=20000, observers=[grab] if grab else [])
@@ -172,7 +189,7 @@ def test_verify_fails_then_next_candidate(tmp_path):
     released = [f for f in result.failures if f["kind"] == "Failure"
                 and "Try the next candidate" in f["path"]]
     assert len(released) == 1
-    assert scripts["clear"].calls == 4
+    assert scripts["clear"].calls == 5  # and the final look's
 
 
 def test_target_grasp_retries_through_the_repository(tmp_path):
@@ -379,15 +396,18 @@ def test_move_blocked_far_from_its_goal_puts_the_wire_back(tmp_path):
 def test_a_wire_half_hidden_by_the_holding_arm_is_completed_through_the_gripper(tmp_path):
     whole = hanging_wire()
     half = whole[:11]  # the camera sees end A to the gripper only
-    services, scripts = fake_services(nodes=[whole, half], clear=[False, True])
+    # seen: before, after the move (held), after the release (the arm still there), the final
+    # look (the arm parked)
+    services, scripts = fake_services(nodes=[whole, half, half, whole], clear=[False, True])
     world = FakeWorld(services)
-    result = run(world, tmp_path)
+    estimates = EstimateLog()
+    result = run(world, tmp_path, grab=estimates)
     assert result.success, result.reason
-    est = bb(keys.ESTIMATE)
+    est = estimates.by_index[1]
     assert est.completed and "completed from the seen end through the gripper" in est.quality
     # the verify check saw the whole wire, anchored; then (the estimate being completed) the
-    # planner's prediction of the moved wire had to agree
-    assert len(scripts["clear"].seen) == 3
+    # planner's prediction of the moved wire had to agree; then the final look's
+    assert len(scripts["clear"].seen) == 4
     judged = scripts["clear"].seen[1]
     assert judged.shape == (20, 3)
     assert np.allclose(judged[0], whole[0]) and np.allclose(judged[-1], whole[-1])
@@ -426,7 +446,7 @@ def test_a_completed_estimate_the_planners_prediction_contradicts_is_not_trusted
     world = FakeWorld(services)
     result = run(world, tmp_path)
     assert result.success, result.reason
-    assert len(scripts["clear"].seen) == 4
+    assert len(scripts["clear"].seen) == 5  # the last: the final look's
     blocked = leaf_failures(result, "PathClear")
     assert any("completed estimate; the planner's prediction is blocked" in m for m in blocked), \
         blocked
@@ -625,17 +645,20 @@ def test_the_released_wire_is_looked_at_before_the_park_and_a_poor_look_is_not_k
     for confidence, want in ((0.9, sprung), (0.1, wire)):
         motion = SceneRecorder()
         services, _ = fake_services(motion=motion, nodes=[wire, wire, sprung],
-                                    confidences=[0.9, 0.9, confidence])
+                                    confidences=[0.9, 0.9, confidence, 0.9])
         world = FakeWorld(services)
-        result = run(world, tmp_path)
+        estimates = EstimateLog()
+        result = run(world, tmp_path, grab=estimates)
         assert result.success, result.reason
-        assert world.camera.requests == 3  # before, after the move, after the release
+        # before, after the move, after the release, the final look
+        assert world.camera.requests == 4
         side = bb(keys.HELD_WIRE).side
         parks = [w for s, w in motion.home_wires if s == side]
         assert parks, "the wire arm was never parked"
         np.testing.assert_allclose(parks[-1], want, atol=1e-12)
-        est = bb(keys.ESTIMATE)
-        assert est.good and est.index == (2 if confidence > 0.5 else 1)
+        # the estimate the park planned on: the release look's when good, else the one before
+        parked_on = estimates.at_start["Park the wire arm"]
+        assert parked_on.good and parked_on.index == (2 if confidence > 0.5 else 1)
         if confidence < 0.5:
             lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text()
                      .splitlines()]
@@ -760,7 +783,9 @@ def test_a_wire_seen_just_inside_the_path_after_the_move_is_passed_if_the_arm_ca
     the mission takes the target with no put-back. None found, or 30 mm inside (beyond
     near_miss_m: not asked), the wire is put back and the next candidate tried."""
     motion = _RecordingMotion(refuse=not reachable)
-    services, scripts = fake_services(motion=motion, clear=[False, False, False, True])
+    # the last check: the final look's
+    services, scripts = fake_services(motion=motion, clear=[False, False, False, True]
+                                      if put_back else [False, False, True])
     asked: list = []
 
     def clearance(scene):  # noqa: ANN001, ANN202
@@ -775,7 +800,7 @@ def test_a_wire_seen_just_inside_the_path_after_the_move_is_passed_if_the_arm_ca
                 and "Try the next candidate" in f["path"]]
     assert len(released) == (1 if put_back else 0)
     assert bb(keys.HELD_WIRE).grasp_id == (1 if put_back else 0)
-    assert scripts["clear"].calls == (4 if put_back else 2)
+    assert scripts["clear"].calls == (5 if put_back else 3)
     assert len(asked) == 1  # asked once, after the first move (the second is seen clear)
     near = clearance_m >= -world.ctx.params.near_miss_m
     # 8 mm inside: planned past the wire as seen (the plan that came next, by the wire arm's
@@ -798,16 +823,18 @@ def test_past_a_completed_estimate_the_planners_prediction_is_checked_too(tmp_pa
     prediction of the moved wire, both as obstacles."""
     whole = hanging_wire()
     motion = _RecordingMotion()
-    services, _ = fake_services(motion=motion, nodes=[whole, whole[:11]], clear=[False, False])
+    services, _ = fake_services(motion=motion, nodes=[whole, whole[:11], whole[:11], whole],
+                                clear=[False, False, True])
 
     def clearance(scene):  # noqa: ANN001, ANN202
         motion.armed = True
         return -0.005
 
     world = FakeWorld(dataclasses.replace(services, clearance=clearance))
-    result = run(world, tmp_path)
+    estimates = EstimateLog()
+    result = run(world, tmp_path, grab=estimates)
     assert result.success, result.reason
-    est = bb(keys.ESTIMATE)
+    est = estimates.by_index[1]  # seen after the move
     assert est.completed
     chains = motion.past[0]
     assert isinstance(chains, list) and len(chains) == 2

@@ -1,0 +1,78 @@
+"""No success without the mission's own confirmation, tick by tick with fake devices: the final
+look (after the park) must find the wire clear of the part's path and of both tools. Not
+confirmed, the mission is aborted, not a success, and the safe abort keeps the extracted part
+in its gripper."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import py_trees
+
+from executive.runtime.mission import MissionResult, run_mission
+from skills import blackboard as keys
+from tests.fakes import FakeMotion, FakeWorld, fake_services, hanging_wire
+
+
+def run(world: FakeWorld, tmp_path: pathlib.Path) -> MissionResult:
+    return run_mission("clear_wire", world.ctx, runs_root=tmp_path, scenario="fake",
+                       before_tick=world.step, period_s=0.0, stall_timeout_s=None,
+                       max_ticks=20000)
+
+
+def extracted() -> keys.HeldTarget | None:
+    return py_trees.blackboard.Blackboard.storage.get(keys.EXTRACTED.name)
+
+
+def opens_after_extraction(world: FakeWorld, side: str) -> int:
+    sent = [k for k, _ in world.arms[side].sent]
+    closes = [i for i, k in enumerate(sent) if k == "close"]
+    return sum(1 for k in sent[closes[-1] + 1:] if k == "open") if closes else 0
+
+
+def test_a_final_look_that_sees_the_path_blocked_is_not_a_success(tmp_path):
+    # blocked, moved, clear: the part comes out; the final look sees the wire back in the path
+    services, scripts = fake_services(clear=[False, True, False])
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert not result.success
+    assert result.outcome == "aborted", result.reason
+    assert result.reason == "Part's path clear of the wire?: estimate 3: blocked"
+    assert scripts["clear"].calls == 3
+    held = extracted()
+    assert held is not None and held.extracted
+    assert opens_after_extraction(world, held.side) == 0  # the part is kept, not dropped
+    other = "left" if held.side == "right" else "right"
+    assert opens_after_extraction(world, other) >= 1  # the wire arm let go
+
+
+class ToolAt(FakeMotion):
+    """The fake motion with the target arm's tool where the test puts it."""
+
+    def __init__(self, side: str, point_m: np.ndarray) -> None:
+        super().__init__()
+        self.side, self.point_m = side, point_m
+
+    def tool_pose(self, side, q):  # noqa: ANN001, ANN201
+        T = super().tool_pose(side, q)
+        if side == self.side:
+            T = T.copy()
+            T[:3, 3] = self.point_m
+        return T
+
+
+def test_a_wire_left_on_a_tool_is_not_a_success(tmp_path):
+    wire = hanging_wire()
+    for offset_m, ok in ((0.02, False), (0.08, True)):
+        # the left tool (the target arm here) 20 mm / 80 mm from the wire's middle node
+        motion = ToolAt("left", wire[10] + np.array([-offset_m, 0.0, 0.0]))
+        services, _ = fake_services(motion=motion)
+        world = FakeWorld(services)
+        result = run(world, tmp_path / f"{offset_m}")
+        assert result.success is ok, result.reason
+        if not ok:
+            assert result.outcome == "aborted"
+            assert result.reason.startswith("Wire off both arms?: estimate 3: the wire is "
+                                            "within 36 mm of a tool (left 20 mm")
+        keys.reset_mission_keys()
