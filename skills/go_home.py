@@ -114,10 +114,26 @@ class GoHome(Skill):
             return home
         back = back_off_line(self.ctx, side, q, scene)
         if not back.ok:
-            return home
+            return _failed(home, f"back-off: {back.reason}")
         q_back = {**q, side: np.asarray(back.q_rad, dtype=float)[-1]}
         rest = motion.joint_move(side, q_back, self.ctx.home_q[side], scene,
                                  holding_wire=holder, grasping_target=carrying)
+        if not rest.ok and _starts_in_collision(rest):
+            # backed off retreat_m, the open fingers have left the wire; what the arm still
+            # touches is the stretch of the estimate it hid (bridged by the curve through it,
+            # not seen): home with this arm's contact with the wire allowed
+            rest = motion.joint_move(side, q_back, self.ctx.home_q[side], scene,
+                                     holding_wire=side, grasping_target=carrying)
         if not rest.ok:
-            return home
+            return _failed(home, f"after the back-off: {rest.reason}")
         return chain(back, rest, RETREAT_DWELL_S)
+
+
+def _starts_in_collision(plan: PlannedMotion) -> bool:
+    return "start in collision" in str(plan.reason)
+
+
+def _failed(home: PlannedMotion, why: str) -> ChainedMotion:
+    """The home move's failure, with why the retreat did not help."""
+    return ChainedMotion(np.asarray(home.t_s, dtype=float), np.asarray(home.q_rad, dtype=float),
+                         False, f"{home.reason}; {why}")

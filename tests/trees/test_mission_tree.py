@@ -842,3 +842,39 @@ def test_past_a_completed_estimate_the_planners_prediction_is_checked_too(tmp_pa
     predicted = np.asarray(bb(keys.CANDIDATE).candidate.final_nodes)
     assert np.allclose(chains[1][0], predicted[0]) and chains[1].shape == predicted.shape
     assert not np.allclose(chains[1], est.nodes)
+
+
+class HiddenStretchHome(StuckHome):
+    """Still 'in collision' after the back-off, with the stretch of the estimate the arm hid,
+    unless that arm's contact with the wire is allowed."""
+
+    def __init__(self, side: str, retreat_m: float) -> None:
+        super().__init__(side, retreat_m)
+        self.homes: list[str | None] = []
+
+    def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        plan = super().joint_move(side, q, q_goal, scene, **kw)
+        if side == self.side:
+            self.homes.append(kw.get("holding_wire"))
+            if kw.get("holding_wire") != side:
+                return FakeMotion.Plan(plan.t_s, plan.q_rad, False,
+                                       "start in collision: (('gripper', 'wire_6'),)")
+        return plan
+
+
+def test_after_the_back_off_the_park_may_touch_the_stretch_the_arm_hid(tmp_path):
+    """The park: the back-off is made, and the arm still 'touches' the estimate where it hid
+    the wire (the curve bridges the stretch through the gripper): home with that arm's contact
+    allowed, one chained trajectory, and the park is made."""
+    retreat = FakeWorld().ctx.params.retreat_m
+    services, _ = fake_services(motion=HiddenStretchHome("right", retreat))
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    motion = world.services.motion
+    assert bb(keys.HELD_WIRE).side == "right"
+    assert result.success, result.reason
+    assert not leaf_failures(result, "GoHome")
+    # home refused, back-off, home from there refused, then allowed to touch the wire
+    assert motion.homes[-3:] == [None, None, "right"]
+    last = [tr for kind, tr in world.arms["right"].sent if kind == "trajectory"][-1]
+    assert last.t_s.size == 4  # back-off, pause, home: one trajectory
