@@ -5,7 +5,12 @@ plan sees the other arm where it really is.
 `retreat_if_stuck`: the arm that let go of the wire may have its open fingers still around the
 wire estimate, and a home move from there is refused (its start collides). It then first backs
 off along its approach axis, its fingers allowed to touch the wire, pauses, and goes home
-around the wire (one trajectory). The mission looks at the released wire first
+around the wire (one trajectory); a home move from the backed-off pose still refused at its
+start (by the estimate's stretch the arm hid, bridged through the gripper) is planned with
+that arm's wire contact allowed. A back-off that cannot be made (it would pass too near the
+other arm, which holds the part out beside it) gives way to the move home with that contact
+allowed: the fingers are open and leave the wire on the way, as after a take-back. The
+mission looks at the released wire first
 (trees.common.look_after_release), so both plan against where the wire is: a home move planned
 on the stale estimate with that contact allowed dragged the wire. Without the retreat the arm
 stays: in view before a retry (the next estimates are judged occluded) and in the rack after
@@ -26,6 +31,7 @@ from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
     BB,
     ESTIMATE,
+    EXTRACTED,
     HELD_TARGET,
     HELD_WIRE,
     PLAN,
@@ -67,7 +73,7 @@ class GoHome(Skill):
         super().__init__(name or f"Go home ({arms} arm{'s' if arms == 'both' else ''})", ctx)
         self.arms = arms
         self.retreat_if_stuck = retreat_if_stuck
-        self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED, HELD_TARGET))
+        self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED))
         self.sides: tuple[Side, ...] = ()
 
     def _resolve(self) -> tuple[Side, ...]:
@@ -99,9 +105,14 @@ class GoHome(Skill):
         return run_plan(self.ctx, side, self.results[f"plan {side}"], "home", slow)
 
     def _carrying(self) -> Side | None:
-        """The arm that carries the target home (not in a safe abort: the grippers are open)."""
+        """The arm that carries the target home: after the short extraction, and in a safe
+        abort after the extraction (the part is kept: skills.release keep_extracted); before
+        it a safe abort opened the grippers."""
         held = self.bb.get(HELD_TARGET)
-        return held.side if held is not None and self.arms == "target" else None
+        if held is not None and self.arms == "target":
+            return held.side
+        out = self.bb.get(EXTRACTED)
+        return out.side if out is not None and out.extracted and self.arms == "both" else None
 
     def _plan(self, side: Side) -> PlannedMotion:
         motion = self.ctx.services.motion
@@ -114,7 +125,13 @@ class GoHome(Skill):
             return home
         back = back_off_line(self.ctx, side, q, scene)
         if not back.ok:
-            return _failed(home, f"back-off: {back.reason}")
+            # no back-off (it would pass too near the other arm, holding the part out beside
+            # it): the fingers are open, and leave the wire on the way home, as after a
+            # take-back (skills.release)
+            direct = motion.joint_move(side, q, self.ctx.home_q[side], scene, holding_wire=side,
+                                       grasping_target=carrying)
+            return direct if direct.ok else _failed(
+                home, f"back-off: {back.reason}; home touching the wire: {direct.reason}")
         q_back = {**q, side: np.asarray(back.q_rad, dtype=float)[-1]}
         rest = motion.joint_move(side, q_back, self.ctx.home_q[side], scene,
                                  holding_wire=holder, grasping_target=carrying)

@@ -878,3 +878,37 @@ def test_after_the_back_off_the_park_may_touch_the_stretch_the_arm_hid(tmp_path)
     assert motion.homes[-3:] == [None, None, "right"]
     last = [tr for kind, tr in world.arms["right"].sent if kind == "trajectory"][-1]
     assert last.t_s.size == 4  # back-off, pause, home: one trajectory
+
+
+class NoBackOff(HiddenStretchHome):
+    """The back-off line cannot be made (too near the other arm): refused."""
+
+    def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        plan = super().line(side, q, T_world_goal, scene, **kw)
+        if self.backed_off and side == self.side:
+            self.backed_off = False
+            return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "line collides: the arms")
+        return plan
+
+    def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        plan = FakeMotion.joint_move(self, side, q, q_goal, scene, **kw)
+        if side != self.side:
+            return plan
+        self.homes.append(kw.get("holding_wire"))
+        ok = kw.get("holding_wire") == side
+        return plan if ok else FakeMotion.Plan(plan.t_s, plan.q_rad, False,
+                                               "start in collision: (('gripper', 'wire_6'),)")
+
+
+def test_a_park_whose_back_off_cannot_be_made_goes_home_touching_the_wire(tmp_path):
+    retreat = FakeWorld().ctx.params.retreat_m
+    services, _ = fake_services(motion=NoBackOff("right", retreat))
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    motion = world.services.motion
+    assert bb(keys.HELD_WIRE).side == "right"
+    assert result.success, result.reason
+    assert not leaf_failures(result, "GoHome")
+    assert motion.homes[-2:] == [None, "right"]  # refused, then home with the contact allowed
+    last = [tr for kind, tr in world.arms["right"].sent if kind == "trajectory"][-1]
+    assert last.t_s.size == 2  # no back-off chained in
