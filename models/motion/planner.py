@@ -33,7 +33,12 @@ import numpy.typing as npt
 from models.errors import InputError
 from models.geometry.collision import environment_from_scene
 from models.geometry.scene import Scene
-from models.motion.arm_collision import ArmCollisionChecker, WireNodes
+from models.motion.arm_collision import (
+    ARM_ARM_CLEARANCE_M,
+    ArmCollisionChecker,
+    CollisionResult,
+    WireNodes,
+)
 from models.motion.cartesian import CartesianLimits, cartesian_line
 from models.motion.path_planner import JointPathPlanner, PlannerParams
 from models.motion.target_grasp import grasp_candidates
@@ -171,7 +176,7 @@ class MotionPlanner:
                                              grasping_target)
         ms = (time.perf_counter() - t0) * 1e3
         if not ok and res is not None:
-            return _fail(s, q[s], f"line collides at t={line.t_s[i]:.2f} s: {res.hits[:3]}",
+            return _fail(s, q[s], f"line collides at t={line.t_s[i]:.2f} s: {contacts(res)}",
                          "line")
         return TrajectoryPlan(line.t_s, line.q_rad, True, "", s, "line", ms)
 
@@ -355,3 +360,14 @@ class MotionPlanner:
         why = (f"no feasible target grasp among {len(tried)}: "
                + "; ".join(f"{n}: {r}" for n, r in tried[:3]) + _tally(tried[3:]))
         return GraspMotion((("reach", _fail(s, q[s], why)),), False, why, "", tuple(tried), ms)
+
+
+def contacts(res: CollisionResult) -> str:
+    """What a failed check hit: the contact pairs, else the arm-arm clearance or the arms'
+    self-collision distance that failed it (a check with no contact pair fails on those)."""
+    if res.hits:
+        return str(res.hits[:3])
+    if res.min_arm_arm_distance_m < ARM_ARM_CLEARANCE_M:
+        return (f"the arms {1e3 * res.min_arm_arm_distance_m:.1f} mm apart (at least "
+                f"{1e3 * ARM_ARM_CLEARANCE_M:.0f} mm)")
+    return f"an arm in self-collision ({1e3 * res.min_pair_distance_m:.1f} mm)"
