@@ -144,6 +144,7 @@ class HeldWire:
 @dataclass(frozen=True)
 class ReleasedWire:
     grasp_id: int  # the HeldWire.grasp_id that was let go
+    frame_index: int = -1  # the latest CapturedFrame when it was let go (-1: none yet)
 
 
 @dataclass(frozen=True)
@@ -151,6 +152,7 @@ class HeldTarget:
     side: Side
     grasp_name: str  # entry of the grasp repository that worked
     extracted: bool
+    frame_index: int = -1  # the latest CapturedFrame when it was written (-1: none yet)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from skills.blackboard import (
     BB,
     ESTIMATE,
     EXTRACTED,
+    FRAME,
     HELD_TARGET,
     HELD_WIRE,
     PLAN,
@@ -30,7 +31,7 @@ class ExtractTarget(Skill):
                  distance_m: float | None = None) -> None:
         super().__init__(name, ctx)
         self.distance_m = distance_m  # None: MissionParams.extract_m
-        self.bb = BB(self, reads=(HELD_TARGET, HELD_WIRE, RELEASED, ESTIMATE, PLAN),
+        self.bb = BB(self, reads=(HELD_TARGET, HELD_WIRE, RELEASED, ESTIMATE, PLAN, FRAME),
                      writes=(EXTRACTED,))
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
@@ -54,8 +55,10 @@ class ExtractTarget(Skill):
 
     def finish(self) -> None:
         held = self.bb.require(HELD_TARGET)
+        frame = self.bb.get(FRAME)
         self.bb.set(EXTRACTED, HeldTarget(side=held.side, grasp_name=held.grasp_name,
-                                          extracted=True))
+                                          extracted=True,
+                                          frame_index=-1 if frame is None else frame.index))
         self.feedback_message = f"target out by {1e3 * self._distance():.0f} mm more"
 
     def _distance(self) -> float:

@@ -31,6 +31,7 @@ from skills.blackboard import (
     BB,
     ESTIMATE,
     EXTRACTED,
+    FRAME,
     GRASP_POSES,
     HELD_WIRE,
     PLAN,
@@ -55,8 +56,8 @@ class Release(Skill):
         self.back_off = back_off
         self.unload = unload and sides is None  # only the wire arm's release knows the move
         self.keep_extracted = keep_extracted
-        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN, GRASP_POSES, EXTRACTED),
-                     writes=(RELEASED,))
+        self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN, GRASP_POSES, EXTRACTED,
+                                  FRAME), writes=(RELEASED,))
         self._released: tuple[Side, ...] = ()
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
@@ -145,7 +146,9 @@ class Release(Skill):
     def finish(self) -> None:
         held = self.bb.get(HELD_WIRE)
         if held is not None and held.side in self._released:
-            self.bb.set(RELEASED, ReleasedWire(grasp_id=held.grasp_id))
+            frame = self.bb.get(FRAME)
+            self.bb.set(RELEASED, ReleasedWire(grasp_id=held.grasp_id,
+                                               frame_index=-1 if frame is None else frame.index))
         notes = [f"{k} {v}" for k, v in self.results.items()
                  if k.startswith(("back off", "unload")) and isinstance(v, str)]
         self.feedback_message = (f"released {', '.join(self._released) or 'nothing'}"

@@ -47,6 +47,7 @@ from skills.no_estop import NoEstop
 from skills.path_clear import PathClear
 from skills.refused import NotRefused
 from skills.release import Release
+from skills.seen_since_release import SeenSinceRelease
 from skills.simulate import Simulate
 from skills.target_reachable import TargetReachable
 from skills.was_halted import WasHalted
@@ -152,11 +153,14 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
 
 
 def confirm(ctx: SkillContext) -> Sequence:
-    """The mission's own sensing confirms the job before it says success: a final look (after
-    the park, so the wire arm is out of the view) finds the wire clear of the part's path and of
-    both tools. Not confirmed, the mission fails and the safe abort keeps the extracted part."""
+    """The mission's own sensing confirms the job before it says success: the wire, as last seen
+    well since the release (the final look after the park; when the target arm holding the part
+    out hides a stretch of it, the look at the released wire), is clear of the part's path and
+    of both tools where they are now. Not confirmed, the mission fails and the safe abort keeps
+    the extracted part."""
     return Sequence("Confirm", memory=True, children=[
-        perceive(ctx, "Final look"),
+        look_after_release(ctx, "Final look"),
+        SeenSinceRelease(ctx),
         PathClear(ctx, name="Part's path clear of the wire?"),
         WireOffArms(ctx),
     ])

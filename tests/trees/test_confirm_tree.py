@@ -76,3 +76,19 @@ def test_a_wire_left_on_a_tool_is_not_a_success(tmp_path):
             assert result.reason.startswith("Wire off both arms?: estimate 3: the wire is "
                                             "within 36 mm of a tool (left 20 mm")
         keys.reset_mission_keys()
+
+
+def test_a_poor_final_look_leaves_the_look_at_the_released_wire_to_confirm(tmp_path):
+    # captures: before, after the move, after the release, the final look (poor: the target
+    # arm hides a stretch). The release look confirms; both poor, nothing seen since the
+    # release confirms anything
+    for confidences, ok in (([0.9, 0.9, 0.9, 0.1], True), ([0.9, 0.9, 0.1, 0.1], False)):
+        services, _ = fake_services(confidences=confidences)
+        world = FakeWorld(services)
+        result = run(world, tmp_path / str(ok))
+        assert result.success is ok, result.reason
+        if not ok:
+            assert result.reason == ("Wire seen since the release?: estimate 1 is from frame 1, "
+                                     "not after the extraction and release (frame 1)")
+            assert result.outcome == "aborted"
+        keys.reset_mission_keys()
