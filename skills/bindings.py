@@ -9,8 +9,8 @@ import numpy as np
 from models.geometry.scene import Scene
 from models.geometry.world import WorldModel
 from models.planning import allocation, planner, wire_grasp
-from models.planning.wire_clearability import estimate_clearability
 from models.planning.ladder import mission_params, plan_ladder
+from models.planning.wire_clearability import estimate_clearability
 from models.robot.hand_wrench import HandWrenchEstimator
 from perception import estimate as perception_estimate
 from perception.frame import RGBDFrame

@@ -61,13 +61,16 @@ class Estimate(Skill):
     gripper (skills.wire_completion); an estimate that reaches no anchor is poor."""
 
     def __init__(self, ctx: SkillContext, name: str = "Estimate wire",
-                 after_release: bool = False) -> None:
+                 after_release: bool = False, keep_good: bool = False) -> None:
         """`after_release`: the look at a wire just let go of. The open hand still hides the
         stretch it held, so the estimate is completed through its gripper as if it held it,
         and a poor estimate does not replace a good one (the moves that follow plan on the
-        last good estimate; the poor one is reported)."""
+        last good estimate; the poor one is reported). `keep_good` alone: a poor estimate does
+        not replace a good one, and nothing is completed through a gripper (the final look,
+        after the park: the hand that let go is home, nowhere near the wire)."""
         super().__init__(name, ctx)
         self.after_release = after_release
+        self.keep_good = keep_good or after_release
         self.bb = BB(self, reads=(FRAME, ESTIMATE, ANCHORS, HELD_WIRE, RELEASED),
                      writes=(ESTIMATE, ANCHORS))
         self._frame_index = -1
@@ -127,7 +130,7 @@ class Estimate(Skill):
             self.bb.set(ANCHORS, WireAnchors(end_a=nodes[0].copy(), end_b=nodes[-1].copy(),
                                              estimate_index=index))
         nodes.setflags(write=False)
-        if self.after_release and not good and previous is not None and previous.good:
+        if self.keep_good and not good and previous is not None and previous.good:
             self.feedback_message = f"{quality}; kept estimate {previous.index}"
             return
         self.bb.set(ESTIMATE, WireEstimateEntry(

@@ -38,6 +38,7 @@ from skills.allocate import Allocate
 from skills.clearable import Clearable
 from skills.context import SkillContext
 from skills.device_alive import DeviceAlive
+from skills.estimate import Estimate
 from skills.extract_target import ExtractTarget
 from skills.go_home import GoHome
 from skills.grasp_target import GraspTarget
@@ -52,7 +53,14 @@ from skills.simulate import Simulate
 from skills.target_reachable import TargetReachable
 from skills.was_halted import WasHalted
 from skills.wire_off_arms import WireOffArms
-from trees.common import guarded, look_after_release, perceive, timed, with_safe_abort
+from trees.common import (
+    guarded,
+    look_after_release,
+    perceive,
+    settle_and_sense,
+    timed,
+    with_safe_abort,
+)
 
 HALT_WAIT_S = 10.0  # [s] mission clock: how long a halted mission waits for its devices
 DOC = "the mission: perceive, clear the wire, extract the target, with retries and safe abort"
@@ -158,8 +166,11 @@ def confirm(ctx: SkillContext) -> Sequence:
     out hides a stretch of it, the look at the released wire), is clear of the part's path and
     of both tools where they are now. Not confirmed, the mission fails and the safe abort keeps
     the extracted part."""
+    look = FailureIsSuccess("Best effort: final look", Sequence("Final look", memory=True,
+                                                                children=[
+        *settle_and_sense(ctx), Estimate(ctx, name="Estimate the final wire", keep_good=True)]))
     return Sequence("Confirm", memory=True, children=[
-        look_after_release(ctx, "Final look"),
+        look,
         SeenSinceRelease(ctx),
         PathClear(ctx, name="Part's path clear of the wire?"),
         WireOffArms(ctx),
