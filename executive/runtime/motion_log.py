@@ -13,8 +13,13 @@ from dataclasses import dataclass
 
 import py_trees
 
-from devices.client.interfaces import ArmClient, ArmState, GoalHandle, GripperAction, \
-    JointTrajectory
+from devices.client.interfaces import (
+    ArmClient,
+    ArmState,
+    GoalHandle,
+    GripperAction,
+    JointTrajectory,
+)
 from skills.blackboard import ESTIMATE
 from skills.context import Rig
 
