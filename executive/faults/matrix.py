@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from executive.faults.spec import parse_fault_spec
+from executive.runtime.outcome import EXIT_CODES
 
 SCENARIO = "seed=4,thickness=0.5in,layout=horizontal"  # the clean mission succeeds here
 
@@ -93,7 +94,7 @@ def classify(rc: int | None, out: dict[str, Any] | None, timed_out: bool) -> tup
         return "crashed", "hung past the wall limit"
     if out is None:
         return "crashed", f"exit {rc} without a JSON result"
-    if rc not in (0, 1):
+    if rc not in EXIT_CODES.values():  # a mission's outcome, else it did not end as one
         return "crashed", f"exit {rc}"
     if out.get("error"):
         return "crashed", "a tick raised: " + str(out.get("reason", ""))

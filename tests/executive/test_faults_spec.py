@@ -199,17 +199,20 @@ ABORT = [{"path": f"clear_wire/Mission or safe abort/Safe abort/{n}", "to": t}
 def test_classify(tmp_path) -> None:  # type: ignore[no-untyped-def]
     rec = _trace(tmp_path, ABORT)
     assert safe_abort_ran(ABORT) and not safe_abort_ran(ABORT[1:])
-    assert classify(1, {"success": False, "record": rec, "reason": "x"}, False)[0] == \
+    assert classify(4, {"success": False, "record": rec, "reason": "x"}, False)[0] == \
         "safely aborted"
     assert classify(0, {"success": True, "record": rec}, False)[0] == "recovered"
     assert classify(None, None, True) == ("crashed", "hung past the wall limit")
-    assert classify(1, {"success": False, "record": rec, "error": "Traceback"}, False)[0] == \
+    # exit 1 is a mission that could not run, not an outcome
+    assert classify(1, {"success": False, "record": rec, "reason": "x"}, False) == \
+        ("crashed", "exit 1")
+    assert classify(4, {"success": False, "record": rec, "error": "Traceback"}, False)[0] == \
         "crashed"
     (tmp_path / "trace.jsonl").write_text('{"event": "start"}\n{"tick": 1, "pa')
-    assert classify(1, {"success": False, "record": rec, "reason": "x"}, False)[0] == "crashed"
+    assert classify(4, {"success": False, "record": rec, "reason": "x"}, False)[0] == "crashed"
     _trace(tmp_path, [{"event": "end"}])
-    assert classify(1, {"success": False, "record": rec, "reason": "halted: estop"},
+    assert classify(4, {"success": False, "record": rec, "reason": "halted: estop"},
                     False)[0] == "safely aborted"
-    assert classify(1, {"success": False, "record": rec, "reason": "Grasp: x"},
+    assert classify(4, {"success": False, "record": rec, "reason": "Grasp: x"},
                     False)[0] == "crashed"
     assert FaultSpec("estop", {}).rig
