@@ -31,20 +31,27 @@ def opens_after_extraction(world: FakeWorld, side: str) -> int:
     return sum(1 for k in sent[closes[-1] + 1:] if k == "open") if closes else 0
 
 
-def test_a_final_look_that_sees_the_path_blocked_is_not_a_success(tmp_path):
-    # blocked, moved, clear: the part comes out; the final look sees the wire back in the path
+def test_the_wire_back_in_the_empty_path_after_the_extraction_is_still_a_success(tmp_path):
+    # blocked, moved, clear: the part comes out; the final look sees the released wire back in
+    # the path it came out along, behind it: the socket is empty, nothing is judged there
     services, scripts = fake_services(clear=[False, True, False])
     world = FakeWorld(services)
     result = run(world, tmp_path)
-    assert not result.success
-    assert result.outcome == "aborted", result.reason
-    assert result.reason == "Part's path clear of the wire?: estimate 3: blocked"
-    assert scripts["clear"].calls == 3
+    assert result.success and result.outcome == "success", result.reason
+    assert scripts["clear"].calls == 2  # before and after the move; not on the final look
+
+
+def test_a_failed_confirmation_keeps_the_extracted_part(tmp_path):
+    wire = hanging_wire()
+    motion = ToolAt("left", wire[10] + np.array([-0.01, 0.0, 0.0]))
+    services, _ = fake_services(motion=motion)
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert not result.success and result.outcome == "aborted", result.reason
     held = extracted()
-    assert held is not None and held.extracted
-    assert opens_after_extraction(world, held.side) == 0  # the part is kept, not dropped
-    other = "left" if held.side == "right" else "right"
-    assert opens_after_extraction(world, other) >= 1  # the wire arm let go
+    assert held is not None and held.extracted and held.side == "left"
+    assert opens_after_extraction(world, "left") == 0  # the part is kept, not dropped
+    assert opens_after_extraction(world, "right") >= 1  # the wire arm let go
 
 
 class ToolAt(FakeMotion):

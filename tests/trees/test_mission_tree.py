@@ -189,7 +189,7 @@ def test_verify_fails_then_next_candidate(tmp_path):
     released = [f for f in result.failures if f["kind"] == "Failure"
                 and "Try the next candidate" in f["path"]]
     assert len(released) == 1
-    assert scripts["clear"].calls == 5  # and the final look's
+    assert scripts["clear"].calls == 4
 
 
 def test_target_grasp_retries_through_the_repository(tmp_path):
@@ -406,8 +406,8 @@ def test_a_wire_half_hidden_by_the_holding_arm_is_completed_through_the_gripper(
     est = estimates.by_index[1]
     assert est.completed and "completed from the seen end through the gripper" in est.quality
     # the verify check saw the whole wire, anchored; then (the estimate being completed) the
-    # planner's prediction of the moved wire had to agree; then the final look's
-    assert len(scripts["clear"].seen) == 4
+    # planner's prediction of the moved wire had to agree
+    assert len(scripts["clear"].seen) == 3
     judged = scripts["clear"].seen[1]
     assert judged.shape == (20, 3)
     assert np.allclose(judged[0], whole[0]) and np.allclose(judged[-1], whole[-1])
@@ -446,7 +446,7 @@ def test_a_completed_estimate_the_planners_prediction_contradicts_is_not_trusted
     world = FakeWorld(services)
     result = run(world, tmp_path)
     assert result.success, result.reason
-    assert len(scripts["clear"].seen) == 5  # the last: the final look's
+    assert len(scripts["clear"].seen) == 4
     blocked = leaf_failures(result, "PathClear")
     assert any("completed estimate; the planner's prediction is blocked" in m for m in blocked), \
         blocked
@@ -783,9 +783,7 @@ def test_a_wire_seen_just_inside_the_path_after_the_move_is_passed_if_the_arm_ca
     the mission takes the target with no put-back. None found, or 30 mm inside (beyond
     near_miss_m: not asked), the wire is put back and the next candidate tried."""
     motion = _RecordingMotion(refuse=not reachable)
-    # the last check: the final look's
-    services, scripts = fake_services(motion=motion, clear=[False, False, False, True]
-                                      if put_back else [False, False, True])
+    services, scripts = fake_services(motion=motion, clear=[False, False, False, True])
     asked: list = []
 
     def clearance(scene):  # noqa: ANN001, ANN202
@@ -800,7 +798,7 @@ def test_a_wire_seen_just_inside_the_path_after_the_move_is_passed_if_the_arm_ca
                 and "Try the next candidate" in f["path"]]
     assert len(released) == (1 if put_back else 0)
     assert bb(keys.HELD_WIRE).grasp_id == (1 if put_back else 0)
-    assert scripts["clear"].calls == (5 if put_back else 3)
+    assert scripts["clear"].calls == (4 if put_back else 2)
     assert len(asked) == 1  # asked once, after the first move (the second is seen clear)
     near = clearance_m >= -world.ctx.params.near_miss_m
     # 8 mm inside: planned past the wire as seen (the plan that came next, by the wire arm's
