@@ -9,8 +9,12 @@
 - Trajectories: ruckig rest-to-rest joint moves (random pairs), and 10 cm Cartesian lines.
 - Whole grasp plan on the example scenes: wire grasp poses, reach + approach, move the wire,
   target grasp (reach, approach, extraction) while the other arm holds.
-- Joint-path planner: random start/goal pairs across a planted box in front of the arm;
-  how often each stage (direct, raised waypoint, RRT-Connect) solves it, and failures.
+- Joint-path planner: random start/goal pairs across a planted box in front of the arm whose
+  direct path is blocked; how often each stage (direct, raised waypoint, RRT-Connect) solves
+  it, and failures. Each pair is also planned by the reference planner on the reference
+  checker (`models.motion.reference`, before issue 20) in the same run: query times (wall and
+  CPU) of both, their ratio, and whether both found the same path. Target (issue 20): a
+  query in 50 ms median or less.
 - Wire-grasp feasibility: all 8 push directions at a few grasp nodes, both arms.
 Nothing here asserts on time.
 """
@@ -32,6 +36,7 @@ from models.motion.arm_collision import ArmCollisionChecker
 from models.motion.cartesian import cartesian_line
 from models.motion.path_planner import JointPathPlanner, PlannerParams
 from models.motion.planner import MotionPlanner
+from models.motion.reference import ReferenceArmCollisionChecker, ReferenceJointPathPlanner
 from models.motion.trajectory import joint_trajectory
 from models.planning.allocation import allocate
 from models.planning.planner import plan_clearing
@@ -153,18 +158,35 @@ def _wire_grasp_feasibility(kin: DualArmKinematics, nodes_idx: tuple[int, ...]) 
             **dict(counts), **_stats(times)}
 
 
+def _timed(samples_ms: list[float], cpu_ms: list[float]) -> dict[str, float]:
+    return {**_stats(samples_ms), "cpu_median_ms": round(float(np.median(cpu_ms)), 4)}
+
+
+def _ratio(old: dict[str, float], new: dict[str, float], key: str) -> float:
+    return round(old[key] / max(new[key], 1e-9), 1)
+
+
 def _planner(kin: DualArmKinematics, n: int, rng: np.random.Generator) -> dict[str, Any]:
-    """Random pairs of the right arm's waist sweeps across a planted 10 cm box."""
+    """Random pairs of the right arm's waist sweeps across a planted 10 cm box, whose direct
+    path is blocked. Each pair is planned by today's planner (`JointPathPlanner` on the batched
+    `ArmCollisionChecker`) and by the reference it replaced (`models.motion.reference`: the
+    same algorithm on the placo + per-sample FCL checker), one after the other in the same run,
+    waypoint-first (the default) and RRT-Connect alone; wall and CPU time per query."""
     env = CollisionGroup()
     env.make_box("floor", [0.0, 0.0, -0.5], [20.0, 20.0, 1.0])
     mid = kin.fk("right", np.array([-0.25, 0.2, 0.0, 0.0, 0.4, 0.0]))[:3, 3]
     env.make_box("box", mid, [0.10, 0.10, 0.10])
     chk = ArmCollisionChecker(kin, env)
-    planner = JointPathPlanner(chk)
-    rrt = JointPathPlanner(chk, PlannerParams(use_waypoints=False))
-    counts: Counter[str] = Counter()
-    rrt_counts: Counter[str] = Counter()
-    times, rrt_times, rrt_iters = [], [], []
+    ref = ReferenceArmCollisionChecker(kin, env)
+    planners = {"waypoint_first": (JointPathPlanner(chk), ReferenceJointPathPlanner(ref)),
+                "rrt_connect_only": (
+                    JointPathPlanner(chk, PlannerParams(use_waypoints=False)),
+                    ReferenceJointPathPlanner(ref, PlannerParams(use_waypoints=False)))}
+    counts = {k: Counter[str]() for k in planners}
+    iters: dict[str, list[int]] = {k: [] for k in planners}
+    same = Counter[str]()
+    times: dict[str, list[float]] = {}
+    edge: dict[str, list[float]] = {}
     blocked = 0
     while blocked < n:
         q0 = np.array([rng.uniform(-1.0, -0.6), rng.uniform(0.0, 0.4), rng.uniform(-0.2, 0.2),
@@ -177,21 +199,42 @@ def _planner(kin: DualArmKinematics, n: int, rng: np.random.Generator) -> dict[s
         if chk.check_path("right", np.stack([q0, q1]), REST)[0]:
             continue  # only pairs whose direct path is blocked
         blocked += 1
-        t0 = time.perf_counter()
-        path = planner.plan("right", q0, q1, REST)
-        times.append((time.perf_counter() - t0) * 1e3)
-        counts[path.method] += 1
-        t0 = time.perf_counter()
-        path = rrt.plan("right", q0, q1, REST)
-        rrt_times.append((time.perf_counter() - t0) * 1e3)
-        rrt_counts[path.method] += 1
-        rrt_iters.append(path.iterations)
-    total = sum(counts.values())
-    return {"blocked_pairs": total, "success_rate": round(1 - counts["failed"] / total, 3),
-            "by_method": dict(counts), **_stats(times),
-            "rrt_connect_only": {"success_rate": round(1 - rrt_counts["failed"] / total, 3),
-                                 "median_iterations": float(np.median(rrt_iters)),
-                                 **_stats(rrt_times)}}
+        for name, checker in (("new", chk), ("reference", ref)):
+            c0, t0 = time.process_time(), time.perf_counter()
+            checker.check_path("right", np.stack([q0, q1]), REST)
+            edge.setdefault(f"{name}_wall", []).append((time.perf_counter() - t0) * 1e3)
+            edge.setdefault(f"{name}_cpu", []).append((time.process_time() - c0) * 1e3)
+        for key, (new, old) in planners.items():
+            paths = []
+            for name, planner in (("new", new), ("reference", old)):
+                c0, t0 = time.process_time(), time.perf_counter()
+                path = planner.plan("right", q0, q1, REST)
+                times.setdefault(f"{key}_{name}_wall", []).append(
+                    (time.perf_counter() - t0) * 1e3)
+                times.setdefault(f"{key}_{name}_cpu", []).append(
+                    (time.process_time() - c0) * 1e3)
+                paths.append(path)
+            counts[key][paths[0].method] += 1
+            iters[key].append(paths[0].iterations)
+            same[key] += (paths[0].method == paths[1].method
+                          and np.array_equal(paths[0].waypoints, paths[1].waypoints))
+    out: dict[str, Any] = {"blocked_pairs": n}
+    for key in planners:
+        new_t = _timed(times[f"{key}_new_wall"], times[f"{key}_new_cpu"])
+        old_t = _timed(times[f"{key}_reference_wall"], times[f"{key}_reference_cpu"])
+        out[key] = {"success_rate": round(1 - counts[key]["failed"] / n, 3),
+                    "by_method": dict(counts[key]),
+                    "median_iterations": float(np.median(iters[key])),
+                    "new": new_t, "reference": old_t,
+                    "speedup_median": _ratio(old_t, new_t, "median_ms"),
+                    "speedup_p95": _ratio(old_t, new_t, "p95_ms"),
+                    "same_path_as_reference": f"{same[key]}/{n}"}
+    new_e = _timed(edge["new_wall"], edge["new_cpu"])
+    old_e = _timed(edge["reference_wall"], edge["reference_cpu"])
+    out["check_path_of_the_blocked_direct_sweep"] = {
+        "new": new_e, "reference": old_e, "speedup_median": _ratio(old_e, new_e, "median_ms"),
+        "speedup_p95": _ratio(old_e, new_e, "p95_ms")}
+    return out
 
 
 def run(quick: bool) -> dict[str, Any]:
@@ -225,5 +268,6 @@ def run(quick: bool) -> dict[str, Any]:
                          ("horizontal_blocking.json", "vertical_blocking.json")}
     out["joint_path_planner"] = _planner(kin, 5 if quick else 30, rng)
     out["wire_grasp_feasibility"] = _wire_grasp_feasibility(kin, (9,) if quick else (6, 9, 12))
-    out["targets"] = {"ik_success_rate": 0.995, "ik_median_ms": 3.0}
+    out["targets"] = {"ik_success_rate": 0.995, "ik_median_ms": 3.0,
+                      "joint_path_planner_median_ms": 50.0}
     return out

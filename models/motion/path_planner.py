@@ -8,6 +8,11 @@
    edges checked like every path (no arm point moves more than 1 cm between checks), followed
    by random shortcutting.
 
+Issue 20 made it fast without changing a decision: the same draws, steps, samples and verdicts
+as before (`models.motion.reference.ReferenceJointPathPlanner`, tested to give the same
+waypoints bit for bit), on the batched checker (`ArmCollisionChecker.path_free`), with a
+connect phase's steps checked as one path, and a shortcut found blocked not checked again.
+
 The result is a list of joint waypoints; `models.motion.trajectory.waypoint_trajectory` times it.
 """
 
@@ -49,8 +54,7 @@ class JointPathPlanner:
 
     def _free(self, side: Side, a: npt.NDArray[np.float64], b: npt.NDArray[np.float64],
               q_other: npt.NDArray[np.float64], hw: Side | None, gt: Side | None) -> bool:
-        ok, _, _ = self.checker.check_path(side, np.stack([a, b]), q_other, hw, gt)
-        return ok
+        return self.checker.path_free(side, np.stack([a, b]), q_other, hw, gt)
 
     def plan(self, side: Side, q_start: npt.ArrayLike, q_goal: npt.ArrayLike,
              q_other: npt.ArrayLike, holding_wire: Side | None = None,
@@ -60,9 +64,10 @@ class JointPathPlanner:
         qo = np.asarray(q_other, dtype=np.float64)
         hw, gt = holding_wire, grasping_target
         for name, q in (("start", qs), ("goal", qg)):
-            other: Side = "right" if side == "left" else "left"
-            res = self.checker.check({side: q, other: qo}, hw, gt, moving=side)
-            if not res.ok:
+            # the verdict alone first; the full result (hits, distances) only for the message
+            if not self.checker.path_free(side, q[None], qo, hw, gt):
+                other: Side = "right" if side == "left" else "left"
+                res = self.checker.check({side: q, other: qo}, hw, gt, moving=side)
                 return JointPath(np.stack([qs, qg]), False, "failed",
                                  f"{name} in collision: {res.hits[:3]}", 0)
         if self._free(side, qs, qg, qo, hw, gt):
@@ -75,7 +80,8 @@ class JointPathPlanner:
             w[1] += ds
             w[2] += de
             w = np.clip(w, lo, hi)
-            if self._free(side, qs, w, qo, hw, gt) and self._free(side, w, qg, qo, hw, gt):
+            # both legs as one path: the same samples as one leg after the other
+            if self.checker.path_free(side, np.stack([qs, w, qg]), qo, hw, gt):
                 return JointPath(np.stack([qs, w, qg]), True, "waypoint", "", 0)
         return self._rrt_connect(side, qs, qg, qo, hw, gt)
 
@@ -86,46 +92,49 @@ class JointPathPlanner:
         rng = np.random.default_rng(p.seed)
         kin = self.checker.kin
         lo, hi = kin.lower[side], kin.upper[side]
-        trees: list[tuple[list[npt.NDArray[np.float64]], list[int]]] = [([qs], [-1]),
-                                                                         ([qg], [-1])]
+        trees = (_Tree(qs, p.max_iterations), _Tree(qg, p.max_iterations))
 
-        def nearest(tree: list[npt.NDArray[np.float64]], q: npt.NDArray[np.float64]) -> int:
-            return int(np.argmin(np.linalg.norm(np.asarray(tree) - q, axis=1)))
-
-        def extend(k: int, q: npt.NDArray[np.float64]) -> tuple[str, int]:
-            nodes, parents = trees[k]
-            i = nearest(nodes, q)
-            d = q - nodes[i]
+        def extend(tree: _Tree, q: npt.NDArray[np.float64]) -> tuple[str, int]:
+            i = tree.nearest(q)
+            d = q - tree.nodes[i]
             n = float(np.linalg.norm(d))
             reached = n <= p.step_rad
-            q_new = q if reached else nodes[i] + d * (p.step_rad / n)
-            if not self._free(side, nodes[i], q_new, qo, hw, gt):
+            q_new = q if reached else tree.nodes[i] + d * (p.step_rad / n)
+            if not self._free(side, tree.nodes[i], q_new, qo, hw, gt):
                 return "trapped", -1
-            nodes.append(q_new)
-            parents.append(i)
-            return ("reached" if reached else "advanced"), len(nodes) - 1
+            return ("reached" if reached else "advanced"), tree.add(q_new, i)
 
-        def branch(k: int, j: int) -> list[npt.NDArray[np.float64]]:
-            nodes, parents = trees[k]
-            out = []
-            while j >= 0:
-                out.append(nodes[j])
-                j = parents[j]
-            return out
+        def connect(tree: _Tree, q: npt.NDArray[np.float64]) -> tuple[str, int]:
+            """Extend toward q until it is reached or trapped. Each step starts at the node the
+            step before added (it is the tree's nearest to q: nearer by a whole step than the
+            nearest before it), so the steps are known in advance and their edges are checked
+            as one path: the same steps, samples and verdicts as one extend after another."""
+            i = tree.nearest(q)
+            chain = [tree.nodes[i]]
+            while True:
+                d = q - chain[-1]
+                n = float(np.linalg.norm(d))
+                if n <= p.step_rad:
+                    chain.append(q)
+                    break
+                chain.append(chain[-1] + d * (p.step_rad / n))
+            blocked = self.checker.first_blocked(side, np.stack(chain), qo, hw, gt)
+            free = len(chain) if blocked < 0 else max(blocked, 1)
+            j = i
+            for q_step in chain[1:free]:
+                j = tree.add(q_step, j)
+            return ("reached" if blocked < 0 else "trapped"), j
 
         a = 0
         for it in range(1, p.max_iterations + 1):
             q_rand = rng.uniform(lo, hi)
-            status, ja = extend(a, q_rand)
+            status, ja = extend(trees[a], q_rand)
             if status != "trapped":
-                q_new = trees[a][0][ja]
+                q_new = trees[a].nodes[ja]
                 b = 1 - a
-                while True:
-                    status_b, jb = extend(b, q_new)
-                    if status_b != "advanced":
-                        break
+                status_b, jb = connect(trees[b], q_new)
                 if status_b == "reached":
-                    pa, pb = branch(a, ja), branch(b, jb)
+                    pa, pb = trees[a].branch(ja), trees[b].branch(jb)
                     path = (pa[::-1] + pb[1:]) if a == 0 else (pb[::-1] + pa[1:])
                     wp = self._shortcut(side, np.asarray(path), qo, hw, gt, rng)
                     return JointPath(wp, True, "rrt_connect", "", it)
@@ -137,13 +146,49 @@ class JointPathPlanner:
     def _shortcut(self, side: Side, path: npt.NDArray[np.float64], qo: npt.NDArray[np.float64],
                   hw: Side | None, gt: Side | None,
                   rng: np.random.Generator) -> npt.NDArray[np.float64]:
-        pts = list(path)
+        keep = list(range(len(path)))  # the path's nodes still on it
+        # a shortcut found blocked stays blocked (the path only loses nodes in between): drawn
+        # again, it is not checked again
+        blocked: set[tuple[int, int]] = set()
         for _ in range(self.params.shortcut_attempts):
-            if len(pts) <= 2:
+            if len(keep) <= 2:
                 break
-            i, j = sorted(int(v) for v in rng.choice(len(pts), size=2, replace=False))
-            if j - i < 2:
+            i, j = sorted(int(v) for v in rng.choice(len(keep), size=2, replace=False))
+            a, b = keep[i], keep[j]
+            if j - i < 2 or (a, b) in blocked:
                 continue
-            if self._free(side, pts[i], pts[j], qo, hw, gt):
-                pts = pts[: i + 1] + pts[j:]
-        return np.asarray(pts)
+            if self._free(side, path[a], path[b], qo, hw, gt):
+                keep = keep[: i + 1] + keep[j:]
+            else:
+                blocked.add((a, b))
+        return np.asarray(path[keep])
+
+
+class _Tree:
+    """An RRT tree: nodes (also kept in one array, for the nearest-node search) and parents."""
+
+    def __init__(self, root: npt.NDArray[np.float64], max_iterations: int) -> None:
+        self.nodes: list[npt.NDArray[np.float64]] = [root]
+        self.parents: list[int] = [-1]
+        self._array = np.empty((max(64, 2 * max_iterations), root.size))
+        self._array[0] = root
+
+    def nearest(self, q: npt.NDArray[np.float64]) -> int:
+        return int(np.argmin(np.linalg.norm(self._array[:len(self.nodes)] - q, axis=1)))
+
+    def add(self, q: npt.NDArray[np.float64], parent: int) -> int:
+        n = len(self.nodes)
+        if n == self._array.shape[0]:
+            self._array = np.concatenate([self._array, np.empty_like(self._array)])
+        self._array[n] = q
+        self.nodes.append(q)
+        self.parents.append(parent)
+        return n
+
+    def branch(self, j: int) -> list[npt.NDArray[np.float64]]:
+        """The nodes from j back to the root."""
+        out = []
+        while j >= 0:
+            out.append(self.nodes[j])
+            j = self.parents[j]
+        return out
