@@ -164,7 +164,7 @@ class ClearabilityEntry:
     radius_m: float  # as estimated (or the planning radius when perception gives none)
     length_needed: float  # (geodesic + gland pin) / length
     single_grasp_needed: float  # (one grasp's route + gland pin) / length
-    taut_fraction: float  # the mission's limit both are judged against
+    refuse_fraction: float  # the mission's limit the shortest route is judged against
     refused: bool  # even the geodesic needs more than the limit: nothing can clear the path
     reason: str  # one line with the numbers
 

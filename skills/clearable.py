@@ -1,7 +1,8 @@
 """clearable: can any move of the wire clear the target's path, judged on the robot's own
 estimate (models.planning.wire_clearability)? If even the shortest route around the target's
 swept area (with the wire's ends pinned in their glands) needs more of the estimated wire than
-the mission's taut limit, no grasp, push or pull can clear it: FAILURE with the numbers, and
+the mission's refusal limit (`refuse_fraction`, above its taut limit), no grasp, push or pull
+can clear it: FAILURE with the numbers, and
 the mission refuses before any arm moves (trees.clear_wire). Where only a single grasp cannot
 reach, it says so and lets the mission try what can.
 
@@ -57,25 +58,26 @@ class Clearable(Skill):
             self.feedback_message = "not checked: no clearability service"
             return
         est = self.bb.require(ESTIMATE)
-        limit = self.ctx.params.taut_fraction
+        limit = self.ctx.params.refuse_fraction
+        taut = self.ctx.params.taut_fraction
         refused = bound.length_needed > limit
         numbers = (f"geodesic {1e3 * bound.geodesic_m:.0f} mm + {1e3 * bound.pin_loss_m:.0f} mm "
                    f"pinned at the glands, of {1e3 * bound.wire_length_m:.0f} mm seen")
         if refused:
             reason = (f"the wire needs {100 * bound.length_needed:.0f} % of its length to pass "
                       f"around the target's path ({numbers}); the limit is {100 * limit:.0f} %")
-        elif bound.single_grasp_needed > limit:
+        elif bound.single_grasp_needed > taut:
             reason = (f"a single grasp needs {100 * bound.single_grasp_needed:.0f} % of the "
-                      f"wire (limit {100 * limit:.0f} %), the shortest route "
+                      f"wire (taut limit {100 * taut:.0f} %), the shortest route "
                       f"{100 * bound.length_needed:.0f} %: trying what can")
         else:
             reason = (f"clearable: the shortest route needs {100 * bound.length_needed:.0f} %, "
                       f"a single grasp {100 * bound.single_grasp_needed:.0f} % of the wire "
-                      f"(limit {100 * limit:.0f} %)")
+                      f"(taut limit {100 * taut:.0f} %)")
         self.bb.set(CLEARABILITY, ClearabilityEntry(
             estimate_index=est.index, wire_length_m=bound.wire_length_m,
             radius_m=self.radius_m(est), length_needed=bound.length_needed,
-            single_grasp_needed=bound.single_grasp_needed, taut_fraction=limit,
+            single_grasp_needed=bound.single_grasp_needed, refuse_fraction=limit,
             refused=refused, reason=reason))
         if refused:
             raise StepFailed(f"refused: {reason}")

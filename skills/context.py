@@ -95,6 +95,12 @@ class MissionParams:
     near_miss_m: float = 0.015
     max_move_m: float = 0.15  # and at most this far (toward the planner's predicted rest)
     taut_fraction: float = 0.92  # never pull either span past this fraction of its length
+    # refuse at once where the shortest route around the target's path needs more than this of
+    # the estimated wire (skills.clearable). Above the taut limit: the mission's tolerances
+    # (a wire 5 mm into the path, the limit applied to the perceived length) cleared wires
+    # needing 92.4 and 93.1 % (21-trial realistic run at 8061425, which refused at 92 % and so
+    # refused the 93.1 % one); every wire needing 95.7 % or more failed
+    refuse_fraction: float = 0.95
     move_strain_budget: float = 0.16  # models.wire.strain's predicted bending strain of a move
     # (with the 0.5 in radius) at most this: the rig measured 1.5-1.7x less than predicted,
     # so ~0.10 real against the 0.125 damage limit (docs/mission.md, "Strain budget")

@@ -14,7 +14,6 @@ from executive.runtime.mission import MissionResult, run_mission
 from models.planning.clearability import Clearability
 from tests.fakes import FakeWorld, fake_services
 
-TAUT = 0.92
 
 
 def bound(needed: float, single: float) -> Clearability:
@@ -48,7 +47,7 @@ def test_an_unclearable_wire_is_refused_at_once_and_nothing_moves(tmp_path):
     assert result.exit_code == 3
     assert result.reason == ("refused: the wire needs 96 % of its length to pass around the "
                              "target's path (geodesic 470 mm + 10 mm pinned at the glands, of "
-                             "500 mm seen); the limit is 92 %")
+                             "500 mm seen); the limit is 95 %")
     assert all(not arm.sent for arm in world.arms.values())  # not even a gripper command
     assert len(asked) == 1  # the retries stop at the refusal: no second look
     # the estimate's own length and radius (0.45 m, 4 mm) were judged, not a prior
@@ -68,8 +67,8 @@ def test_a_clearable_wire_beyond_one_grasp_says_so_and_goes_on(tmp_path):
     assert len(asked) == 1
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     said = [x["message"] for x in lines if x.get("kind") == "Clearable" and x["to"] == "SUCCESS"]
-    assert said == ["a single grasp needs 95 % of the wire (limit 92 %), the shortest route "
-                    "88 %: trying what can"]
+    assert said == ["a single grasp needs 95 % of the wire (taut limit 92 %), the shortest "
+                    "route 88 %: trying what can"]
     assert result.decision_s is not None and result.decision_s >= 0.0
 
 
@@ -86,3 +85,11 @@ def test_a_refusal_after_the_arms_moved_is_an_abort(tmp_path):
     assert result.reason.startswith("refused after moving: the wire needs 97 %")
     assert len(asked) == 2
     assert any(kind == "trajectory" for arm in world.arms.values() for kind, _ in arm.sent)
+
+
+def test_a_wire_needing_more_than_the_taut_limit_but_within_the_refusal_limit_is_tried(tmp_path):
+    # 93 %: past the 92 % taut limit, but wires like it were cleared (the mission's tolerances)
+    world, asked = world_with([bound(0.93, 0.94)])
+    result = run(world, tmp_path)
+    assert world.ctx.params.taut_fraction < 0.93 < world.ctx.params.refuse_fraction
+    assert result.success and result.outcome == "success", result.reason
