@@ -69,16 +69,22 @@ class GoHome(Skill):
     """`arms`: both, or the arm that took the target, or the one that last grasped the wire."""
 
     def __init__(self, ctx: SkillContext, arms: Arms = "both", name: str | None = None,
-                 retreat_if_stuck: bool = False) -> None:
+                 retreat_if_stuck: bool = False, keep_extracted: bool = False) -> None:
+        """`keep_extracted` (the safe abort): the arm holding a part it has extracted stays
+        where it is, holding it out of the rack, as after a success; carried home, the part
+        was blocked in 3 of 4 such aborts tried."""
         super().__init__(name or f"Go home ({arms} arm{'s' if arms == 'both' else ''})", ctx)
         self.arms = arms
         self.retreat_if_stuck = retreat_if_stuck
+        self.keep_extracted = keep_extracted
         self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED))
         self.sides: tuple[Side, ...] = ()
 
     def _resolve(self) -> tuple[Side, ...]:
         if self.arms == "both":
-            return SIDES
+            out = self.bb.get(EXTRACTED) if self.keep_extracted else None
+            kept = out.side if out is not None and out.extracted else None
+            return tuple(s for s in SIDES if s != kept)
         if self.arms == "target":
             held = self.bb.get(HELD_TARGET)
             return () if held is None else (held.side,)

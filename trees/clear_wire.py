@@ -23,8 +23,9 @@
         arm keeps the part; confirm: the wire as last seen well since the release is off the
         part and both tools, else FAILURE
       safe abort: refused with nothing moved -> FAILURE at once (nothing may move); else
-                  let go of the wire (open, back off), open both grippers (not one holding an
-                  extracted part), home both arms, FAILURE (each step best effort)
+                  let go of the wire (open, back off), open both grippers and home both arms
+                  (not one holding an extracted part: it stays, holding it), FAILURE (each step
+                  best effort)
 """
 
 from __future__ import annotations
@@ -190,7 +191,7 @@ def safe_abort(ctx: SkillContext) -> Sequence:
         FailureIsSuccess("Best effort: grippers", timed(ctx, Release(
             ctx, sides=("left", "right"), back_off=False, keep_extracted=True,
             name="Open both grippers"))),
-        FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, "both",
+        FailureIsSuccess("Best effort: home", timed(ctx, GoHome(ctx, "both", keep_extracted=True,
                                                                 name="Home both arms"))),
         Failure("Mission aborted"),
     ])

@@ -5,8 +5,8 @@ sim's truth):
 - `refused`: the mission judged from its own estimate that nothing can clear the path
   (skills.clearable) and no arm moved;
 - `aborted`: it tried, and the rig is safe: both arms answer, no arm holds the wire, and both
-  are back within `loaded_tolerance_rad` of where they started (a silent camera makes nothing
-  unsafe);
+  are back within `loaded_tolerance_rad` of where they started, but for an arm holding a part it
+  has extracted, which stays out of the rack with it (a silent camera makes nothing unsafe);
 - `failed`: it tried, and the rig is not known safe (the reason says what is not).
 
 Exit codes of `wireclear mission run` follow `EXIT_CODES`."""
@@ -20,7 +20,7 @@ import numpy as np
 import py_trees
 
 from devices.client.interfaces import SIDES
-from skills.blackboard import CLEARABILITY, HELD_WIRE, RELEASED, ClearabilityEntry
+from skills.blackboard import CLEARABILITY, EXTRACTED, HELD_WIRE, RELEASED, ClearabilityEntry
 from skills.context import SkillContext
 
 Outcome = Literal["success", "refused", "aborted", "failed"]
@@ -62,8 +62,10 @@ def unsafe_because(ctx: SkillContext) -> str:
     if not ctx.home_q:
         return "the arms' start pose is unknown"
     tol = ctx.params.loaded_tolerance_rad
+    out = _read(EXTRACTED.name)
+    kept = getattr(out, "side", None) if getattr(out, "extracted", False) else None
     away = [f"{s} {float(np.max(np.abs(q[s] - ctx.home_q[s]))):.2f} rad" for s in SIDES
-            if float(np.max(np.abs(q[s] - ctx.home_q[s]))) > tol]
+            if s != kept and float(np.max(np.abs(q[s] - ctx.home_q[s]))) > tol]
     if away:
         return f"arms away from their start pose ({', '.join(away)}; tolerance {tol:g} rad)"
     return ""
