@@ -72,7 +72,7 @@ class GoHome(Skill):
                  retreat_if_stuck: bool = False, keep_extracted: bool = False) -> None:
         """`keep_extracted` (the safe abort): the arm holding a part it has extracted stays
         where it is, holding it out of the rack, as after a success; carried home, the part
-        was blocked in 3 of 4 such aborts tried."""
+        was blocked in 5 of 6 such aborts tried."""
         super().__init__(name or f"Go home ({arms} arm{'s' if arms == 'both' else ''})", ctx)
         self.arms = arms
         self.retreat_if_stuck = retreat_if_stuck

@@ -52,7 +52,7 @@ def test_a_failed_confirmation_keeps_the_extracted_part(tmp_path):
     assert held is not None and held.extracted and held.side == "left"
     assert opens_after_extraction(world, "left") == 0  # the part is kept, not dropped
     assert opens_after_extraction(world, "right") >= 1  # the wire arm let go
-    # and stays out of the rack with it: not carried home (blocked in 3 of 4 such aborts)
+    # and stays out of the rack with it: not carried home (blocked in 5 of 6 such aborts)
     assert "left:home" not in motion.calls and "right:home" in motion.calls
 
 
