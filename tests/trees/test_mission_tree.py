@@ -852,12 +852,17 @@ class HiddenStretchHome(StuckHome):
 
     def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
         plan = super().joint_move(side, q, q_goal, scene, **kw)
-        if side == self.side:
-            self.homes.append(kw.get("holding_wire"))
-            if kw.get("holding_wire") != side:
-                return FakeMotion.Plan(plan.t_s, plan.q_rad, False,
-                                       "start in collision: (('gripper', 'wire_6'),)")
-        return plan
+        return self.touching_only(side, plan, kw)
+
+    def touching_only(self, side, plan, kw):  # noqa: ANN001, ANN201
+        """`plan` for this arm only when its contact with the wire is allowed."""
+        if side != self.side:
+            return plan
+        self.homes.append(kw.get("holding_wire"))
+        if kw.get("holding_wire") == side:
+            return plan
+        return FakeMotion.Plan(plan.t_s, plan.q_rad, False,
+                               "start in collision: (('gripper', 'wire_6'),)")
 
 
 def test_after_the_back_off_the_park_may_touch_the_stretch_the_arm_hid(tmp_path):
@@ -889,13 +894,9 @@ class NoBackOff(HiddenStretchHome):
         return plan
 
     def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
-        plan = FakeMotion.joint_move(self, side, q, q_goal, scene, **kw)
-        if side != self.side:
-            return plan
-        self.homes.append(kw.get("holding_wire"))
-        ok = kw.get("holding_wire") == side
-        return plan if ok else FakeMotion.Plan(plan.t_s, plan.q_rad, False,
-                                               "start in collision: (('gripper', 'wire_6'),)")
+        # not StuckHome's: backed off or not, only a home move touching the wire is planned
+        return self.touching_only(side, FakeMotion.joint_move(self, side, q, q_goal, scene,
+                                                              **kw), kw)
 
 
 def test_a_park_whose_back_off_cannot_be_made_goes_home_touching_the_wire(tmp_path):

@@ -15,7 +15,6 @@ from models.planning.clearability import Clearability
 from tests.fakes import FakeWorld, fake_services
 
 
-
 def bound(needed: float, single: float) -> Clearability:
     """A bound whose geodesic needs `needed` and one grasp `single` of a 0.5 m wire."""
     return Clearability(wire_length_m=0.5, straight_m=0.4, geodesic_m=0.5 * needed - 0.01,
