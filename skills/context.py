@@ -141,8 +141,8 @@ class MissionParams:
     candidate_attempts: int = 4  # candidates tried before the mission gives up
     plan_attempts: int = 6  # per attempt: candidates allocated (no re-sense) until one has a
                             # feasible arm assignment
-    # [s, SkillContext.compute_clock] one candidate's allocation (its variants x roles x motion
-    # plans) stops trying after this: a failing allocation took 30 - 110 s before the bound
+    # [s, SkillContext.compute_clock: CPU] one candidate's allocation (its variants x roles x
+    # motion plans) stops trying after this: a failing allocation took 30 - 110 s before
     allocation_budget_s: float = 5.0
     target_grasp_attempts: int = 3  # entries of the grasp repository tried
     home_q: Mapping[Side, npt.NDArray[np.float64]] | None = None  # None: the start pose
@@ -168,9 +168,11 @@ class SkillContext:
     executor: Executor
     params: MissionParams = field(default_factory=MissionParams)
     home_q: dict[Side, npt.NDArray[np.float64]] = field(default_factory=dict)
-    # [s] what the computations on the executor budget their own time with (off the tick: the
-    # wall's monotonic clock by default; a test injects its own)
-    compute_clock: Callable[[], float] = time.monotonic
+    # [s] what the computations on the executor budget their own time with: the CPU time of
+    # the thread that runs them (they run on one executor thread), which waiting for a core on
+    # a loaded machine does not inflate; on the wall clock a loaded run cut allocations that an
+    # idle one completes, and its decisions changed with the load. A test injects its own
+    compute_clock: Callable[[], float] = time.thread_time
 
     def wire_scene(self, nodes_m: npt.ArrayLike) -> Scene:
         """The world model with this wire (N, 3) [m] in it, at the mission's planning radius:
