@@ -179,6 +179,17 @@ class SkillContext:
         the scene every plan and check takes."""
         return self.rig.world_model.scene_with_wire(nodes_m, self.params.wire_radius_m)
 
+    def away_from_home(self, keep: Side | None = None) -> dict[Side, float] | None:
+        """Each arm (but `keep`) further than `loaded_tolerance_rad` from its home pose, with its
+        largest joint offset [rad]; {} when both are home, None when unknown (no joint state
+        or no home pose)."""
+        q = self.rig.joint_state()
+        if q is None or not self.home_q:
+            return None
+        tol = self.params.loaded_tolerance_rad
+        offsets = {s: float(np.max(np.abs(q[s] - self.home_q[s]))) for s in SIDES if s != keep}
+        return {s: d for s, d in offsets.items() if d > tol}
+
     def capture_home(self) -> None:
         """Remember where the arms start: go_home returns there unless params.home_q is set."""
         if self.params.home_q is not None:

@@ -6,11 +6,9 @@ move the arms of a mission that never started to move them."""
 
 from __future__ import annotations
 
-import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from devices.client.interfaces import SIDES
 from skills.blackboard import BB, CLEARABILITY, HELD_WIRE, RELEASED, wire_holder
 from skills.context import SkillContext
 
@@ -39,10 +37,7 @@ class NotRefused(py_trees.behaviour.Behaviour):
     def _something_to_undo(self) -> str:
         if wire_holder(self.bb) is not None:
             return "an arm holds the wire"
-        q = self.ctx.rig.joint_state()
-        if q is None or not self.ctx.home_q:
+        away = self.ctx.away_from_home()
+        if away is None:
             return "the arms' positions are unknown"
-        tol = self.ctx.params.loaded_tolerance_rad
-        away = [s for s in SIDES
-                if float(np.max(np.abs(q[s] - self.ctx.home_q[s]))) > tol]
         return f"the {' and '.join(away)} arm moved" if away else ""

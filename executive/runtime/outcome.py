@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-import numpy as np
 import py_trees
 
 from devices.client.interfaces import SIDES
@@ -56,18 +55,17 @@ def unsafe_because(ctx: SkillContext) -> str:
                              or getattr(released, "grasp_id", None) != getattr(held, "grasp_id",
                                                                                None)):
         return f"the {getattr(held, 'side', '?')} arm still holds the wire"
-    q = ctx.rig.joint_state()
-    if q is None:
+    if ctx.rig.joint_state() is None:
         return "no joint state from the arms"
     if not ctx.home_q:
         return "the arms' start pose is unknown"
-    tol = ctx.params.loaded_tolerance_rad
     out = _read(EXTRACTED.name)
     kept = getattr(out, "side", None) if getattr(out, "extracted", False) else None
-    away = [f"{s} {float(np.max(np.abs(q[s] - ctx.home_q[s]))):.2f} rad" for s in SIDES
-            if s != kept and float(np.max(np.abs(q[s] - ctx.home_q[s]))) > tol]
+    away = ctx.away_from_home(keep=kept) or {}
     if away:
-        return f"arms away from their start pose ({', '.join(away)}; tolerance {tol:g} rad)"
+        arms = ", ".join(f"{s} {d:.2f} rad" for s, d in away.items())
+        return (f"arms away from their start pose ({arms}; tolerance "
+                f"{ctx.params.loaded_tolerance_rad:g} rad)")
     return ""
 
 

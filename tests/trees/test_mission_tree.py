@@ -865,18 +865,25 @@ class HiddenStretchHome(StuckHome):
                                "start in collision: (('gripper', 'wire_6'),)")
 
 
+def _parked_right(tmp_path: pathlib.Path, motion_type: type[HiddenStretchHome]
+                  ) -> tuple[FakeWorld, HiddenStretchHome]:
+    """A mission whose wire arm (the right) parks through `motion_type`: it succeeds, and no
+    GoHome fails."""
+    motion = motion_type("right", FakeWorld().ctx.params.retreat_m)
+    services, _ = fake_services(motion=motion)
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert bb(keys.HELD_WIRE).side == "right"
+    assert result.success, result.reason
+    assert not leaf_failures(result, "GoHome")
+    return world, motion
+
+
 def test_after_the_back_off_the_park_may_touch_the_stretch_the_arm_hid(tmp_path):
     """The park: the back-off is made, and the arm still 'touches' the estimate where it hid
     the wire (the curve bridges the stretch through the gripper): home with that arm's contact
     allowed, one chained trajectory, and the park is made."""
-    retreat = FakeWorld().ctx.params.retreat_m
-    services, _ = fake_services(motion=HiddenStretchHome("right", retreat))
-    world = FakeWorld(services)
-    result = run(world, tmp_path)
-    motion = world.services.motion
-    assert bb(keys.HELD_WIRE).side == "right"
-    assert result.success, result.reason
-    assert not leaf_failures(result, "GoHome")
+    world, motion = _parked_right(tmp_path, HiddenStretchHome)
     # home refused, back-off, home from there refused, then allowed to touch the wire
     assert motion.homes[-3:] == [None, None, "right"]
     last = [tr for kind, tr in world.arms["right"].sent if kind == "trajectory"][-1]
@@ -900,14 +907,7 @@ class NoBackOff(HiddenStretchHome):
 
 
 def test_a_park_whose_back_off_cannot_be_made_goes_home_touching_the_wire(tmp_path):
-    retreat = FakeWorld().ctx.params.retreat_m
-    services, _ = fake_services(motion=NoBackOff("right", retreat))
-    world = FakeWorld(services)
-    result = run(world, tmp_path)
-    motion = world.services.motion
-    assert bb(keys.HELD_WIRE).side == "right"
-    assert result.success, result.reason
-    assert not leaf_failures(result, "GoHome")
+    world, motion = _parked_right(tmp_path, NoBackOff)
     assert motion.homes[-2:] == [None, "right"]  # refused, then home with the contact allowed
     last = [tr for kind, tr in world.arms["right"].sent if kind == "trajectory"][-1]
     assert last.t_s.size == 2  # no back-off chained in
