@@ -120,6 +120,10 @@ class MissionParams:
     # one being bent, and while the arm moves the estimate reads its dynamics too
     # (docs/decisions.md, "Pull limit")
     max_pull_N: float | None = None
+    # while one arm holds the wire still and the other reaches for or pulls out the target,
+    # a rise of the pull on the still wire hand above this [N] stops the moving arm and fails
+    # the step (skills.drag_watch): it drags the wire. None: watched and reported only
+    max_drag_rise_N: float | None = None
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)

@@ -23,7 +23,8 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
-from skills.ops import DoneOp
+from skills.drag_watch import DragWatchOp, drag_report, drag_watched
+from skills.ops import DoneOp, Op
 
 
 class ExtractTarget(Skill):
@@ -31,6 +32,7 @@ class ExtractTarget(Skill):
                  distance_m: float | None = None) -> None:
         super().__init__(name, ctx)
         self.distance_m = distance_m  # None: MissionParams.extract_m
+        self._watches: list[DragWatchOp] = []
         self.bb = BB(self, reads=(HELD_TARGET, HELD_WIRE, RELEASED, ESTIMATE, PLAN, FRAME),
                      writes=(EXTRACTED,))
 
@@ -39,11 +41,17 @@ class ExtractTarget(Skill):
         side, force = held.side, self.ctx.params.target_force_N
         return [
             ("plan extract", lambda: compute(self.ctx, "plan extract", self._plan, side)),
-            ("extract", lambda: run_plan(self.ctx, side, self.results["plan extract"],
-                                         "extract")),
+            ("extract", lambda: self._watched(run_plan(self.ctx, side,
+                                                       self.results["plan extract"], "extract"),
+                                              f"{side} extraction")),
             ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.target_check,
                                                 force, "target after extraction"))),
         ]
+
+    def _watched(self, move: Op, what: str) -> Op:
+        op = drag_watched(self.ctx, wire_holder(self.bb), move, what)
+        self._watches = [op] if isinstance(op, DragWatchOp) else []
+        return op
 
     def _plan(self, side: Side) -> object:
         motion = self.ctx.services.motion
@@ -59,7 +67,8 @@ class ExtractTarget(Skill):
         self.bb.set(EXTRACTED, HeldTarget(side=held.side, grasp_name=held.grasp_name,
                                           extracted=True,
                                           frame_index=-1 if frame is None else frame.index))
-        self.feedback_message = f"target out by {1e3 * self._distance():.0f} mm more"
+        self.feedback_message = (f"target out by {1e3 * self._distance():.0f} mm more"
+                                 + drag_report(self._watches))
 
     def _distance(self) -> float:
         return self.ctx.params.extract_m if self.distance_m is None else self.distance_m

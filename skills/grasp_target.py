@@ -34,6 +34,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext, other_side
+from skills.drag_watch import DragWatchOp, drag_report, drag_watched
 from skills.ops import DoneOp, Op
 from skills.services import TargetGraspChoice
 
@@ -48,6 +49,7 @@ class GraspTarget(Skill):
         self.side: Side = "left"
         self._choice: TargetGraspChoice | None = None
         self.reused = False  # the last attempt executed TargetReachable's plan
+        self._watches: list[DragWatchOp] = []  # the last attempt's moves, watched for drag
 
     def choose_side(self) -> Side:
         holder = wire_holder(self.bb)
@@ -66,6 +68,7 @@ class GraspTarget(Skill):
             self.attempt, self._wire_seen = 0, seen  # so the repository from its first grasp
         skip = self.attempt
         self.attempt += 1
+        self._watches = []
         side, force = self.side, self.ctx.params.target_force_N
         scene = motion_scene(self.ctx, self.bb)
         wire = None if est is None else est.nodes
@@ -74,8 +77,8 @@ class GraspTarget(Skill):
                 self.ctx, "plan target grasp", self.ctx.services.motion.target_grasp, side,
                 joints(self.ctx), skip, scene, wire)),
             ("open", lambda: gripper(self.ctx, side, "open", force)),
-            ("approach", lambda: run_plan(self.ctx, side, self._chosen().approach,
-                                          "approach target")),
+            ("approach", lambda: self._watched(run_plan(self.ctx, side, self._chosen().approach,
+                                                        "approach target"), "the approach")),
             ("reach", lambda: self._reach()),
             ("close", lambda: gripper(self.ctx, side, "close", force)),
             ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.target_check,
@@ -104,7 +107,14 @@ class GraspTarget(Skill):
         return choice
 
     def _reach(self) -> Op:
-        return run_plan(self.ctx, self.side, self._chosen().reach, "reach target")
+        return self._watched(run_plan(self.ctx, self.side, self._chosen().reach, "reach target"),
+                             "the reach")
+
+    def _watched(self, move: Op, what: str) -> Op:
+        op = drag_watched(self.ctx, wire_holder(self.bb), move, f"{self.side} {what}")
+        if isinstance(op, DragWatchOp):
+            self._watches.append(op)
+        return op
 
     def recovery(self) -> Sequence[tuple[str, StepFn]]:
         side = self.side
@@ -127,7 +137,8 @@ class GraspTarget(Skill):
                                             extracted=False))
         self.feedback_message = (f"{self.side} holds the target ({choice.name})"
                                  + (" (executed the plan found past the wire)"
-                                    if self.reused else ""))
+                                    if self.reused else "")
+                                 + drag_report(self._watches))
 
 
 def _last_pose(ctx: SkillContext, side: Side, choice: TargetGraspChoice) -> np.ndarray | None:

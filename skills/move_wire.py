@@ -18,7 +18,6 @@ succeeds: PathClear judges the wire seen there."""
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -47,6 +46,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
+from skills.drag_watch import PullFilter, hand_pull
 from skills.ops import DoneOp, NearGoalOp, Op, OpResult, OpStatus
 
 SLIP_HOLD_S = 0.2  # [s] a low squeeze must last this long to count as slip (not a transient)
@@ -95,22 +95,16 @@ class PullStopOp(Op):
                  clock: Callable[[], float], hold_s: float = PULL_HOLD_S,
                  window_s: float = PULL_WINDOW_S) -> None:
         self.inner, self.pull, self.limit_N, self.clock = inner, pull, limit_N, clock
-        self.hold_s, self.window_s = hold_s, window_s
+        self.hold_s = hold_s
         self.peak_N = 0.0
         self.last_N = 0.0  # the filtered pull at the last poll (the move's end, once it ended)
-        self._samples: deque[tuple[float, float]] = deque()
+        self._filter = PullFilter(window_s)
         self._since: float | None = None
-
-    def _filtered(self, now: float) -> float:
-        self._samples.append((now, float(self.pull())))
-        while self._samples[0][0] < now - self.window_s:
-            self._samples.popleft()
-        return float(np.median([p for _, p in self._samples]))
 
     def poll(self) -> OpResult:
         result = self.inner.poll()
         now = self.clock()
-        pull = self._filtered(now)
+        pull = self._filter.add(now, self.pull())
         self.peak_N = max(self.peak_N, pull)
         self.last_N = pull
         if result.status is not OpStatus.RUNNING:
@@ -190,15 +184,9 @@ class MoveWire(Skill):
         return DoneOp(motions.carry)
 
     def _pull_watched(self, side: Side, move: Op) -> Op:
-        estimate = self.ctx.services.hand_wrench
-        if estimate is None:
+        pull = hand_pull(self.ctx, side)
+        if pull is None:
             return move
-
-        def pull() -> float:
-            state = arm_state(self.ctx, side)
-            return float(estimate(side, np.asarray(state.q_rad, dtype=float),
-                                  np.asarray(state.effort_Nm, dtype=float)).pull_N)
-
         limit = self.ctx.params.max_pull_N
         self._pull_op = PullStopOp(move, pull, math.inf if limit is None else float(limit),
                                    self.ctx.clock)

@@ -1,0 +1,115 @@
+"""drag_watch: while one arm holds the wire still and the other reaches for, grasps or pulls out
+the target, a rise of the pull on the wire hand says the moving arm is dragging the wire.
+
+The wire hand does not move then, so its joint-effort wrench (models.robot.hand_wrench) is the
+static estimate it is made for: the wire's tension, its weight and the fingers' pressure, not
+the arm's own dynamics (a moving arm read 5 - 12 N with no contact; a still one does not).
+What the wire hand felt when the watch started is the baseline; the watch reports the largest
+rise of the filtered pull above it (`peak_rise_N`). With a limit, a rise above it for
+`hold_s` of mission clock cancels the moving arm's goal where it is and fails the step, naming
+the rise: a reach that drags the wire is stopped, not finished, and the mission never calls a
+part taken out through a dragged wire a success (skills.context.MissionParams.max_drag_rise_N).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+from devices.client.interfaces import Side
+from skills.arm_ops import arm_state
+from skills.context import SkillContext
+from skills.ops import Op, OpResult, OpStatus
+
+DRAG_HOLD_S = 0.1  # [s] a filtered rise above the limit must last this long to stop the move
+DRAG_WINDOW_S = 0.1  # [s] the pull is the median of the samples of this last stretch
+
+
+class PullFilter:
+    """The median of the pull samples [N] of the last `window_s` of mission clock: the servos'
+    torques ripple with their control updates, and a median over a window takes that out."""
+
+    def __init__(self, window_s: float) -> None:
+        self.window_s = window_s
+        self._samples: deque[tuple[float, float]] = deque()
+
+    def add(self, now_s: float, pull_N: float) -> float:
+        self._samples.append((now_s, float(pull_N)))
+        while self._samples[0][0] < now_s - self.window_s:
+            self._samples.popleft()
+        return float(np.median([p for _, p in self._samples]))
+
+
+class DragWatchOp(Op):
+    """Runs `inner` (the other arm's move) while watching `pull()` on the still wire hand."""
+
+    def __init__(self, inner: Op, pull: Callable[[], float], limit_rise_N: float,
+                 clock: Callable[[], float], what: str, hold_s: float = DRAG_HOLD_S,
+                 window_s: float = DRAG_WINDOW_S) -> None:
+        self.inner, self.pull, self.limit_rise_N, self.clock = inner, pull, limit_rise_N, clock
+        self.what, self.hold_s = what, hold_s
+        self._filter = PullFilter(window_s)
+        self.baseline_N: float | None = None
+        self.peak_rise_N = 0.0
+        self._since: float | None = None
+
+    def poll(self) -> OpResult:
+        now = self.clock()
+        pull = self._filter.add(now, self.pull())
+        if self.baseline_N is None:
+            self.baseline_N = pull
+        rise = pull - self.baseline_N
+        self.peak_rise_N = max(self.peak_rise_N, rise)
+        result = self.inner.poll()
+        if result.status is not OpStatus.RUNNING:
+            return result
+        if rise <= self.limit_rise_N:
+            self._since = None
+            return result
+        self._since = now if self._since is None else self._since
+        if now - self._since < self.hold_s:
+            return result
+        self.inner.cancel()
+        return OpResult(OpStatus.FAILURE,
+                        f"{self.what} stopped: it drags the wire (the wire hand's pull rose "
+                        f"{rise:.1f} N, from {self.baseline_N:.1f} N; the limit is "
+                        f"{self.limit_rise_N:.1f} N)")
+
+    def cancel(self) -> None:
+        self.inner.cancel()
+
+
+def hand_pull(ctx: SkillContext, side: Side) -> Callable[[], float] | None:
+    """The force on `side`'s hand now [N], from its joint efforts; None: the mission has no
+    wrench estimate."""
+    estimate = ctx.services.hand_wrench
+    if estimate is None:
+        return None
+    wrench = estimate
+
+    def pull() -> float:
+        state = arm_state(ctx, side)
+        return float(wrench(side, np.asarray(state.q_rad, dtype=float),
+                            np.asarray(state.effort_Nm, dtype=float)).pull_N)
+
+    return pull
+
+
+def drag_watched(ctx: SkillContext, holder: Side | None, move: Op, what: str) -> Op:
+    """`move` (of the arm that does not hold the wire) watched by the still wire hand; `move`
+    itself when no arm holds the wire or there is no wrench estimate."""
+    pull = None if holder is None else hand_pull(ctx, holder)
+    if pull is None:
+        return move
+    limit = ctx.params.max_drag_rise_N
+    return DragWatchOp(move, pull, math.inf if limit is None else float(limit), ctx.clock, what)
+
+
+def drag_report(watches: list[DragWatchOp]) -> str:
+    """'; the wire hand's pull rose at most 1.2 N' over the watched moves; '' when none was."""
+    if not watches:
+        return ""
+    return f"; the wire hand's pull rose at most {max(w.peak_rise_N for w in watches):.1f} N"
