@@ -54,6 +54,7 @@ class DragWatchOp(Op):
         self._filter = PullFilter(window_s)
         self.baseline_N: float | None = None
         self.peak_rise_N = 0.0
+        self.peak_N = 0.0  # the largest filtered pull
         self._since: float | None = None
 
     def poll(self) -> OpResult:
@@ -63,6 +64,7 @@ class DragWatchOp(Op):
             self.baseline_N = pull
         rise = pull - self.baseline_N
         self.peak_rise_N = max(self.peak_rise_N, rise)
+        self.peak_N = max(self.peak_N, pull)
         result = self.inner.poll()
         if result.status is not OpStatus.RUNNING:
             return result
@@ -109,7 +111,10 @@ def drag_watched(ctx: SkillContext, holder: Side | None, move: Op, what: str) ->
 
 
 def drag_report(watches: list[DragWatchOp]) -> str:
-    """'; the wire hand's pull rose at most 1.2 N' over the watched moves; '' when none was."""
+    """'; the wire hand's pull rose at most 1.2 N (from 4.0 N)' over the watched moves; ''
+    when none was."""
     if not watches:
         return ""
-    return f"; the wire hand's pull rose at most {max(w.peak_rise_N for w in watches):.1f} N"
+    worst = max(watches, key=lambda w: w.peak_rise_N)
+    return (f"; the wire hand's pull rose at most {worst.peak_rise_N:.1f} N (from "
+            f"{worst.baseline_N or 0.0:.1f} N)")

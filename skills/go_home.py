@@ -19,6 +19,7 @@ the final park. docs/decisions.md ("Go home after a release") has the runs."""
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -40,6 +41,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
+from skills.drag_watch import DragWatchOp, hand_pull
 from skills.ops import DoneOp, Op
 from skills.release import back_off_line
 from skills.services import PlannedMotion
@@ -79,6 +81,7 @@ class GoHome(Skill):
         self.keep_extracted = keep_extracted
         self.bb = BB(self, reads=(ESTIMATE, PLAN, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED))
         self.sides: tuple[Side, ...] = ()
+        self._watches: list[DragWatchOp] = []  # the moves home of the hand that let go
 
     def _resolve(self) -> tuple[Side, ...]:
         if self.arms == "both":
@@ -98,17 +101,32 @@ class GoHome(Skill):
         if not self.sides:
             return [("no such arm", DoneOp)]
         steps: list[tuple[str, StepFn]] = []
+        self._watches = []
         for side in self.sides:
             steps += [(f"plan {side}", functools.partial(self._plan_op, side)),
                       (f"home {side}", functools.partial(self._home_op, side))]
         return steps
+
+    def finish(self) -> None:
+        self.feedback_message = "done" + "".join(
+            f"; {w.what}: the hand's pull {w.baseline_N or 0.0:.1f} N at the start, "
+            f"{w.peak_N:.1f} N peak" for w in self._watches)
 
     def _plan_op(self, side: Side) -> Op:
         return compute(self.ctx, f"plan {side} home", self._plan, side)
 
     def _home_op(self, side: Side) -> Op:
         slow = self.ctx.params.carry_slowdown if self._carrying() == side else 1.0
-        return run_plan(self.ctx, side, self.results[f"plan {side}"], "home", slow)
+        move = run_plan(self.ctx, side, self.results[f"plan {side}"], "home", slow)
+        if released_by(self.bb) != side:
+            return move
+        pull = hand_pull(self.ctx, side)
+        if pull is None:
+            return move
+        # the hand that let go of the wire: its open fingers leave the wire on the way
+        watch = DragWatchOp(move, pull, math.inf, self.ctx.clock, f"{side} home")
+        self._watches.append(watch)
+        return watch
 
     def _carrying(self) -> Side | None:
         """The arm that carries the target home: after the short extraction, and in a safe
