@@ -128,6 +128,9 @@ class MissionParams:
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)
     carry_slowdown: float = 3.0  # the target is carried home at 1/3 of the planned speed
+    released_slowdown: float = 3.0  # the hand that let go of the wire goes home at this
+                                    # fraction of the planned speed: its open fingers leave
+                                    # the wire on the way
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
     unload_m: float = 0.04  # before it: the wire taken back this far of its move (skills.release)
     unload_deviation_m: float = 0.006  # off its line [m], as models.motion's wire move line

@@ -116,9 +116,11 @@ class GoHome(Skill):
         return compute(self.ctx, f"plan {side} home", self._plan, side)
 
     def _home_op(self, side: Side) -> Op:
-        slow = self.ctx.params.carry_slowdown if self._carrying() == side else 1.0
+        released = released_by(self.bb) == side
+        slow = (self.ctx.params.carry_slowdown if self._carrying() == side
+                else self.ctx.params.released_slowdown if released else 1.0)
         move = run_plan(self.ctx, side, self.results[f"plan {side}"], "home", slow)
-        if released_by(self.bb) != side:
+        if not released:
             return move
         pull = hand_pull(self.ctx, side)
         if pull is None:

@@ -107,8 +107,10 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         click.echo("    " + band_line(s["bands"]["thickness"][key]))
     click.echo("  all: " + band_line(s["bands"]["overall"]))
     d, w = s["timing"]["decision_s"], s["timing"]["non_success_wall_s"]
+    c = s["timing"].get("decision_cpu_s") or {"median_s": None}
     click.echo(f"  decision time: median {_sec(d['median_s'])}, p95 {_sec(d['p95_s'])} "
-               f"({d['n']} trials); not successes' wall time: median {_sec(w['median_s'])}, "
+               f"({d['n']} trials; CPU median {_sec(c['median_s'])}); "
+               f"not successes' wall time: median {_sec(w['median_s'])}, "
                f"p95 {_sec(w['p95_s'])}, max {_sec(w['max_s'])} ({w['n']} trials)")
     click.echo(f"report: {result.report}")
 

@@ -166,13 +166,17 @@ def _number(x: Any) -> float | None:
 def timing(trials: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """`decision_s`: wall seconds from the first estimate to the first arm motion, over the
     trials that moved an arm (`no_motion`: recorded None; `unrecorded`: trials before the field).
+    `decision_cpu_s`: the executive's CPU seconds over the same span (not counting the time spent
+    waiting for a core on a loaded machine).
     `non_success_wall_s`: the mission's wall time of every trial the sim's verdict failed
     (refused, aborted, failed, false successes): how long a mission takes to give up."""
     decided = [d for t in trials if (d := _number(t.get("decision_s"))) is not None]
+    cpu = [d for t in trials if (d := _number(t.get("decision_cpu_s"))) is not None]
     non = [w for t in trials if not t.get("success")
            and (w := _number(t.get("mission_wall_s"))) is not None]
     return {"decision_s": {**_spread(decided, with_max=False),
                            "no_motion": sum("decision_s" in t and t["decision_s"] is None
                                             for t in trials),
                            "unrecorded": sum("decision_s" not in t for t in trials)},
+            "decision_cpu_s": _spread(cpu, with_max=False),
             "non_success_wall_s": _spread(non, with_max=True)}

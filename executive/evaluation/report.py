@@ -133,15 +133,20 @@ def timing_section(summary: dict[str, Any]) -> list[str]:
     if not all(t for _, t in rows):
         return ["No timing: this summary was written before it existed."]
     lines = ["| wire | decision: trials | decision median [s] | decision p95 [s] "
+             "| its CPU median [s] | CPU p95 [s] "
              "| no arm moved | not recorded | not successes | their wall median [s] "
-             "| p95 [s] | max [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| p95 [s] | max [s] |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, t in rows:
         d, w = t["decision_s"], t["non_success_wall_s"]
+        c = t.get("decision_cpu_s") or {"median_s": None, "p95_s": None}
         lines.append(f"| {key} | {d['n']} | {_s(d['median_s'])} | {_s(d['p95_s'])} "
+                     f"| {_s(c['median_s'])} | {_s(c['p95_s'])} "
                      f"| {d['no_motion']} | {d['unrecorded']} | {w['n']} | {_s(w['median_s'])} "
                      f"| {_s(w['p95_s'])} | {_s(w['max_s'])} |")
     lines += ["", "Decision: wall seconds from the mission's first wire estimate to its first "
-              "arm motion, over the trials where an arm moved. Not successes: the mission's "
+              "arm motion, over the trials where an arm moved; its CPU: the executive's CPU "
+              "seconds over the same span (without the waits for a core on a loaded machine). "
+              "Not successes: the mission's "
               "wall time of every trial the sim's verdict failed (refusals, aborts, failures, "
               "false successes)."]
     return lines

@@ -218,6 +218,8 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         "outcome": classify(success, vision_err), "vision_error_3d_in": vision_err,
         "mission_outcome": result.outcome,
         "decision_s": None if result.decision_s is None else round(result.decision_s, 3),
+        "decision_cpu_s": (None if result.decision_cpu_s is None
+                           else round(result.decision_cpu_s, 3)),
         "worst_planned_error_3d_in": worst_error(err3),
         "reason": result.reason, "verdict": result.verdict, "record": str(result.record),
         "estimates": watcher.estimates, "planned_on": watcher.planned_on,

@@ -41,6 +41,7 @@ class MissionResult:
     # sensing; `reason` says why in one line
     outcome: Outcome = "failed"
     decision_s: float | None = None  # wall [s], first estimate to first arm motion
+    decision_cpu_s: float | None = None  # the executive's CPU time over the same span [s]
 
     @property
     def exit_code(self) -> int:
@@ -52,6 +53,8 @@ class MissionResult:
                                "reason": self.reason, "record": str(self.record),
                                "decision_s": None if self.decision_s is None
                                else round(self.decision_s, 3),
+                               "decision_cpu_s": None if self.decision_cpu_s is None
+                               else round(self.decision_cpu_s, 3),
                                "wall_s": round(self.wall_s, 3), "sim_s": round(self.sim_s, 3),
                                "ticks": self.ticks}
         if self.verdict is not None:
@@ -100,13 +103,14 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                 stall_timeout_s: float | None = 30.0, max_wall_s: float | None = 600.0,
                 max_ticks: int | None = None,
                 observers: Sequence[TickObserver] = (),
-                wall_clock: Callable[[], float] = time.monotonic) -> MissionResult:
+                wall_clock: Callable[[], float] = time.monotonic,
+                cpu_clock: Callable[[], float] | None = time.process_time) -> MissionResult:
     """Build `tree` fresh, tick it to the end, write the record. The runtime reads only what a
     real rig gives; a sim's verdict is added afterwards by the evaluation side
     (executive.evaluation.verdict). The arms are reached through a MotionLog, so the outcome
     knows whether anything moved, and when."""
     reset_mission_keys()
-    log = MotionLog(wall_clock)
+    log = MotionLog(wall_clock, cpu_clock)
     ctx = dataclasses.replace(ctx, rig=log.wrap(ctx.rig), home_q={})
     ctx.capture_home()
     root = registry.build(tree, ctx)
@@ -140,7 +144,8 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
     result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                            wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
                            failures=tuple(record.failures), extra=extra,
-                           outcome=judged.outcome, decision_s=log.decision_s())
+                           outcome=judged.outcome, decision_s=log.decision_s(),
+                           decision_cpu_s=log.decision_cpu_s())
     payload = result.to_json()
     payload["failures"] = list(record.failures)
     if outcome.error:

@@ -4,7 +4,9 @@ first wire estimate. From them the mission's outcome knows whether anything move
 moves nothing) and its decision time: from the first estimate to the first arm motion.
 
 Both stamps use one injected clock (the runtime passes `time.monotonic`: the decision time is
-computation, measured in wall time); the skills never see either."""
+computation, measured in wall time), and a second one for the process's CPU time
+(`time.process_time`): on a shared machine the wall time also counts the time spent waiting for
+a core, the CPU time does not. The skills never see either."""
 
 from __future__ import annotations
 
@@ -27,10 +29,13 @@ from skills.context import Rig
 @dataclass
 class MotionLog:
     clock: Callable[[], float]
+    cpu_clock: Callable[[], float] | None = None
     trajectories: int = 0  # trajectory goals sent to either arm
     gripper_goals: int = 0
     first_motion_s: float | None = None  # clock at the first trajectory goal
     first_estimate_s: float | None = None  # clock at the end of the tick that made it
+    first_motion_cpu_s: float | None = None  # cpu_clock at the same two moments
+    first_estimate_cpu_s: float | None = None
 
     def moved(self) -> bool:
         return self.trajectories > 0
@@ -41,10 +46,18 @@ class MotionLog:
             return None
         return max(0.0, self.first_motion_s - self.first_estimate_s)
 
+    def decision_cpu_s(self) -> float | None:
+        """The same span in the process's CPU time [s]; None without a CPU clock."""
+        if self.first_motion_cpu_s is None or self.first_estimate_cpu_s is None:
+            return None
+        return max(0.0, self.first_motion_cpu_s - self.first_estimate_cpu_s)
+
     def on_trajectory(self) -> None:
         self.trajectories += 1
         if self.first_motion_s is None:
             self.first_motion_s = self.clock()
+            if self.cpu_clock is not None:
+                self.first_motion_cpu_s = self.cpu_clock()
 
     def wrap(self, rig: Rig) -> Rig:
         return Rig(arms={s: LoggedArm(a, self) for s, a in rig.arms.items()},
@@ -93,3 +106,5 @@ class EstimateStamp:
                 wall_s: float) -> None:
         if self.log.first_estimate_s is None and self._bb.exists(ESTIMATE.name):
             self.log.first_estimate_s = self.log.clock()
+            if self.log.cpu_clock is not None:
+                self.log.first_estimate_cpu_s = self.log.cpu_clock()

@@ -77,7 +77,7 @@ def test_the_limit_is_the_missions() -> None:
 def trial(t_in: float, clearability: dict | None, success: bool, *,
           mission_success: bool | None = None, mission_outcome: str | None = "absent",
           checks: dict | None = None, decision_s: float | None | str = "absent",
-          wall_s: float = 10.0) -> dict:
+          wall_s: float = 10.0, decision_cpu_s: float | None = None) -> dict:
     """A finished trial's object, as executive.evaluation.trial writes it; "absent": a key an
     old trial file does not have."""
     out: dict = {"spec": {"thickness_in": t_in, "layout": "horizontal"},
@@ -92,6 +92,8 @@ def trial(t_in: float, clearability: dict | None, success: bool, *,
         out["mission_outcome"] = mission_outcome
     if decision_s != "absent":
         out["decision_s"] = decision_s
+    if decision_cpu_s is not None:
+        out["decision_cpu_s"] = decision_cpu_s
     return out
 
 
@@ -120,12 +122,12 @@ def test_false_success_and_unsafe() -> None:
 def test_counts_per_band_with_old_trials() -> None:
     trials = [
         # within: a success, a wrong refusal, a false success that was also unsafe
-        trial(0.5, WITHIN, True, mission_outcome="success", decision_s=4.0),
+        trial(0.5, WITHIN, True, mission_outcome="success", decision_s=4.0, decision_cpu_s=1.0),
         trial(0.5, WITHIN, False, mission_outcome="refused", decision_s=None, wall_s=3.0),
         trial(0.5, WITHIN, False, mission_success=True, mission_outcome="success",
               checks={"no_arm_arm_collision": False}, decision_s=6.0, wall_s=50.0),
         # beyond: a success and a refusal (shown, not good)
-        trial(0.5, BEYOND, True, mission_outcome="success", decision_s=8.0),
+        trial(0.5, BEYOND, True, mission_outcome="success", decision_s=8.0, decision_cpu_s=3.0),
         trial(0.5, BEYOND, False, mission_outcome="refused", decision_s=None, wall_s=4.0),
         # infeasible: a correct refusal, an abort, a failure
         trial(0.5, INFEASIBLE, False, mission_outcome="refused", decision_s=None, wall_s=5.0),
@@ -173,6 +175,8 @@ def test_counts_per_band_with_old_trials() -> None:
     assert t["decision_s"]["n"] == 5 and t["decision_s"]["median_s"] == pytest.approx(8.0)
     assert t["decision_s"]["p95_s"] == pytest.approx(11.6)
     assert t["decision_s"]["no_motion"] == 3 and t["decision_s"]["unrecorded"] == 2
+    # the CPU time only where a trial recorded it (two here)
+    assert t["decision_cpu_s"]["n"] == 2 and t["decision_cpu_s"]["median_s"] == pytest.approx(2.0)
     give_up = t["non_success_wall_s"]
     assert give_up["n"] == 7  # every trial the verdict failed, the false success included
     assert give_up["median_s"] == pytest.approx(50.0) and give_up["max_s"] == 80.0
@@ -197,7 +201,7 @@ def test_a_summary_builds_from_old_trials_alone() -> None:
     assert s["timing"]["decision_s"] == {"n": 0, "median_s": None, "p95_s": None,
                                          "no_motion": 0, "unrecorded": 1}
     assert "1 trial(s) recorded no mission outcome" in "\n".join(bands_section(s))
-    assert "| all | 0 | - | - | 0 | 1 | 1 | 20.0 | 20.0 | 20.0 |" in timing_section(s)
+    assert "| all | 0 | - | - | - | - | 0 | 1 | 1 | 20.0 | 20.0 | 20.0 |" in timing_section(s)
 
 
 def test_band_counts_of_nothing() -> None:
@@ -223,7 +227,7 @@ def test_the_report_renders_the_band_table(tmp_path: pathlib.Path) -> None:
     assert "| all | 2 | 2/2 (100 %) |" in text
     assert "(92 % of the wire per span)" in text
     assert "## Decision time and time to give up" in text
-    assert "| 0.5in | 3 | 3.0 | 4.8 | 2 | 0 | 3 | 10.0 | 37.0 | 40.0 |" in text
+    assert "| 0.5in | 3 | 3.0 | 4.8 | - | - | 2 | 0 | 3 | 10.0 | 37.0 | 40.0 |" in text
     assert "recorded no mission outcome" not in text
 
 
@@ -280,8 +284,8 @@ class _Devices:
 
 
 @pytest.mark.parametrize(("extra", "outcome", "decision"), [
-    ({"outcome": "refused", "decision_s": None}, "refused", None),
-    ({"outcome": "aborted", "decision_s": 3.14159}, "aborted", 3.142),
+    ({"outcome": "refused", "decision_s": None, "decision_cpu_s": None}, "refused", None),
+    ({"outcome": "aborted", "decision_s": 3.14159, "decision_cpu_s": 3.14159}, "aborted", 3.142),
 ])
 def test_the_trial_records_the_missions_outcome_and_decision_time(
         tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, extra: dict,
@@ -301,4 +305,5 @@ def test_the_trial_records_the_missions_outcome_and_decision_time(
     out = T.run_trial(spec, tmp_path)
     assert "harness_error" not in out, out
     assert out["mission_outcome"] == outcome and out["decision_s"] == decision
+    assert out["decision_cpu_s"] == decision
     assert out["outcome"] == "vision"  # the evaluation's own class, kept beside it

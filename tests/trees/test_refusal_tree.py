@@ -69,6 +69,7 @@ def test_a_clearable_wire_beyond_one_grasp_says_so_and_goes_on(tmp_path):
     assert said == ["a single grasp needs 95 % of the wire (taut limit 92 %), the shortest "
                     "route 88 %: trying what can"]
     assert result.decision_s is not None and result.decision_s >= 0.0
+    assert result.decision_cpu_s is not None and result.decision_cpu_s >= 0.0
 
 
 def test_a_refusal_after_the_arms_moved_is_an_abort(tmp_path):
