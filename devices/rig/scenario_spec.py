@@ -8,6 +8,9 @@ what it names: a `SeededSpec` (a scenario still to be drawn from the seed) or, w
 field is given, the `Scenario` itself. Drawing a seeded scenario (the wire settled in MuJoCo) is
 the separate step `devices.rig.scenario_gen.generate`; `devices.rig.scenario` joins the two
 (`parse_spec`, `scenario_from_spec`). Imports numpy and models only: no MuJoCo.
+
+Refused, naming the field: an empty SPEC (a record could not say what ran), a key given twice, a
+seed outside 0 .. 2**32-1, and a scene, world or MuJoCo (.xml) file passed as a scenario.
 """
 
 from __future__ import annotations
@@ -38,6 +41,13 @@ EXPLICIT_KEYS = ("end_a_m", "end_b_m", "slack", "bulge_dir", "target_position_m"
 OPTIONAL_KEYS = ("version", "target_quat_wxyz", "exit_a_dir", "exit_b_dir", "attempts",
                  "slack_range")
 SLACK_ACCEPTED = "LO-HI, two fractions with 0 < LO < HI < 1 (e.g. 0.15-0.35)"
+SEED_MAX = 2**32 - 1  # a seed is a 32-bit unsigned integer
+SEED_ACCEPTED = f"an integer in 0 .. {SEED_MAX}"
+SPEC_ACCEPTED = "seed=N,thickness=...,layout=... or a scenario JSON file (docs/rig.md)"
+# top-level keys of a scene file (models.geometry.scene) and a world file (docs/world-model.md)
+# that no scenario has: a file with them is one of those, passed where a scenario goes
+SCENE_FILE_KEYS = ("units", "panel", "floor", "obstacles", "end_effector")
+WORLD_FILE_KEYS = ("camera", "tolerances")
 
 Vec3 = tuple[float, float, float]
 SlackRange = tuple[float, float]
@@ -192,26 +202,44 @@ def _seed(value: Any) -> int:
         raise InputError("scenario.seed", value, "a non-negative integer") from None
     if seed < 0 or (isinstance(value, float) and not value.is_integer()):
         raise InputError("scenario.seed", value, "a non-negative integer")
+    if seed > SEED_MAX:
+        raise InputError("scenario.seed", value, SEED_ACCEPTED)
     return seed
 
 
 def parse_scenario_spec(spec: str) -> ScenarioSpec:
     """A JSON scenario file path, or comma-separated key=value pairs; raises InputError.
-    Never draws (no MuJoCo): a seeded SPEC comes back as a SeededSpec."""
+    Never draws (no MuJoCo): a seeded SPEC comes back as a SeededSpec. Refused: an empty SPEC
+    (nothing a record could name), a key given twice, a scene, world or MuJoCo (.xml) file."""
     if not isinstance(spec, str):
         raise InputError("scenario", spec, "a JSON file path or 'seed=7,thickness=0.25in,...'")
+    if not any(s.strip() for s in spec.split(",")):
+        # "" would run seed 0 under a name that does not say so: nothing could reproduce it
+        raise InputError("scenario", spec, "a non-empty SPEC: " + SPEC_ACCEPTED
+                         + ", e.g. seed=7,thickness=0.25in,layout=vertical")
     path = Path(spec)
+    if spec.lower().endswith(".xml") and ("=" not in spec or _is_file(path)):
+        raise InputError("scenario", spec, _not_a_scenario("a MuJoCo scene file (.xml; the sim "
+                                                           "builds its own from the scenario)"))
     if spec.endswith(".json") or ("=" not in spec and _is_file(path)):
         if not _is_file(path):
             raise InputError("scenario", spec, "an existing JSON scenario file")
         try:
-            obj = json.loads(path.read_text(encoding="utf-8"))
+            text = path.read_text(encoding="utf-8")
+            obj = json.loads(text)
         except json.JSONDecodeError as exc:
+            if text.lstrip("\ufeff \t\r\n").startswith("<"):
+                raise InputError("scenario", spec, _not_a_scenario(
+                    "a MuJoCo scene file (XML; the sim builds its own from the scenario)")) \
+                    from None
             raise InputError("scenario", spec, f"valid JSON ({exc.msg}, line {exc.lineno})") \
                 from None
         except (UnicodeDecodeError, RecursionError, OSError) as exc:
             raise InputError("scenario", spec, f"a readable UTF-8 JSON file, not nested too "
                              f"deeply ({type(exc).__name__})") from None
+        kind = _file_kind(obj)
+        if kind is not None:
+            raise InputError("scenario", spec, _not_a_scenario(kind))
         return scenario_spec_from_dict(obj)
     fields: dict[str, str] = {}
     for item in filter(None, (s.strip() for s in spec.split(","))):
@@ -221,8 +249,29 @@ def parse_scenario_spec(spec: str) -> ScenarioSpec:
             raise InputError("scenario", item, "key=value pairs, keys: " + ", ".join(SPEC_KEYS))
         if key not in SPEC_KEYS:
             raise InputError(f"scenario.{key}", value, "keys: " + ", ".join(SPEC_KEYS))
+        if key in fields:  # the last would win silently, and the record would name both
+            raise InputError(f"scenario.{key}", value.strip(),
+                             f"each key once ({key} is already {fields[key]!r})")
         fields[key] = value.strip()
     return scenario_spec_from_dict(fields)
+
+
+def _not_a_scenario(what: str) -> str:
+    """The `accepted` of an InputError for a file that is `what`, not a scenario."""
+    return f"a scenario, not {what}; a scenario is {SPEC_ACCEPTED}"
+
+
+def _file_kind(obj: Any) -> str | None:
+    """What a JSON object passed as a scenario is instead (a world or scene file), or None.
+    Only an object with no scenario key: one with both is a scenario with unknown keys."""
+    if not isinstance(obj, dict) or any(k in obj for k in SPEC_KEYS + EXPLICIT_KEYS):
+        return None
+    if any(k in obj for k in WORLD_FILE_KEYS) and any(k in obj for k in SCENE_FILE_KEYS):
+        return "a world file (docs/world-model.md: pass it as --world FILE)"
+    if any(k in obj for k in SCENE_FILE_KEYS):
+        return ("a scene file (a planning scene: pass it to `wireclear plan SCENE`, or as "
+                "--world FILE)")
+    return None
 
 
 def _is_file(path: Path) -> bool:

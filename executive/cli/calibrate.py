@@ -181,7 +181,8 @@ def calibrate(scenario_spec: str | None, endpoint: str | None, world_file: str |
         from devices.rig.scenario_spec import parse_scenario_spec
         from devices.server.process import DEFAULT_SCENARIO
 
-        sim_spec = scenario_spec or DEFAULT_SCENARIO
+        # `--scenario ""` reaches the parser (refused there), not the default
+        sim_spec = DEFAULT_SCENARIO if scenario_spec is None else scenario_spec
         parse_scenario_spec(sim_spec)  # bad input: exit 2 before the sim starts
         sim_proc = start_sim(sim_spec, rig_id=rig_id, fiducial=arm_side)
         spec: str | None = sim_spec

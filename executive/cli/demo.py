@@ -38,7 +38,7 @@ def demo(scenario_spec: str | None, runs_root: pathlib.Path, plans: bool) -> Non
         for scene in sorted(EXAMPLES.glob("*.json")):
             run_plan(scene, as_json=False, picture=out / f"{scene.stem}.png")
         click.echo("")
-    spec = scenario_spec or DEFAULT_SCENARIO
+    spec = DEFAULT_SCENARIO if scenario_spec is None else scenario_spec  # "": run_on_rig refuses
     click.echo(f"mission {DEFAULT_TREE} on the simulated rig, scenario {spec} ...")
     t0 = time.monotonic()
     result = run_on_rig(DEFAULT_TREE, spec, None, realtime=False, method="robust",

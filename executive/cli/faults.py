@@ -26,7 +26,7 @@ def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
     from executive.faults import matrix as fm  # noqa: PLC0415
     from models.errors import InputError  # noqa: PLC0415
 
-    scenario = scenario_spec or fm.SCENARIO
+    scenario = fm.SCENARIO if scenario_spec is None else scenario_spec  # "": refused below
     parse_scenario_spec(scenario)  # bad input: exit 2 naming the field (no MuJoCo draw)
     for name in only:
         if name not in fm.row_names():

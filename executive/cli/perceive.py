@@ -130,7 +130,7 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
         from devices.rig.sim import SimRig
         from devices.server.process import DEFAULT_SCENARIO
 
-        spec = scenario_spec or DEFAULT_SCENARIO
+        spec = DEFAULT_SCENARIO if scenario_spec is None else scenario_spec
         rig = SimRig(parse_spec(spec))
         try:
             t0 = time.perf_counter()
@@ -148,16 +148,18 @@ def perceive(scenario_spec: str | None, method: str, node_mode: str, as_json: bo
         if endpoint is None and not embedded and _listening(DEFAULT_ENDPOINT):
             endpoint = DEFAULT_ENDPOINT
         if endpoint is None:
+            from devices.rig.scenario_spec import parse_scenario_spec
             from devices.server.process import DEFAULT_SCENARIO
 
-            spec = scenario_spec or DEFAULT_SCENARIO
+            spec = DEFAULT_SCENARIO if scenario_spec is None else scenario_spec
+            parse_scenario_spec(spec)  # bad input: exit 2 before the sim starts
             sim_proc = start_sim(spec, rig_id=rig_id)
             endpoint_used, rig_label = sim_proc.endpoint, "embedded sim"
         else:
             spec, endpoint_used, rig_label = scenario_spec, endpoint, endpoint
         try:
             with connect(endpoint_used, rig_id=rig_id, fetch_world=world is None) as dev:
-                if endpoint is not None and scenario_spec and dev.sim is not None:
+                if endpoint is not None and scenario_spec is not None and dev.sim is not None:
                     dev.sim.reset(scenario_spec)
                 frame, cap_ms = _capture(dev.camera)
                 gt = None

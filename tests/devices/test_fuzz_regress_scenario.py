@@ -44,10 +44,11 @@ def test_bad_scenario_fields_name_the_field(tmp_path: pathlib.Path, key: str, va
 
 def test_spec_longer_than_a_file_name(monkeypatch: pytest.MonkeyPatch) -> None:  # finding 12
     monkeypatch.setattr(S, "generate", lambda *a, **kw: ("generated", *a))
+    # long without repeating a key (each key may appear once): empty items pad it
     with pytest.raises(InputError) as info:
-        S.parse_spec("seed=0," * 37 + "layout=diagonal")
+        S.parse_spec("seed=0" + "," * 300 + "layout=diagonal")
     assert info.value.field == "scenario.layout"
     with pytest.raises(InputError) as info:
         S.parse_spec("x" * 300)
     assert info.value.field == "scenario"
-    assert S.parse_spec("seed=0," * 37)[0] == "generated"
+    assert S.parse_spec("seed=0" + "," * 300)[0] == "generated"
