@@ -30,7 +30,7 @@ import numpy.typing as npt
 from models.errors import InputError
 from models.motion.trajectory import SAMPLE_RATE_HZ, VEL_LIMIT_RAD_S, path_profile
 from models.robot.arm_side import SIDES, Side, check_side, other_side
-from models.robot.kinematics import DualArmKinematics, rotation_angle
+from models.robot.kinematics import DualArmKinematics, IKResult, rotation_angle
 
 ROT_LENGTH_M = 0.1  # [m / rad] rotation-to-length equivalence for the path parameter
 # a joint step between two 100 Hz samples above this is a jump, not speed: pi rad/s moves a
@@ -47,6 +47,10 @@ class CartesianLimits:
     max_deviation_m: float = 0.002
     max_rot_error_rad: float = math.radians(1.0)
     max_retime: int = 3
+    # IK solves at every ik_stride-th sample (and the last); the samples between are the
+    # joints interpolated in the path parameter, each checked by forward kinematics against
+    # its pose on the line. 1: IK at every sample (the line as first built)
+    ik_stride: int = 5
 
 
 @dataclass(frozen=True)
@@ -93,6 +97,47 @@ def line_poses(T0: npt.NDArray[np.float64], T1: npt.NDArray[np.float64],
     return out
 
 
+def _failure(kin: DualArmKinematics, r: IKResult, at_s: float, dev: float, rot: float,
+             lim: CartesianLimits) -> str:
+    """Why the line fails at path parameter `at_s`, its worst deviation so far `dev` [m] and
+    `rot` [rad], and the IK result `r` there ('' if it does not)."""
+    if dev > lim.max_deviation_m or rot > lim.max_rot_error_rad:
+        a, b, d = kin.nearest_pair(r.q)
+        return (f"deviation {dev * 1e3:.2f} mm / {math.degrees(rot):.2f} deg at "
+                f"s={at_s:.3f}: {r.reason or 'IK lagging'} (nearest "
+                f"collision pair {a} - {b}, {d * 1e3:.1f} mm)")
+    if r.min_distance_m < 0.0:
+        return f"self-collision at s={at_s:.3f}"
+    return ""
+
+
+def _knots(n: int, stride: int) -> list[int]:
+    """The samples 1 .. n-1 where the IK is solved: every `stride`-th and the last."""
+    knots = list(range(max(1, stride), n, max(1, stride)))
+    if n > 1 and (not knots or knots[-1] != n - 1):
+        knots.append(n - 1)
+    return knots
+
+
+def _between(kin: DualArmKinematics, side: Side, qs: npt.NDArray[np.float64],
+             targets: npt.NDArray[np.float64], path_s: npt.NDArray[np.float64], a: int,
+             b: int) -> tuple[int, float, float]:
+    """Fill qs[a+1 : b] with the joints interpolated between the solved samples a and b
+    (linear in the path parameter) and check each against its pose on the line: (the worst
+    sample, its position error [m], its rotation error [rad])."""
+    span = float(path_s[b] - path_s[a])
+    worst, e_pos, e_rot = a + 1, 0.0, 0.0
+    for j in range(a + 1, b):
+        u = 0.0 if span <= 0.0 else float(path_s[j] - path_s[a]) / span
+        qs[j] = (1.0 - u) * qs[a] + u * qs[b]
+        T = kin.fk(side, qs[j])
+        p = float(np.linalg.norm(T[:3, 3] - targets[j][:3, 3]))
+        r = rotation_angle(T[:3, :3], targets[j][:3, :3])
+        if p + 0.1 * r > e_pos + 0.1 * e_rot:
+            worst, e_pos, e_rot = j, p, r
+    return worst, e_pos, e_rot
+
+
 def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, npt.ArrayLike],
                    T_world_goal: npt.ArrayLike, limits: CartesianLimits | None = None,
                    rate_hz: float = SAMPLE_RATE_HZ) -> CartesianPath:
@@ -124,21 +169,39 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
         seed = {s_: q0[s_].copy(), o: q0[o]}
         dev, rot = 0.0, 0.0
         failed = ""
-        for i in range(1, t.size):
-            dt = float(t[i] - t[i - 1])
-            r = kin.ik(s_, targets[i], seed, hold_other=True, dt_s=dt)
-            qs[i] = r.q[s_]
-            seed = {s_: r.q[s_], o: q0[o]}
-            dev, rot = max(dev, r.residual_pos_m), max(rot, r.residual_rot_rad)
-            if dev > lim.max_deviation_m or rot > lim.max_rot_error_rad:
-                a, b, d = kin.nearest_pair(r.q)
-                failed = (f"deviation {dev * 1e3:.2f} mm / {math.degrees(rot):.2f} deg at "
-                          f"s={prof.q_rad[i, 0]:.3f}: {r.reason or 'IK lagging'} (nearest "
-                          f"collision pair {a} - {b}, {d * 1e3:.1f} mm)")
+        path_s = prof.q_rad[:, 0]
+
+        prev, i = 0, 0
+        for knot in _knots(t.size, lim.ik_stride):
+            r = kin.ik(s_, targets[knot], seed, hold_other=True, dt_s=float(t[knot] - t[prev]))
+            step = float(np.max(np.abs(r.q[s_] - qs[prev])))
+            if knot - prev > 1 and step > VEL_LIMIT_RAD_S * float(t[knot] - t[prev]):
+                # over the speed limit (or an IK branch jump) between the knots: solved at
+                # every sample, so the speed check and the jump test see each step
+                for i in range(prev + 1, knot + 1):
+                    r = kin.ik(s_, targets[i], seed, hold_other=True,
+                               dt_s=float(t[i] - t[i - 1]))
+                    qs[i] = r.q[s_]
+                    seed = {s_: r.q[s_], o: q0[o]}
+                    dev, rot = max(dev, r.residual_pos_m), max(rot, r.residual_rot_rad)
+                    failed = _failure(kin, r, float(path_s[i]), dev, rot, lim)
+                    if failed:
+                        break
+            else:
+                i = knot
+                qs[i] = r.q[s_]
+                seed = {s_: r.q[s_], o: q0[o]}
+                dev, rot = max(dev, r.residual_pos_m), max(rot, r.residual_rot_rad)
+                at = i
+                if knot - prev > 1 and dev <= lim.max_deviation_m and rot <= lim.max_rot_error_rad:
+                    j, d_pos, d_rot = _between(kin, s_, qs, targets, path_s, prev, knot)
+                    if max(dev, d_pos) > dev or max(rot, d_rot) > rot:
+                        at = j
+                    dev, rot = max(dev, d_pos), max(rot, d_rot)
+                failed = _failure(kin, r, float(path_s[at]), dev, rot, lim)
+            if failed:
                 break
-            if r.min_distance_m < 0.0:
-                failed = f"self-collision at s={prof.q_rad[i, 0]:.3f}"
-                break
+            prev = knot
         if failed and failed.startswith("deviation") and attempt < lim.max_retime:
             reason = failed  # the IK lags the line (near a singularity): try it slower
             scale *= 0.5

@@ -102,4 +102,23 @@ def test_an_ik_branch_jump_fails_at_once_instead_of_retiming_without_end():
     assert not path.ok
     assert "jumped 1.00 rad in one sample" in path.reason
     first_attempt = len(path.t_s)  # one attempt only: its samples, no retimed ones
-    assert kin.calls == first_attempt - 1
+    # the IK at every 5th sample, and at every sample of the stretch with the jump
+    assert kin.calls < first_attempt - 1
+    assert kin.calls >= (first_attempt - 1) // 5
+
+
+def test_the_ik_runs_at_every_stride_th_sample_and_the_rest_are_checked_by_fk():
+    """On a line that tracks cleanly the IK is solved at every 5th sample and the last only;
+    stride 1 solves every sample (the line as first built), to the same joints at the knots."""
+    T_goal = np.eye(4)
+    T_goal[:3, 3] = [0.34, 0.0, 0.3]  # 40 mm along x: no jump (that needs 50 mm)
+    q0 = {"left": np.zeros(6), "right": np.zeros(6)}
+    strided, every = JumpingKin(), JumpingKin()
+    a = cartesian_line(strided, "left", q0, T_goal)
+    b = cartesian_line(every, "left", q0, T_goal, CartesianLimits(ik_stride=1))
+    assert a.ok and b.ok and len(a.t_s) == len(b.t_s)
+    n = len(a.t_s)
+    assert every.calls == n - 1
+    assert strided.calls == len(range(5, n, 5)) + (0 if (n - 1) % 5 == 0 else 1)
+    # joints linear in the path parameter between the knots: this stand-in's IK is linear too
+    np.testing.assert_allclose(a.q_rad, b.q_rad, atol=1e-12)
