@@ -598,7 +598,13 @@ def test_an_arm_stuck_on_the_released_wire_backs_off_then_goes_home(tmp_path):
     chained = [tr for kind, tr in world.arms[side].sent if kind == "trajectory"
                and len(tr.t_s) == 4]
     assert len(chained) == 1
-    np.testing.assert_allclose(chained[0].t_s, [0.0, 1.0, 1.2, 2.2], atol=1e-12)
+    # back-off 1 s, the 0.2 s dwell, home 1 s: all slowed by released_slowdown (the hand that
+    # let go of the wire goes home slower)
+    from skills.context import MissionParams
+
+    slow = MissionParams().released_slowdown
+    np.testing.assert_allclose(chained[0].t_s, slow * np.array([0.0, 1.0, 1.2, 2.2]),
+                               atol=1e-12)
 
     # no retry: the stuck wire arm is parked at the end the same way
     keys.reset_mission_keys()
