@@ -46,6 +46,11 @@ from skills.services import PlannedMotion
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
 
+# the take-back is tried whole, then half as far: a wire released where the move left it
+# springs against a finger, and the back-off then drags it (docs/decisions.md, "Release")
+UNLOAD_FRACTIONS = (1.0, 0.5)
+
+
 class Release(Skill):
     def __init__(self, ctx: SkillContext, sides: tuple[Side, ...] | None = None,
                  name: str | None = None, back_off: bool = True, unload: bool = True,
@@ -98,10 +103,18 @@ class Release(Skill):
         2 mm of a grasp approach it failed next to the other arm)."""
         motion = self.ctx.services.motion
         q = joints(self.ctx)
-        T = np.array(motion.tool_pose(side, q), dtype=float)
-        T[:3, 3] += back_m
-        return motion.line(side, q, T, motion_scene(self.ctx, self.bb), holding_wire=side,
-                           max_deviation_m=self.ctx.params.unload_deviation_m)
+        T0 = np.array(motion.tool_pose(side, q), dtype=float)
+        scene = motion_scene(self.ctx, self.bb)
+        first = None
+        for fraction in UNLOAD_FRACTIONS:
+            T = T0.copy()
+            T[:3, 3] += fraction * back_m
+            plan = motion.line(side, q, T, scene, holding_wire=side,
+                               max_deviation_m=self.ctx.params.unload_deviation_m)
+            if plan.ok:
+                return plan
+            first = plan if first is None else first
+        return first
 
     def _unload_op(self, side: Side) -> Op:
         return BestEffortOp(lambda: NearGoalOp(
