@@ -122,8 +122,10 @@ class MissionParams:
     max_pull_N: float | None = None
     # while one arm holds the wire still and the other reaches for or pulls out the target,
     # a rise of the pull on the still wire hand above this [N] stops the moving arm and fails
-    # the step (skills.drag_watch): it drags the wire. None: watched and reported only
-    max_drag_rise_N: float | None = None
+    # the step (skills.drag_watch): it drags the wire. Still, the hand reads its wire steadily
+    # (rises of at most 0.1 N over 12 reaches and extractions that touched nothing; a span
+    # pulled to the verdict's 10 N tension would pass it). None: watched and reported only
+    max_drag_rise_N: float | None = 5.0
     loaded_tolerance_rad: float = 0.05  # a move with the wire that stops this near its goal
                                         # (the wire pulls back) still counts as done
     wire_slowdown: float = 1.0  # >1 drags the wire slower than planned (same path)

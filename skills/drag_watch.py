@@ -48,11 +48,12 @@ class DragWatchOp(Op):
 
     def __init__(self, inner: Op, pull: Callable[[], float], limit_rise_N: float,
                  clock: Callable[[], float], what: str, hold_s: float = DRAG_HOLD_S,
-                 window_s: float = DRAG_WINDOW_S) -> None:
+                 window_s: float = DRAG_WINDOW_S, baseline_N: float | None = None) -> None:
+        """`baseline_N`: the pull before the move was sent (None: the first poll's)."""
         self.inner, self.pull, self.limit_rise_N, self.clock = inner, pull, limit_rise_N, clock
         self.what, self.hold_s = what, hold_s
         self._filter = PullFilter(window_s)
-        self.baseline_N: float | None = None
+        self.baseline_N = baseline_N
         self.peak_rise_N = 0.0
         self.peak_N = 0.0  # the largest filtered pull
         self._since: float | None = None
@@ -100,14 +101,18 @@ def hand_pull(ctx: SkillContext, side: Side) -> Callable[[], float] | None:
     return pull
 
 
-def drag_watched(ctx: SkillContext, holder: Side | None, move: Op, what: str) -> Op:
-    """`move` (of the arm that does not hold the wire) watched by the still wire hand; `move`
-    itself when no arm holds the wire or there is no wrench estimate."""
+def drag_watched(ctx: SkillContext, holder: Side | None, start: Callable[[], Op],
+                 what: str) -> Op:
+    """The move `start()` sends (of the arm that does not hold the wire), watched by the still
+    wire hand from its pull just before; the move alone when no arm holds the wire or there is
+    no wrench estimate."""
     pull = None if holder is None else hand_pull(ctx, holder)
     if pull is None:
-        return move
+        return start()
+    baseline = pull()
     limit = ctx.params.max_drag_rise_N
-    return DragWatchOp(move, pull, math.inf if limit is None else float(limit), ctx.clock, what)
+    return DragWatchOp(start(), pull, math.inf if limit is None else float(limit), ctx.clock,
+                       what, baseline_N=baseline)
 
 
 def drag_report(watches: list[DragWatchOp]) -> str:

@@ -3,7 +3,7 @@ it is still in the gripper."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -41,15 +41,14 @@ class ExtractTarget(Skill):
         side, force = held.side, self.ctx.params.target_force_N
         return [
             ("plan extract", lambda: compute(self.ctx, "plan extract", self._plan, side)),
-            ("extract", lambda: self._watched(run_plan(self.ctx, side,
-                                                       self.results["plan extract"], "extract"),
-                                              f"{side} extraction")),
+            ("extract", lambda: self._watched(lambda: run_plan(
+                self.ctx, side, self.results["plan extract"], "extract"), f"{side} extraction")),
             ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.target_check,
                                                 force, "target after extraction"))),
         ]
 
-    def _watched(self, move: Op, what: str) -> Op:
-        op = drag_watched(self.ctx, wire_holder(self.bb), move, what)
+    def _watched(self, start: Callable[[], Op], what: str) -> Op:
+        op = drag_watched(self.ctx, wire_holder(self.bb), start, what)
         self._watches = [op] if isinstance(op, DragWatchOp) else []
         return op
 

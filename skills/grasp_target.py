@@ -6,7 +6,7 @@ off."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -77,8 +77,8 @@ class GraspTarget(Skill):
                 self.ctx, "plan target grasp", self.ctx.services.motion.target_grasp, side,
                 joints(self.ctx), skip, scene, wire)),
             ("open", lambda: gripper(self.ctx, side, "open", force)),
-            ("approach", lambda: self._watched(run_plan(self.ctx, side, self._chosen().approach,
-                                                        "approach target"), "the approach")),
+            ("approach", lambda: self._watched(lambda: run_plan(
+                self.ctx, side, self._chosen().approach, "approach target"), "the approach")),
             ("reach", lambda: self._reach()),
             ("close", lambda: gripper(self.ctx, side, "close", force)),
             ("check", lambda: DoneOp(check_grip(self.ctx, side, self.ctx.params.target_check,
@@ -107,11 +107,11 @@ class GraspTarget(Skill):
         return choice
 
     def _reach(self) -> Op:
-        return self._watched(run_plan(self.ctx, self.side, self._chosen().reach, "reach target"),
-                             "the reach")
+        return self._watched(lambda: run_plan(self.ctx, self.side, self._chosen().reach,
+                                              "reach target"), "the reach")
 
-    def _watched(self, move: Op, what: str) -> Op:
-        op = drag_watched(self.ctx, wire_holder(self.bb), move, f"{self.side} {what}")
+    def _watched(self, start: Callable[[], Op], what: str) -> Op:
+        op = drag_watched(self.ctx, wire_holder(self.bb), start, f"{self.side} {what}")
         if isinstance(op, DragWatchOp):
             self._watches.append(op)
         return op

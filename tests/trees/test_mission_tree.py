@@ -529,8 +529,32 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
     keys.reset_mission_keys()
 
-    services, _ = fake_services(motion=FailingLines(
+    # the whole take-back cannot be planned: half of it is made, and still no back-off
+    half: list[np.ndarray] = []
+
+    class HalfOnly(FailingLines):
+        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+            if np.allclose(step, want / 2, atol=1e-12):
+                half.append(step)
+            return super().line(side, q, T_world_goal, scene, **kw)
+
+    services, _ = fake_services(motion=HalfOnly(
         fails=lambda step: bool(np.allclose(step, want, atol=1e-12))))
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert len(half) == 1
+    sent = world.arms[bb(keys.HELD_WIRE).side].sent
+    last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
+    assert sum(kind == "trajectory" for kind, _ in sent[:last_open]) == before_open
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
+    keys.reset_mission_keys()
+
+    # neither can: the take-back is skipped
+    services, _ = fake_services(motion=FailingLines(
+        fails=lambda step: bool(np.allclose(step, want, atol=1e-12)
+                                or np.allclose(step, want / 2, atol=1e-12))))
     world = FakeWorld(services)
     result = run(world, tmp_path)
     assert result.success, result.reason
