@@ -138,8 +138,7 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         ]),
         timed(ctx, Release(ctx, name="Release the wire")),
         look_after_release(ctx, "Look at the released wire"),
-        FailureIsSuccess("Best effort: park", timed(ctx, GoHome(
-            ctx, "wire", name="Park the wire arm", retreat_if_stuck=True))),
+        FailureIsSuccess("Best effort: park", park_wire_arm(ctx)),
         confirm(ctx),
     ])
     body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission, safe_abort(ctx)))
@@ -161,20 +160,45 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     return Selector("clear_wire", memory=True, children=[body, after_halt])
 
 
+def park_wire_arm(ctx: SkillContext) -> Selector:
+    """The wire arm home; where the arm holding the part out beside it leaves it no way home,
+    the part is carried home first (slowly: carry_slowdown), then the wire arm goes."""
+    return Selector("Park", memory=True, children=[
+        timed(ctx, GoHome(ctx, "wire", name="Park the wire arm", retreat_if_stuck=True)),
+        Sequence("The part home first", memory=True, children=[
+            timed(ctx, GoHome(ctx, "target", name="Carry the part home")),
+            timed(ctx, GoHome(ctx, "wire", name="Park the wire arm after the part",
+                              retreat_if_stuck=True)),
+        ]),
+    ])
+
+
+def final_look(ctx: SkillContext, name: str) -> FailureIsSuccess:
+    """One best-effort look; a poor estimate keeps the last good one (and is reported)."""
+    return FailureIsSuccess(f"Best effort: {name.lower()}", Sequence(name, memory=True, children=[
+        *settle_and_sense(ctx), Estimate(ctx, name="Estimate the final wire", keep_good=True)]))
+
+
 def confirm(ctx: SkillContext) -> Sequence:
     """The mission's own sensing confirms the job before it says success: the part is out (its
     grip checked after the extraction) and the wire, as last seen well since the release (the
     final look after the park; when the target arm holding the part out hides a stretch of it,
-    the look at the released wire), is off the part and both tools where they are now. The
-    path the part came out along is not judged again: the released wire springs back into it,
-    behind the part, and that is no failure (the part's socket is empty; the sim's verdict
-    agrees). Not confirmed, the mission fails and the safe abort keeps the extracted part."""
-    look = FailureIsSuccess("Best effort: final look", Sequence("Final look", memory=True,
-                                                                children=[
-        *settle_and_sense(ctx), Estimate(ctx, name="Estimate the final wire", keep_good=True)]))
+    the look at the released wire), is off the part and both tools where they are now. When
+    neither look saw it well (the arm holding the part out hides it), the part is carried home
+    and the wire looked at again. The path the part came out along is not judged again: the
+    released wire springs back into it, behind the part, and that is no failure (the part's
+    socket is empty; the sim's verdict agrees). Not confirmed, the mission fails and the safe
+    abort keeps the extracted part."""
     return Sequence("Confirm", memory=True, children=[
-        look,
-        SeenSinceRelease(ctx),
+        final_look(ctx, "Final look"),
+        Selector("Seen since the release", memory=True, children=[
+            SeenSinceRelease(ctx),
+            Sequence("The part out of the view, look again", memory=True, children=[
+                timed(ctx, GoHome(ctx, "target", name="Carry the part out of the view")),
+                final_look(ctx, "Look again"),
+                SeenSinceRelease(ctx, name="Wire seen since the release, at last?"),
+            ]),
+        ]),
         WireOffArms(ctx),
     ])
 

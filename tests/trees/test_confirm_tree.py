@@ -5,6 +5,7 @@ in its gripper."""
 
 from __future__ import annotations
 
+import json
 import pathlib
 
 import numpy as np
@@ -89,15 +90,69 @@ def test_a_wire_left_on_a_tool_is_not_a_success(tmp_path):
 
 def test_a_poor_final_look_leaves_the_look_at_the_released_wire_to_confirm(tmp_path):
     # captures: before, after the move, after the release, the final look (poor: the target
-    # arm hides a stretch). The release look confirms; both poor, nothing seen since the
-    # release confirms anything
-    for confidences, ok in (([0.9, 0.9, 0.9, 0.1], True), ([0.9, 0.9, 0.1, 0.1], False)):
+    # arm hides a stretch). The release look confirms; both poor, the part is carried home and
+    # the wire looked at again: a good look then confirms, a poor one does not, and nothing
+    # seen since the release confirms anything
+    cases = (([0.9, 0.9, 0.9, 0.1], True, False), ([0.9, 0.9, 0.1, 0.1, 0.9], True, True),
+             ([0.9, 0.9, 0.1, 0.1, 0.1], False, True))
+    for n, (confidences, ok, carried) in enumerate(cases):
         services, _ = fake_services(confidences=confidences)
         world = FakeWorld(services)
-        result = run(world, tmp_path / str(ok))
+        result = run(world, tmp_path / str(n))
         assert result.success is ok, result.reason
+        lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+        homes = [x["path"] for x in lines if x.get("kind") == "GoHome" and x["to"] == "SUCCESS"]
+        assert any(p.endswith("Carry the part out of the view") for p in homes) is carried
         if not ok:
-            assert result.reason == ("Wire seen since the release?: estimate 1 is from frame 1, "
-                                     "not after the extraction and release (frame 1)")
+            assert result.reason == ("Wire seen since the release, at last?: estimate 1 is from "
+                                     "frame 1, not after the extraction and release (frame 1)")
             assert result.outcome == "aborted"
         keys.reset_mission_keys()
+
+
+class BlockedByThePart(FakeMotion):
+    """The wire arm's way home is blocked while the other arm holds the part out beside it (any
+    grasping arm away from home): its home moves and back-offs are refused until the part has
+    gone home."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.part_home = False
+
+    @property
+    def wire_arm(self) -> str | None:
+        held = py_trees.blackboard.Blackboard.storage.get(keys.HELD_WIRE.name)
+        return None if held is None else held.side
+
+    def joint_move(self, side, q, q_goal, scene, *, holding_wire=None,  # noqa: ANN001, ANN202
+                   grasping_target=None):
+        plan = super().joint_move(side, q, q_goal, scene, holding_wire=holding_wire,
+                                  grasping_target=grasping_target)
+        if grasping_target == side:
+            self.part_home = True
+            return plan
+        if side == self.wire_arm and not self.part_home:
+            return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "RRT-Connect found no path")
+        return plan
+
+    def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+        plan = super().line(side, q, T_world_goal, scene, **kw)
+        if side == self.wire_arm and not self.part_home and kw.get("holding_wire") == side:
+            return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "back-off too near the part")
+        return plan
+
+
+def test_a_wire_arm_boxed_in_by_the_part_parks_after_the_part_is_carried_home(tmp_path):
+    motion = BlockedByThePart()
+    services, _ = fake_services(motion=motion)
+    world = FakeWorld(services)
+
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    homes = [x["path"].rsplit("/", 1)[-1] for x in lines
+             if x.get("kind") == "GoHome" and x["to"] in ("SUCCESS", "FAILURE")]
+    assert homes[-3:] == ["Park the wire arm", "Carry the part home",
+                          "Park the wire arm after the part"]
+    assert result.outcome == "success"
+    assert all(np.allclose(world.arms[s].q, 0.0) for s in ("left", "right"))  # both home
