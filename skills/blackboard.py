@@ -169,6 +169,16 @@ class ClearabilityEntry:
     reason: str  # one line with the numbers
 
 
+@dataclass(frozen=True)
+class SearchEntry:
+    """How the clearing search went on the latest estimates: how many in a row it found no
+    clearing candidate left on (0 once one is found), and what it said on the last."""
+
+    estimate_index: int  # the estimate last searched
+    exhausted_in_row: int  # consecutive estimates searched with nothing new to try
+    reason: str  # the last exhaustion's message ('' when the last search found one)
+
+
 # ---- keys ---------------------------------------------------------------------------------
 FRAME: Key[CapturedFrame] = Key("/wire/frame", CapturedFrame, "SenseWire",
                                 "latest RGB-D capture")
@@ -201,9 +211,12 @@ CLEARABILITY: Key[ClearabilityEntry] = Key("/plan/clearability", ClearabilityEnt
                                            "Clearable", "the clearability bound on the "
                                            "latest estimate judged, and the refusal")
 
+SEARCH: Key[SearchEntry] = Key("/plan/search", SearchEntry, "Simulate",
+                               "estimates in a row the clearing search found nothing new on")
+
 ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, ANCHORS, PLAN, CANDIDATE, ALLOCATION,
                                   MOTIONS, TARGET_WAY, GRASP_POSES, HELD_WIRE, RELEASED,
-                                  HELD_TARGET, EXTRACTED, CLEARABILITY)
+                                  HELD_TARGET, EXTRACTED, CLEARABILITY, SEARCH)
 
 
 def released_by(bb: BB) -> Side | None:

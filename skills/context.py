@@ -101,6 +101,9 @@ class MissionParams:
     # needing 92.4 and 93.1 % (21-trial realistic run at 8061425, which refused at 92 % and so
     # refused the 93.1 % one); every wire needing 95.7 % or more failed
     refuse_fraction: float = 0.95
+    # the clearing search finding nothing new on this many estimates in a row ends the
+    # mission's attempts (skills.refused): refused when nothing moved, else the safe abort
+    give_up_after_exhausted: int = 2
     move_strain_budget: float = 0.16  # models.wire.strain's predicted bending strain of a move
     # (with the 0.5 in radius) at most this: the rig measured 1.5-1.7x less than predicted,
     # so ~0.10 real against the 0.125 damage limit (docs/mission.md, "Strain budget")

@@ -1,5 +1,8 @@
-"""not_refused: go on unless the mission refused (skills.clearable). FAILURE when the latest
-clearability verdict is a refusal, else SUCCESS. With `at_rest`, FAILURE only when there is
+"""not_refused: go on unless the mission refused (skills.clearable) or gave up the search.
+FAILURE when the latest clearability verdict is a refusal, or when the clearing search found
+nothing new to try on `MissionParams.give_up_after_exhausted` estimates in a row (skills.simulate:
+the search is deterministic and the wire, not moved, is seen about the same each time; one
+more look was given its chance), else SUCCESS. With `at_rest`, FAILURE only when there is
 also nothing to undo: no arm holds the wire and both arms are within `loaded_tolerance_rad` of
 where they started. The safe abort then has nothing to let go of and nowhere to go, and must not
 move the arms of a mission that never started to move them."""
@@ -9,7 +12,7 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Status
 
-from skills.blackboard import BB, CLEARABILITY, HELD_WIRE, RELEASED, wire_holder
+from skills.blackboard import BB, CLEARABILITY, HELD_WIRE, RELEASED, SEARCH, wire_holder
 from skills.context import SkillContext
 
 
@@ -19,11 +22,22 @@ class NotRefused(py_trees.behaviour.Behaviour):
         super().__init__(name=name)
         self.ctx = ctx
         self.at_rest = at_rest
-        self.bb = BB(self, reads=(CLEARABILITY, HELD_WIRE, RELEASED))
+        self.bb = BB(self, reads=(CLEARABILITY, HELD_WIRE, RELEASED, SEARCH))
+
+    def _why(self) -> str | None:
+        verdict = self.bb.get(CLEARABILITY)
+        if verdict is not None and verdict.refused:
+            return verdict.reason
+        search = self.bb.get(SEARCH)
+        limit = self.ctx.params.give_up_after_exhausted
+        if search is not None and search.reason and search.exhausted_in_row >= limit:
+            return (f"no clearing move on {search.exhausted_in_row} looks in a row: "
+                    f"{search.reason}")
+        return None
 
     def update(self) -> Status:
-        verdict = self.bb.get(CLEARABILITY)
-        if verdict is None or not verdict.refused:
+        why = self._why()
+        if why is None:
             self.feedback_message = "not refused"
             return Status.SUCCESS
         if self.at_rest:
@@ -31,7 +45,7 @@ class NotRefused(py_trees.behaviour.Behaviour):
             if still:
                 self.feedback_message = f"refused, but {still}"
                 return Status.SUCCESS
-        self.feedback_message = f"refused: {verdict.reason}"
+        self.feedback_message = f"refused: {why}"
         return Status.FAILURE
 
     def _something_to_undo(self) -> str:

@@ -21,7 +21,16 @@ from models.planning.planner import PlanResult
 from models.planning.wire_move import executed_clearance
 from skills.arm_ops import compute
 from skills.base import Skill, StepFailed, StepFn
-from skills.blackboard import BB, CANDIDATE, ESTIMATE, PLAN, CandidateChoice, PlanEntry
+from skills.blackboard import (
+    BB,
+    CANDIDATE,
+    ESTIMATE,
+    PLAN,
+    SEARCH,
+    CandidateChoice,
+    PlanEntry,
+    SearchEntry,
+)
 from skills.candidate_checks import hand_clear, is_stiff, planned_hand, straight_spans
 from skills.context import SkillContext
 from skills.ops import Op
@@ -45,14 +54,22 @@ def same_action(node: int, hand: np.ndarray, tried: tuple[int, np.ndarray]) -> b
 class Simulate(Skill):
     def __init__(self, ctx: SkillContext, name: str = "Simulate pushes") -> None:
         super().__init__(name, ctx)
-        self.bb = BB(self, reads=(ESTIMATE,), writes=(PLAN, CANDIDATE))
+        self.bb = BB(self, reads=(ESTIMATE, SEARCH), writes=(PLAN, CANDIDATE, SEARCH))
         self.tried: list[tuple[int, np.ndarray]] = []  # (grasp node, hand goal) tried
         self._scene: Scene | None = None
         self._estimate_index = -1
         self._nodes = np.zeros((0, 3))
         self._radius_m: float | None = None
+        self._exhausted_tried = -1  # len(tried) when the last search found nothing new
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
+        est = self.bb.require(ESTIMATE)
+        search = self.bb.get(SEARCH)
+        if (search is not None and search.reason and search.estimate_index == est.index
+                and self._exhausted_tried == len(self.tried)):
+            # searched on this very estimate with these candidates tried: the search is
+            # deterministic, so it would find nothing again (a retry on the same estimate)
+            raise StepFailed(f"{search.reason} (estimate {est.index} already searched)")
         return [("plan", self._plan)]
 
     def _plan(self) -> Op:
@@ -135,12 +152,19 @@ class Simulate(Skill):
         self.bb.set(PLAN, PlanEntry(result=result, estimate_index=self._estimate_index,
                                     nodes=self._nodes, scene=self._scene))
         clearing = sum(1 for c in result.candidates if c.verdict == "clears")
+        before = self.bb.get(SEARCH)
         if index is None:
-            raise StepFailed(f"no clearing candidate left: {len(self.tried)} tried, none new "
-                             f"in {levels} search level(s) ({clearing} of "
-                             f"{len(result.candidates)} clear in the last; "
-                             f"{unexecutable} in all clear only with more move than the "
-                             f"wire allows)")
+            reason = (f"no clearing candidate left: {len(self.tried)} tried, none new "
+                      f"in {levels} search level(s) ({clearing} of "
+                      f"{len(result.candidates)} clear in the last; "
+                      f"{unexecutable} in all clear only with more move than the "
+                      f"wire allows)")
+            in_row = 1 if before is None else before.exhausted_in_row + (
+                before.estimate_index != self._estimate_index or not before.reason)
+            self.bb.set(SEARCH, SearchEntry(self._estimate_index, in_row, reason))
+            self._exhausted_tried = len(self.tried)
+            raise StepFailed(reason)
+        self.bb.set(SEARCH, SearchEntry(self._estimate_index, 0, ""))
         cand = result.candidates[index]
         self.bb.set(CANDIDATE, CandidateChoice(index=index, attempt=len(self.tried),
                                                candidate=cand))

@@ -3,7 +3,8 @@ sim's truth):
 
 - `success`: the tree succeeded (its last steps confirm the part out and the wire clear of it);
 - `refused`: the mission judged from its own estimate that nothing can clear the path
-  (skills.clearable) and no arm moved;
+  (skills.clearable), or its clearing search found no move to try on `give_up_after_exhausted`
+  looks in a row (skills.refused), and no arm moved;
 - `aborted`: it tried, and the rig is safe: both arms answer, no arm holds the wire, and both
   are back within `loaded_tolerance_rad` of where they started, but for an arm holding a part it
   has extracted, which stays out of the rack with it (a silent camera makes nothing unsafe);
@@ -19,7 +20,15 @@ from typing import Literal
 import py_trees
 
 from devices.client.interfaces import SIDES
-from skills.blackboard import CLEARABILITY, EXTRACTED, HELD_WIRE, RELEASED, ClearabilityEntry
+from skills.blackboard import (
+    CLEARABILITY,
+    EXTRACTED,
+    HELD_WIRE,
+    RELEASED,
+    SEARCH,
+    ClearabilityEntry,
+    SearchEntry,
+)
 from skills.context import SkillContext
 
 Outcome = Literal["success", "refused", "aborted", "failed"]
@@ -40,9 +49,17 @@ def _read(name: str) -> object:
     return bb.get(name) if bb.exists(name) else None
 
 
-def refusal() -> ClearabilityEntry | None:
+def refusal(ctx: SkillContext) -> str | None:
+    """Why the mission refused (the clearability bound, or a search with nothing to try on
+    enough looks in a row: skills.refused), or None."""
     entry = _read(CLEARABILITY.name)
-    return entry if isinstance(entry, ClearabilityEntry) and entry.refused else None
+    if isinstance(entry, ClearabilityEntry) and entry.refused:
+        return entry.reason
+    search = _read(SEARCH.name)
+    if (isinstance(search, SearchEntry) and search.reason
+            and search.exhausted_in_row >= ctx.params.give_up_after_exhausted):
+        return f"no clearing move on {search.exhausted_in_row} looks in a row: {search.reason}"
+    return None
 
 
 def unsafe_because(ctx: SkillContext) -> str:
@@ -72,11 +89,11 @@ def unsafe_because(ctx: SkillContext) -> str:
 def judge(ctx: SkillContext, tree_succeeded: bool, moved: bool, tree_reason: str) -> Judged:
     if tree_succeeded:
         return Judged("success", "")
-    refused = refusal()
+    refused = refusal(ctx)
     if refused is not None and not moved:
-        return Judged("refused", f"refused: {refused.reason}")
+        return Judged("refused", f"refused: {refused}")
     why = unsafe_because(ctx)
     if why:
         return Judged("failed", f"{tree_reason}; rig not safe: {why}")
     return Judged("aborted", tree_reason if refused is None else
-                  f"refused after moving: {refused.reason}")
+                  f"refused after moving: {refused}")

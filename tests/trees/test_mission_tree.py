@@ -227,7 +227,14 @@ def test_safe_abort_releases_and_homes_when_no_candidate_works(tmp_path):
     assert not result.success
     assert "no clearing candidate left" in result.reason
     simulate_failures = leaf_failures(result, "Simulate")
-    assert len(simulate_failures) == world.ctx.params.candidate_attempts - 1
+    # the search found nothing new on two looks in a row: the attempts end there, not after
+    # every candidate attempt (the same estimate is not searched twice either)
+    limit = world.ctx.params.give_up_after_exhausted
+    assert limit < world.ctx.params.candidate_attempts - 1
+    assert len(simulate_failures) == limit
+    refusals = [m for m in leaf_failures(result, "NotRefused") if "looks in a row" in m]
+    assert refusals and refusals[0].startswith(
+        f"refused: no clearing move on {limit} looks in a row: no clearing candidate left")
     abort = [n for n in grab.root.iterate() if n.name == "Safe abort"][0]
     assert abort.status == Status.FAILURE  # ran to its end: "Mission aborted"
     for side in ("left", "right"):

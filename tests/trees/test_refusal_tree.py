@@ -93,3 +93,26 @@ def test_a_wire_needing_more_than_the_taut_limit_but_within_the_refusal_limit_is
     result = run(world, tmp_path)
     assert world.ctx.params.taut_fraction < 0.93 < world.ctx.params.refuse_fraction
     assert result.success and result.outcome == "success", result.reason
+
+
+def test_a_search_with_nothing_to_try_on_two_looks_refuses_and_searches_no_estimate_twice(
+        tmp_path):
+    """No clearing candidate on the first estimate, none on a second look: the attempts end
+    (refused: nothing moved), and the retries on one estimate do not plan it again."""
+    from tests.fakes import fake_plan
+
+    services, _ = fake_services(clear=[False], plans=[fake_plan(n_clear=0)])
+    planned: list[int] = []
+
+    def plan(scene, level):  # noqa: ANN001, ANN202
+        planned.append(level)
+        return services.plan(scene, level)
+
+    world = FakeWorld(services=dataclasses.replace(services, plan=plan))
+    result = run(world, tmp_path)
+    assert result.outcome == "refused" and result.exit_code == 3, result.reason
+    assert "no clearing move on 2 looks in a row: no clearing candidate left" in result.reason
+    # one search per look: the retries on one estimate (plan_attempts of them) are answered
+    # from the search already made
+    assert world.ctx.params.plan_attempts > 1 and planned.count(0) == 2
+    assert all(not arm.sent for arm in world.arms.values())  # nothing moved, not even a gripper
