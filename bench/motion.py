@@ -6,7 +6,8 @@
   reports success and an independent FK is within 1 mm / 1 deg. Targets (issue 5): >= 99.5 %,
   median <= 3 ms. The same poses are also solved by placo from the seed alone (no closed-form
   starts), in the same run, to show what the starts buy.
-- Trajectories: ruckig rest-to-rest joint moves (random pairs), and 10 cm Cartesian lines.
+- Trajectories: ruckig rest-to-rest joint moves (random pairs), and 10 cm Cartesian lines, each
+  also solved with the IK at every sample (before issue 20's stride) in the same run.
 - Whole grasp plan on the example scenes: wire grasp poses, reach + approach, move the wire,
   target grasp (reach, approach, extraction) while the other arm holds.
 - Joint-path planner: random start/goal pairs across a planted box in front of the arm whose
@@ -33,7 +34,7 @@ import numpy.typing as npt
 from models.geometry.collision import CollisionGroup
 from models.geometry.scene import load_scene
 from models.motion.arm_collision import ArmCollisionChecker
-from models.motion.cartesian import cartesian_line
+from models.motion.cartesian import CartesianLimits, cartesian_line
 from models.motion.path_planner import JointPathPlanner, PlannerParams
 from models.motion.planner import MotionPlanner
 from models.motion.reference import ReferenceArmCollisionChecker, ReferenceJointPathPlanner
@@ -254,16 +255,27 @@ def run(quick: bool) -> dict[str, Any]:
         joint_trajectory(a, b)
         traj_ms.append((time.perf_counter() - t0) * 1e3)
     out["joint_trajectory_incl_100Hz_sampling"] = _stats(traj_ms)
-    line_ms = []
+    # the same lines with the IK at every 5th sample (the default) and at every sample (the
+    # line as first built), alternated, so their ratio is measured in one run
+    line_ms: dict[int, list[float]] = {5: [], 1: []}
+    worst_mm: dict[int, float] = {5: 0.0, 1: 0.0}
     q = {"left": SEED_Q, "right": SEED_Q}
     T0 = kin.fk("right", SEED_Q)
     for _ in range(5 if quick else 20):
         T1 = T0.copy()
         T1[:3, 3] += rng.uniform(-0.07, 0.07, 3)
-        t0 = time.perf_counter()
-        cartesian_line(kin, "right", q, T1)  # type: ignore[arg-type]
-        line_ms.append((time.perf_counter() - t0) * 1e3)
-    out["cartesian_line_10cm"] = _stats(line_ms)
+        for stride in (5, 1):
+            t0 = time.perf_counter()
+            path = cartesian_line(kin, "right", q, T1,  # type: ignore[arg-type]
+                                  CartesianLimits(ik_stride=stride))
+            line_ms[stride].append((time.perf_counter() - t0) * 1e3)
+            worst_mm[stride] = max(worst_mm[stride], 1e3 * path.max_deviation_m)
+    out["cartesian_line_10cm"] = {**_stats(line_ms[5]),
+                                  "max_deviation_mm": round(worst_mm[5], 4)}
+    out["cartesian_line_10cm_ik_every_sample"] = {**_stats(line_ms[1]),
+                                                  "max_deviation_mm": round(worst_mm[1], 4)}
+    out["cartesian_line_speedup"] = round(
+        float(np.median(line_ms[1])) / max(float(np.median(line_ms[5])), 1e-9), 2)
     out["grasp_plan"] = {nm: _grasp_plan(kin, nm) for nm in
                          ("horizontal_blocking.json", "vertical_blocking.json")}
     out["joint_path_planner"] = _planner(kin, 5 if quick else 30, rng)
