@@ -19,9 +19,10 @@
                            home) and fail
         extract target (0.22 m, else a shorter line and then carry the target home, best
         effort: out of the wire's swing back), release the wire, look at it (best effort:
-        the park plans against where it is), park the wire arm (best effort); the target
-        arm keeps the part; confirm: the wire as last seen well since the release is off the
-        part and both tools, else FAILURE
+        the park plans against where it is), park the wire arm (best effort: the part home
+        first where it boxes the wire arm in); confirm: the wire as last seen well since the
+        release is off the part and both tools (seen by neither look: the part home, look
+        again), else FAILURE; then the part home (best effort)
       safe abort: refused with nothing moved -> FAILURE at once (nothing may move); else
                   let go of the wire (open, back off), open both grippers and home both arms
                   (not one holding an extracted part: it stays, holding it), FAILURE (each step
@@ -140,6 +141,10 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         look_after_release(ctx, "Look at the released wire"),
         FailureIsSuccess("Best effort: park", park_wire_arm(ctx)),
         confirm(ctx),
+        # confirmed: the part goes home too, so both arms end parked (slowly: carry_slowdown;
+        # where it cannot, it stays held out of the rack, as the safe abort leaves it)
+        FailureIsSuccess("Best effort: the part home", timed(ctx, GoHome(
+            ctx, "target", name="Park the target arm with the part"))),
     ])
     body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission, safe_abort(ctx)))
     # After the guard halted it (a device gone, an e-stop): once every device is back and the
