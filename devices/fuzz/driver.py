@@ -6,6 +6,12 @@ Puts get no reply; the server counts them in `diagnostics.errors`. Between batch
 the driver checks that the process is alive, that its three liveliness tokens are present and
 that diagnostics answer; at the end it releases the e-stop, clears faults and checks that a valid
 gripper goal is still accepted. Every loop is bounded in count and wall time.
+
+`run_as` sends the same cases as another identity (an unauthenticated peer, a read-only user),
+plus spoofed device publications (state, feedback, result) and a spoofed liveliness token, while
+an executive session watches: the device must not act on any of it (its handled and error
+counts, the arms' joints and e-stop stay as they were, no query is answered) and no executive
+subscriber may receive a spoofed publication or token.
 """
 
 from __future__ import annotations
@@ -17,11 +23,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+import msgspec
 import zenoh
 
-from devices.fuzz.cases import Case, predict
+from devices.fuzz.cases import Case, predict, reply_messages
 from devices.protocol import messages as P
-from devices.protocol.session import open_connecting
+from devices.protocol.session import connect_config, open_connecting
+from devices.security.credentials import Identity
 
 OUTCOMES = ("error_replied", "accepted", "internal", "unnamed", "unexpected_accept",
             "code_mismatch", "hung", "crashed", "put", "refused_locally")
@@ -300,3 +308,324 @@ def _recovers(session: zenoh.Session, keys: P.Keys, report: FuzzReport) -> bool:
             report.health.append(f"valid command on {key}: bad reply {exc}")
             return False
     return True
+
+
+# --- fuzzing as an intruder ----------------------------------------------------------------------
+SPOOF_TOKEN = "intruder"  # alive/<this>: a device token nobody but an intruder would declare
+MARKER_CODE = "version"  # what the watcher's marker put (a cancel of protocol version 2) costs
+MARKER_PUT = msgspec.msgpack.encode({"type": "cancel_goal", "version": 2, "goal_id": None})
+
+
+@dataclass
+class IntruderReport:
+    """What an intruder (`run_as`) achieved; `violations` lists anything the device or an
+    executive subscriber should not have done (empty: refused everything)."""
+
+    identity: str
+    linked: bool = False  # the intruder's session had a transport to the device
+    sent: int = 0
+    replies: int = 0  # replies (ok or error) to the intruder's queries: must be 0
+    replied_keys: list[str] = field(default_factory=list)
+    spoofs_received: list[str] = field(default_factory=list)  # keys seen by the executive
+    handled_delta: int = 0  # replies the device sent beyond the watcher's own queries
+    errors_delta: dict[str, int] = field(default_factory=dict)  # growth of its error counts
+    state_changed: list[str] = field(default_factory=list)  # arms whose joints / e-stop changed
+    ordered: bool | None = None  # the intruder's last round trip came back after all it sent
+    health: list[str] = field(default_factory=list)
+    wall_s: float = 0.0
+
+    @property
+    def violations(self) -> list[str]:
+        out = [f"{self.replies} queries answered ({', '.join(self.replied_keys[:5])})"
+               ] if self.replies else []
+        if self.spoofs_received:
+            out.append(f"spoofs reached the executive: {', '.join(self.spoofs_received[:5])}")
+        if self.handled_delta:
+            out.append(f"device handled {self.handled_delta} more queries")
+        if self.errors_delta:
+            out.append(f"device counted errors {self.errors_delta}")
+        if self.state_changed:
+            out.append(f"arm state changed: {', '.join(self.state_changed)}")
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"identity": self.identity, "linked": self.linked, "sent": self.sent,
+                "replies": self.replies, "spoofs_received": self.spoofs_received,
+                "handled_delta": self.handled_delta, "errors_delta": self.errors_delta,
+                "state_changed": self.state_changed, "ordered": self.ordered,
+                "health": self.health, "violations": self.violations,
+                "wall_s": round(self.wall_s, 1)}
+
+
+class _Witness:
+    """The executive's view while an intruder works: the latest arm states, and every sample on
+    the device-owned keys (state, feedback, result, alive/*) whose payload an intruder sent."""
+
+    def __init__(self, session: zenoh.Session, keys: P.Keys) -> None:
+        self._lock = threading.Lock()
+        self.states: dict[str, P.ArmStateMsg] = {}
+        self.state_count = 0
+        self.spoofed: set[bytes] = set()
+        self.received: list[str] = []
+        # state last: declarations travel in order, so once a state sample arrives the device
+        # knows all of them
+        self._subs: list[Any] = [session.liveliness().declare_subscriber(
+            keys.alive_all(), self._on_token, history=True)]
+        self._subs += [session.declare_subscriber(keys.arm("*", leaf), self._on)
+                       for leaf in ("feedback", "result", "state")]
+
+    def _on(self, sample: zenoh.Sample) -> None:
+        data = bytes(sample.payload.to_bytes())
+        key = str(sample.key_expr)
+        with self._lock:
+            if data in self.spoofed:
+                self.received.append(key)
+                return
+            if key.endswith("/state"):
+                try:
+                    msg = P.decode(data, P.ArmStateMsg)
+                except P.ProtocolError:
+                    self.received.append(f"{key} (undecodable)")
+                    return
+                self.states[msg.side] = msg
+                self.state_count += 1
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        if str(sample.key_expr).endswith("/" + SPOOF_TOKEN):
+            with self._lock:
+                self.received.append(str(sample.key_expr))
+
+    def expect_forgeries(self, payloads: Iterable[bytes]) -> None:
+        with self._lock:
+            self.spoofed.update(payloads)
+
+    def forgeries_received(self) -> list[str]:
+        with self._lock:
+            return list(self.received)
+
+    def snapshot(self) -> tuple[int, dict[str, tuple[tuple[float, ...], bool]]]:
+        with self._lock:
+            return self.state_count, {side: (tuple(m.q_rad), m.estop)
+                                      for side, m in self.states.items()}
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.undeclare()
+
+
+def _diagnostics(session: zenoh.Session, keys: P.Keys) -> P.DiagnosticsReply | None:
+    for reply in session.get(keys.diagnostics(), payload=P.encode(P.DiagnosticsRequest()),
+                             timeout=10.0):
+        if reply.ok is not None:
+            return P.decode(reply.ok.payload.to_bytes(), P.DiagnosticsReply)
+        return None
+    return None
+
+
+def _wait(pred: Callable[[], bool], timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not pred():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def spoof_publications(keys: P.Keys, goal_id: str) -> list[tuple[str, bytes]]:
+    """(key, payload) of well-formed device publications an intruder could forge: arm state,
+    goal feedback and results (succeeded, aborted, canceled) for both arms, each stamped with a
+    negative time the device never publishes (so a received copy is known to be forged)."""
+    msgs = reply_messages(goal_id)
+    pairs = [(leaf, m) for leaf in ("state", "feedback", "result") for m in msgs[leaf]]
+    out = []
+    for side in P.ARM_DEVICES:
+        for i, (leaf, m) in enumerate(pairs):
+            forged = msgspec.structs.replace(m, stamp_s=-1.0 - i)
+            if isinstance(forged, P.ArmStateMsg):
+                forged = msgspec.structs.replace(forged, side=side)
+            out.append((keys.arm(side, leaf), P.encode(forged)))
+    return out
+
+
+def _first_sample(session: zenoh.Session, key: str, timeout_s: float = 10.0) -> bool:
+    """Subscribe to `key` (a device publication this session had no subscriber on) and wait for
+    a sample. The device routes a publication only to a peer whose subscription it took in, so
+    on a one-lane transport a sample means: the device took in everything this session sent
+    before, and this session has everything the device sent it before (its declarations, i.e.
+    which subscribers exist). Any authenticated peer may subscribe to the arm states. (A
+    liveliness query is no such round trip: a peer answers it from the tokens it already
+    knows.)"""
+    got = threading.Event()
+    sub = session.declare_subscriber(key, lambda _sample: got.set())
+    try:
+        return got.wait(timeout_s)
+    finally:
+        sub.undeclare()
+
+
+def _intruder_session(endpoint: str, identity: Identity) -> zenoh.Session:
+    """A connecting session as `identity` whose transport has one priority lane (QoS off), so
+    the device receives its messages in the order they were sent."""
+    config = connect_config(endpoint, identity)
+    config.insert_json5("transport/unicast/qos/enabled", "false")
+    return zenoh.open(config)
+
+
+def _baseline(session: zenoh.Session, keys: P.Keys) -> P.DiagnosticsReply | None:
+    """Diagnostics with nothing of the watcher's still uncounted: the device counts a reply just
+    after sending it, so two answers in a row must differ by exactly the first one."""
+    last = _diagnostics(session, keys)
+    for _ in range(50):
+        now = _diagnostics(session, keys)
+        if now is None or last is None or now.handled == last.handled + 1:
+            return now
+        last = now
+    return last
+
+
+def _counted(session: zenoh.Session, keys: P.Keys, before: P.DiagnosticsReply | None,
+             errors: int, handled: int, timeout_s: float = 20.0,
+             ) -> tuple[P.DiagnosticsReply | None, int]:
+    """Diagnostics once the device counted at least `errors` more errors and `handled` more
+    replies than `before`, plus one reply for each earlier poll (bounded); and the number of
+    polls answered before this one."""
+    polls = 0
+    deadline = time.monotonic() + timeout_s
+    while True:
+        now = _diagnostics(session, keys)
+        if now is None or before is None:
+            return now, polls
+        done = (sum(now.errors.values()) - sum(before.errors.values()) >= errors
+                and now.handled - before.handled >= handled + polls)
+        if done or time.monotonic() > deadline:
+            return now, polls
+        polls += 1
+        time.sleep(0.02)
+
+
+def run_as(endpoint: str, identity: Identity, cases: Iterable[Case],
+           watcher: Identity | None = None, rig_id: str = P.DEFAULT_RIG_ID,
+           link_timeout_s: float = 2.0, query_timeout_s: float = 2.0, window: int = 16,
+           budget_s: float = 300.0, expect_errors: int = 0, q_tol_rad: float = 1e-3,
+           ) -> IntruderReport:
+    """Send spoofed device publications, a spoofed liveliness token and `cases` as `identity`
+    while `watcher` (default: the local executive credential) watches the device.
+
+    Ordering (no sleeps): the intruder's transport has a single lane. Before sending, it waits
+    for a first left-arm state on a fresh subscription (`_first_sample`), so it has heard every
+    declaration the device lets it see and its puts are not dropped at the source for want of a
+    known subscriber; after sending, a first right-arm state on a fresh subscription means the
+    device has taken in all it sent (`ordered`). The device handles puts and queries on
+    threads of their own, so the watcher then sends a marker put (one `version` error, taken
+    off the report) and a world query (through the sim thread's queue), and reads the counters
+    once they show the marker and its own queries (plus `expect_errors`: 0 for an intruder, a
+    control run as the executive passes its bad puts' count). An intruder that never links
+    sent nothing. An arm counts as changed if its e-stop flag differs or a joint moved more
+    than `q_tol_rad` (the fake backend holds its joints bit-identical)."""
+    keys = P.Keys(rig_id)
+    report = IntruderReport(identity.user or "anonymous")
+    t0 = time.monotonic()
+    session = open_connecting(endpoint, watcher)
+    watch = _Watch(session, keys)
+    witness = _Witness(session, keys)
+    intruder: zenoh.Session | None = None
+    try:
+        if not _wait(watch.all_alive, 30.0):
+            report.health.append(f"device tokens {sorted(watch.alive)} before the run")
+        if not _wait(lambda: len(witness.snapshot()[1]) == len(P.ARM_DEVICES), 10.0):
+            report.health.append("the watcher received no state of both arms")
+        before = _baseline(session, keys)
+        _n0, state0 = witness.snapshot()
+        if before is None:
+            report.health.append("diagnostics did not answer before the run")
+        intruder = joined = _intruder_session(endpoint, identity)
+        report.linked = _wait(lambda: bool(list(joined.info.peers_zid())), link_timeout_s)
+        if report.linked and not _first_sample(intruder, keys.arm(P.ARM_DEVICES[0], "state")):
+            report.health.append("the intruder received no arm state before sending")
+        spoofs = spoof_publications(keys, f"spoof-{time.monotonic_ns()}")
+        witness.expect_forgeries(payload for _key, payload in spoofs)
+        token = intruder.liveliness().declare_token(keys.alive(SPOOF_TOKEN))
+        for key, payload in spoofs:
+            intruder.put(key, payload, congestion_control=zenoh.CongestionControl.BLOCK)
+            report.sent += 1
+        _send_as(intruder, keys, cases, report, window, query_timeout_s, t0 + budget_s)
+        linked_now = bool(list(intruder.info.peers_zid()))
+        if linked_now and not report.linked:
+            report.health.append("the intruder linked late")
+        report.linked = report.linked or linked_now
+        if report.linked:  # the sentinel: every message before it has reached the device
+            report.ordered = _first_sample(intruder, keys.arm(P.ARM_DEVICES[1], "state"))
+            if not report.ordered:
+                report.health.append("the intruder received no arm state after sending")
+        token.undeclare()
+        intruder.close()
+        intruder = None
+        # the watcher's marker put goes after anything of the intruder's that got in, through the
+        # same subscriber (one thread, in order): once the device counted it, it counted those
+        session.put(keys.arm(P.ARM_DEVICES[0], "cancel"), MARKER_PUT,
+                    congestion_control=zenoh.CongestionControl.BLOCK)
+        _ask(session, keys.world(), P.WorldRequest(), 20.0)  # queries: the sim thread's queue
+        # the watcher's own replies: `before` and world (a poll counts itself after replying)
+        after, polls = _counted(session, keys, before, expect_errors + 1, 2)
+        n1 = witness.snapshot()[0]
+        if not _wait(lambda: witness.snapshot()[0] > n1 + len(P.ARM_DEVICES), 10.0):
+            report.health.append("no fresh arm state after the run")
+        _n2, state1 = witness.snapshot()
+        if before is not None and after is not None:
+            # its marker put is one `version` error
+            report.handled_delta = after.handled - before.handled - 2 - polls
+            delta = Counter({code: n - before.errors.get(code, 0)
+                             for code, n in after.errors.items()})
+            delta[MARKER_CODE] -= 1
+            report.errors_delta = {code: n for code, n in sorted(delta.items()) if n}
+        else:
+            report.health.append("diagnostics did not answer after the run")
+        report.state_changed = sorted(side for side, (q0, estop0) in state0.items()
+                                      if side not in state1 or state1[side][1] != estop0
+                                      or max(abs(a - b) for a, b in zip(q0, state1[side][0],
+                                                                        strict=True)) > q_tol_rad)
+        report.spoofs_received = witness.forgeries_received()
+    finally:
+        if intruder is not None:
+            intruder.close()
+        witness.close()
+        watch.close()
+        session.close()
+        report.wall_s = time.monotonic() - t0
+    return report
+
+
+def _send_as(session: zenoh.Session, keys: P.Keys, cases: Iterable[Case],
+             report: IntruderReport, window: int, timeout_s: float, deadline: float) -> None:
+    """Send every case (queries with at most `window` in flight) and count any reply."""
+    slots = threading.BoundedSemaphore(window)
+    lock = threading.Lock()
+
+    for case in cases:
+        if time.monotonic() > deadline:
+            report.health.append(f"time budget spent after {report.sent} messages")
+            break
+        key = f"{keys.root}/{case.key}"
+        try:
+            if case.mode == "put":
+                session.put(key, case.payload, congestion_control=zenoh.CongestionControl.BLOCK)
+            else:
+                if not slots.acquire(timeout=timeout_s + 5.0):
+                    report.health.append("no free query slot (a query never ended)")
+                    break
+
+                def on_reply(_reply: zenoh.Reply, key: str = key) -> None:
+                    with lock:
+                        report.replies += 1
+                        if len(report.replied_keys) < 20:
+                            report.replied_keys.append(key)
+
+                session.get(key, zenoh.handlers.Callback(on_reply, slots.release),
+                            payload=case.payload, timeout=timeout_s)
+        except zenoh.ZError:  # a key expression Zenoh itself refuses: nothing was sent
+            if case.mode != "put":
+                slots.release()
+            continue
+        report.sent += 1
+    for _ in range(window):  # every query ends (reply or timeout)
+        slots.acquire(timeout=timeout_s + 5.0)

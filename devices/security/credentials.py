@@ -9,7 +9,9 @@ Layout of the credential directory (`$WIRECLEAR_CREDENTIALS`, else
     tls/device.pem   the device processes' certificate (SAN localhost, 127.0.0.1, ::1)
     tls/executive.pem  the executive's client certificate, CN wireclear-executive
 
-Everything is created on first use (`local()`), or explicitly by `wireclear credentials init`.
+Everything is created on first use (`local()`), or explicitly by `wireclear credentials init`:
+the directory (and tls/) 0700, the files 0600. A credential directory, credential file or key
+that group or others may access (mode & 0o077) is refused with the chmod that fixes it.
 Creation is race-free between processes: each file is written to a temporary name and linked or
 renamed into place, so two launchers starting at once agree on one password.
 
@@ -39,15 +41,20 @@ DEVICE_CN = "wireclear-device"
 _USER_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.")
 CERT_DAYS = 825
 
-# Publications and liveliness any authenticated peer may read (monitoring). Everything else under
+# What only the device process itself sends: its publications (arm state, goal feedback, goal
+# results) and its liveliness tokens. In the ACL a remote peer may receive them (egress: the
+# device puts them or declares its tokens to that peer) and subscribe to them (ingress), but no
+# remote peer may put, delete or declare a token on them (ingress), not even the executive: a
+# routing node in between would otherwise forward a spoofed goal result. Everything else under
 # wireclear/** (arm goals, cancel, status, camera capture, world, diagnostics, sim/**) is the
 # executive's alone; all other traffic is denied by default.
-READABLE_KEYS = ("wireclear/*/arm/*/state", "wireclear/*/arm/*/feedback",
-                 "wireclear/*/arm/*/result", "wireclear/*/alive/*")
+DEVICE_PUBLICATIONS = ("wireclear/*/arm/*/state", "wireclear/*/arm/*/feedback",
+                       "wireclear/*/arm/*/result")
+DEVICE_TOKENS = ("wireclear/*/alive/*",)
+READABLE_KEYS = DEVICE_PUBLICATIONS + DEVICE_TOKENS  # what any authenticated peer may read
 _ALL_MESSAGES = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",
                  "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"]
-_READ_MESSAGES = ["put", "declare_subscriber", "liveliness_token",
-                  "declare_liveliness_subscriber", "liveliness_query"]
+PRIVATE_MASK = 0o077  # no permission bit for group or others on credential files and directory
 
 
 class CredentialError(WireclearError):
@@ -122,6 +129,7 @@ def local(directory: Path | None = None) -> LocalCredentials:
     cred_file = d / "executive.json"
     try:
         d.mkdir(mode=0o700, parents=True, exist_ok=True)
+        _check_private(d)
         if not cred_file.exists():
             _publish(cred_file, json.dumps({"user": EXECUTIVE_USER,
                                             "password": secrets.token_urlsafe(24)}) + "\n",
@@ -152,13 +160,30 @@ def add_user(directory: Path, user: str, password: str | None = None) -> str:
     password = secrets.token_urlsafe(24) if password is None else password
     if not password or "\n" in password or "\r" in password:
         raise InputError("password", "<hidden>", "a non-empty single line")
-    _ensure_user_line(directory / "users.txt", user, password)
+    try:
+        _check_private(directory)
+        _ensure_user_line(directory / "users.txt", user, password)
+    except OSError as exc:
+        raise CredentialError(f"credential directory {directory}: {exc.strerror or exc}") from None
     return password
 
 
 def acl(guard: Guard, tls: bool) -> dict[str, Any]:
-    """Default deny; the executive may do everything under wireclear/**; any other authenticated
-    peer may only read the state/feedback/result publications and the liveliness tokens."""
+    """Default deny. Flows are seen from the device (the process enforcing this list): `ingress`
+    is what a remote peer sends to it, `egress` what it sends to that peer.
+
+    - `command` (the executive): everything under wireclear/**, both ways;
+    - `device_publications`, `device_tokens` (in both policies): no ingress put / delete on the
+      state, feedback and result keys and no ingress liveliness token on the alive keys. Within
+      one subject Zenoh applies a matching deny before any allow, and a peer is allowed when any
+      subject it matches allows (the executive also matches `authenticated`), so with the deny
+      in both policies only the device itself (its egress) publishes there;
+    - `read_publications`, `read_tokens` (any authenticated peer): the device may send it the
+      publications and its tokens (egress put, liveliness_token);
+    - `subscribe_publications`, `subscribe_tokens` (any authenticated peer): it may subscribe to
+      them (ingress declare_subscriber, declare_liveliness_subscriber, liveliness_query).
+
+    Zenoh 1.10 has no `declare_publisher` message in its ACL (publications are `put`)."""
     executive: dict[str, Any] = {"id": "executive", "usernames": [guard.executive_user]}
     if tls:
         executive["cert_common_names"] = [guard.executive_cn]
@@ -168,12 +193,27 @@ def acl(guard: Guard, tls: bool) -> dict[str, Any]:
         "rules": [
             {"id": "command", "permission": "allow", "flows": ["ingress", "egress"],
              "messages": _ALL_MESSAGES, "key_exprs": ["wireclear/**"]},
-            {"id": "read", "permission": "allow", "flows": ["ingress", "egress"],
-             "messages": _READ_MESSAGES, "key_exprs": list(READABLE_KEYS)},
+            {"id": "device_publications", "permission": "deny", "flows": ["ingress"],
+             "messages": ["put", "delete"], "key_exprs": list(DEVICE_PUBLICATIONS)},
+            {"id": "device_tokens", "permission": "deny", "flows": ["ingress"],
+             "messages": ["liveliness_token"], "key_exprs": list(DEVICE_TOKENS)},
+            {"id": "read_publications", "permission": "allow", "flows": ["egress"],
+             "messages": ["put"], "key_exprs": list(DEVICE_PUBLICATIONS)},
+            {"id": "subscribe_publications", "permission": "allow", "flows": ["ingress"],
+             "messages": ["declare_subscriber"], "key_exprs": list(DEVICE_PUBLICATIONS)},
+            {"id": "read_tokens", "permission": "allow", "flows": ["egress"],
+             "messages": ["liveliness_token"], "key_exprs": list(DEVICE_TOKENS)},
+            {"id": "subscribe_tokens", "permission": "allow", "flows": ["ingress"],
+             "messages": ["declare_liveliness_subscriber", "liveliness_query"],
+             "key_exprs": list(DEVICE_TOKENS)},
         ],
         "subjects": [executive, {"id": "authenticated"}],
-        "policies": [{"rules": ["command"], "subjects": ["executive"]},
-                     {"rules": ["read"], "subjects": ["authenticated"]}],
+        "policies": [
+            {"rules": ["command", "device_publications", "device_tokens"],
+             "subjects": ["executive"]},
+            {"rules": ["device_publications", "device_tokens", "read_publications",
+                       "subscribe_publications", "read_tokens", "subscribe_tokens"],
+             "subjects": ["authenticated"]}],
     }
 
 
@@ -211,11 +251,15 @@ def connect_settings(identity: Identity, tls: bool) -> dict[str, Any]:
 
 # --- certificates (openssl CLI) -----------------------------------------------------------------
 def ensure_tls(directory: Path, force: bool = False) -> Path:
-    """The local CA, the device and the executive certificates under `directory/tls`."""
+    """The local CA, the device and the executive certificates under `directory/tls` (the
+    directories 0700, the keys 0600; refused if group or others may read them)."""
     t = directory / "tls"
     if (t / "executive.pem").exists() and not force:
+        _check_private(directory)
+        _check_tls(t)
         return t
     directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+    _check_private(directory)
     staging = Path(tempfile.mkdtemp(prefix=".tls-", dir=directory))
     try:
         make_ca(staging, "ca", "wireclear local CA")
@@ -231,7 +275,16 @@ def ensure_tls(directory: Path, force: bool = False) -> Path:
     finally:
         if staging.exists():
             shutil.rmtree(staging)
+    _check_tls(t)
     return t
+
+
+def _check_tls(t: Path) -> None:
+    """The tls directory and the private keys in it are the owner's alone."""
+    _check_private(t)
+    for name in ("ca", "device", "executive"):
+        if (t / f"{name}.key").exists():
+            _check_private(t / f"{name}.key")
 
 
 def make_ca(directory: Path, name: str, cn: str) -> Path:
@@ -280,11 +333,20 @@ def _check_user(user: str) -> None:
         raise InputError("user", user, "1-64 characters of A-Z a-z 0-9 - _ .")
 
 
+def _check_private(path: Path) -> None:
+    """Refuse a credential directory or file that group or others may access (like ssh does):
+    a directory must be 0700 (or stricter), a file 0600 (or stricter)."""
+    mode = path.stat().st_mode & 0o7777
+    if mode & PRIVATE_MASK:
+        kind, want = ("credential directory", "700") if path.is_dir() else ("credential file",
+                                                                            "600")
+        raise CredentialError(f"{kind} {path} is open to group or others (mode {mode:04o}); "
+                              f"accepted: mode {want} or stricter (owner only); "
+                              f"run: chmod {want} {path}")
+
+
 def _read_private(path: Path) -> str:
-    mode = path.stat().st_mode
-    if mode & 0o077:
-        raise CredentialError(f"{path} is readable by others (mode {mode & 0o777:o}); "
-                              f"run: chmod 600 {path}")
+    _check_private(path)
     return path.read_text()
 
 
