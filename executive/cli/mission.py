@@ -1,11 +1,11 @@
-"""`wireclear mission show NAME` and `wireclear mission run [NAME] [--scenario SPEC] [--rig
-ENDPOINT] [--json] [--realtime]`."""
+"""`wireclear mission show NAME`, `wireclear mission run [NAME] [--scenario SPEC] [--rig
+ENDPOINT] [--json] [--realtime]` and `wireclear mission palette [--out FILE]`. NAME is a tree of
+trees/registry.py or a tree file, FILE.xml (trees/xml_tree.py)."""
 
 from __future__ import annotations
 
 import json
 import pathlib
-import sys
 import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -17,6 +17,8 @@ from executive.runtime.errors import RigUnavailable
 
 if TYPE_CHECKING:
     from executive.faults.spec import FaultSpec
+    from executive.runtime.live import LiveServer
+    from executive.runtime.mcap_record import Sink
     from models.geometry.world import WorldModel
 
 DEFAULT_TREE = "clear_wire"
@@ -25,7 +27,7 @@ DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README de
 
 @click.group("mission")
 def mission() -> None:
-    """Show or run a mission tree."""
+    """Show or run a mission tree (or a tree file), or write the node palette for Groot2."""
 
 
 @mission.command("show")
@@ -35,19 +37,38 @@ def mission() -> None:
               help="Where NAME.dot and NAME.png go.")
 @click.option("--ascii", "as_ascii", is_flag=True, help="ASCII instead of Unicode text.")
 def show(name: str, out_dir: pathlib.Path, as_ascii: bool) -> None:
-    """Print tree NAME as text and write its picture (NAME.dot and NAME.png)."""
+    """Print tree NAME (or a tree file, FILE.xml) as text and write its picture (NAME.dot and
+    NAME.png; for FILE.xml, FILE.xml.dot and FILE.xml.png)."""
     import py_trees  # noqa: PLC0415
 
     from executive.pictures.tree_picture import offline_context, render_png, to_dot  # noqa: PLC0415
     from trees import registry  # noqa: PLC0415
 
-    root = registry.build(name, offline_context())
+    root = registry.build(name, offline_context())  # a bad tree file: exit 2, one line
     text = (py_trees.display.ascii_tree if as_ascii else py_trees.display.unicode_tree)(root)
     click.echo(text)
+    stem = pathlib.Path(name).name if registry.is_tree_file(name) else name
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / f"{name}.dot").write_text(to_dot(root))
-    render_png(root, out_dir / f"{name}.png")
-    click.echo(f"picture: {out_dir / (name + '.png')} (dot: {out_dir / (name + '.dot')})")
+    (out_dir / f"{stem}.dot").write_text(to_dot(root))
+    render_png(root, out_dir / f"{stem}.png")
+    click.echo(f"picture: {out_dir / (stem + '.png')} (dot: {out_dir / (stem + '.dot')})")
+
+
+@mission.command("palette")
+@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=pathlib.Path),
+              default=None, help="Write it to this file (default: print it).")
+def palette(out_file: pathlib.Path | None) -> None:
+    """The TreeNodesModel of every skill and condition, with its ports (BehaviorTree.CPP v4), so
+    Groot2 can open and edit tree files: load it as a palette, or paste its <TreeNodesModel>
+    into a tree file."""
+    from trees.palette import palette_document  # noqa: PLC0415
+
+    text = palette_document()
+    if out_file is None:
+        click.echo(text, nl=False)
+        return
+    out_file.write_text(text, encoding="utf-8")
+    click.echo(f"palette: {out_file}")
 
 
 @mission.command("run")
@@ -78,20 +99,35 @@ def show(name: str, out_dir: pathlib.Path, as_ascii: bool) -> None:
               help="On the embedded sim with realistic sensing and no --world: calibrate the "
                    "camera first (a plate on the left gripper, docs/world-model.md), so the "
                    "mission runs on the calibrated pose, not the nominal one.")
+@click.option("--live", "live_view", is_flag=True,
+              help="Serve the mission's channels (those of its mission.mcap) over the Foxglove "
+                   "WebSocket protocol while it runs, on 127.0.0.1:--live-port (Foxglove: Open "
+                   "connection > Foxglove WebSocket).")
+@click.option("--live-port", type=click.IntRange(0, 65535), default=8765, show_default=True,
+              help="The port --live listens on (0: any free port, printed).")
 def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, realtime: bool,
         method: str, runs_root: pathlib.Path, max_wall_s: float,
         fault_specs: tuple[str, ...] = (), world_file: pathlib.Path | None = None,
-        calibrate: bool = True, via_drivers: bool = False) -> None:
-    """Run mission NAME on the embedded sim (started and stopped here) or on --rig ENDPOINT.
+        calibrate: bool = True, via_drivers: bool = False, live_view: bool = False,
+        live_port: int = 8765) -> None:
+    """Run mission NAME (or a tree file, FILE.xml) on the embedded sim (started and stopped
+    here) or on --rig ENDPOINT.
 
     Exit code 0 success, 3 refused (nothing moved: nothing can clear the path), 4 aborted
     (the rig was made safe), 5 failed (the rig is not known safe), 1 the mission could not run
-    (no rig), 2 bad input."""
+    (no rig), 2 bad input.
+
+    Without --json the tree's status is printed as it ticks: redrawn in place on a terminal, a
+    plain log otherwise. Every mission writes mission.mcap beside its trace (open it in
+    Foxglove with docs/foxglove-layout.json); --live serves the same channels while it runs."""
     from trees import registry  # noqa: PLC0415
 
-    if name not in registry.names():
-        raise click.BadParameter(f"{name!r}; accepted: {' | '.join(registry.names())}",
-                                 param_hint="NAME")
+    if not registry.known(name):
+        raise click.BadParameter(f"{name!r}; accepted: {registry.accepted()}", param_hint="NAME")
+    if registry.is_tree_file(name):
+        from executive.pictures.tree_picture import offline_context  # noqa: PLC0415
+
+        registry.build(name, offline_context())  # a bad tree file: exit 2 before the sim starts
     from executive.faults.spec import parse_fault_spec  # noqa: PLC0415
 
     faults = [parse_fault_spec(s) for s in fault_specs]  # bad input: exit 2 naming the field
@@ -100,12 +136,13 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         from models.geometry.world import load_world_model  # noqa: PLC0415
 
         world = load_world_model(world_file)  # bad input: exit 2 naming the field
+    live_server = _start_live(live_port) if live_view else None
     t0 = time.monotonic()
     try:
         out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
-                         runs_root=runs_root, max_wall_s=max_wall_s,
-                         live=sys.stdout.isatty() and not as_json, faults=faults,
-                         world=world, calibrate=calibrate, via_drivers=via_drivers)
+                         runs_root=runs_root, max_wall_s=max_wall_s, live=not as_json,
+                         faults=faults, world=world, calibrate=calibrate,
+                         via_drivers=via_drivers, live_server=live_server)
     except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
         if as_json:
             click.echo(json.dumps({"success": False, "outcome": None, "tree": name,
@@ -114,12 +151,28 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         else:
             click.echo(f"mission {name}: FAILURE ({exc})", err=True)
         raise click.exceptions.Exit(1) from None
+    finally:
+        if live_server is not None:
+            live_server.stop()
     out["wall_s"] = round(time.monotonic() - t0, 3)
     if as_json:
         click.echo(json.dumps(out))
     else:
         click.echo(summary(out))
     raise click.exceptions.Exit(exit_code(out))
+
+
+def _start_live(port: int) -> LiveServer:
+    """The live view's server, before anything starts: a port in use is exit 2, at once."""
+    from executive.runtime.live import LiveServer, LiveServerError  # noqa: PLC0415
+
+    try:
+        server = LiveServer.start(port)
+    except LiveServerError as exc:
+        raise click.BadParameter(str(exc), param_hint="--live-port") from None
+    click.echo(f"live view: {server.url} (Foxglove: Open connection > Foxglove WebSocket; "
+               "layout docs/foxglove-layout.json)", err=True)
+    return server
 
 
 def exit_code(out: dict[str, Any]) -> int:
@@ -134,12 +187,13 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
                method: str, runs_root: pathlib.Path, max_wall_s: float,
                live: bool = False, faults: Sequence[FaultSpec] = (),
                world: WorldModel | None = None, calibrate: bool = True,
-               via_drivers: bool = False) -> dict[str, Any]:
+               via_drivers: bool = False, live_server: Sink | None = None) -> dict[str, Any]:
     """Start the sim when no rig is given, connect, run, stop; returns the --json object.
     With `world` (a world file) the rig's `world` key is never asked. On the embedded sim with
     the `camera` effect (realistic sensing) and no world file, the camera is calibrated first
     (`calibrate`; executive.runtime.calibration.calibrate_on_sim), as a user calibrates a rig
-    before a mission: the mission then runs on the calibrated pose."""
+    before a mission: the mission then runs on the calibrated pose. `live` prints the tree's
+    status as it ticks; `live_server` (the live view) gets the mission's channels."""
     sensing = None
     calibration: dict[str, Any] | None = None
     if rig_endpoint is None:
@@ -169,7 +223,7 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             result = run_on_devices(devices, MissionOptions(
                 tree=name, scenario=scenario_spec if rig_endpoint is None else endpoint,
                 runs_root=runs_root, method=method, faults=tuple(faults), live=live,
-                max_wall_s=max_wall_s, world=world))
+                max_wall_s=max_wall_s, world=world, live_server=live_server))
             # the evaluation side, after the mission: a rig given with --rig may be hardware,
             # and no answer there means no verdict
             result = with_verdict(result, sim_verdict(devices.sim,

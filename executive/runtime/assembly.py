@@ -24,6 +24,7 @@ from executive.faults.spec import FaultSchedule, FaultSpec
 from executive.faults.wrappers import inject
 from executive.runtime.errors import RigUnavailable
 from executive.runtime.launch import Devices
+from executive.runtime.mcap_record import Sink
 from executive.runtime.mission import MissionResult, run_mission
 from executive.runtime.record import write_json_atomic
 from executive.runtime.tick import DeviceClock, TickObserver
@@ -48,7 +49,9 @@ class MissionOptions:
     header: Mapping[str, Any] = field(default_factory=dict)
     faults: Sequence[FaultSpec] = ()
     observers: Sequence[TickObserver] = ()  # after the record's own, before the fault schedule
-    live: bool = False  # redraw the tree with its statuses on the terminal
+    live: bool = False  # print the tree's status as it ticks (in place on a terminal)
+    # serve the record's channels live (executive.runtime.live.LiveServer, `--live`)
+    live_server: Sink | None = None
     max_wall_s: float = 600.0  # halt the mission after this much wall time
     # the world model from the user's world file; None: the one the rig serves (`world` key)
     world: WorldModel | None = None
@@ -120,7 +123,8 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
             header["faults"] = [f.text() for f in options.faults]
         result = run_mission(options.tree, ctx, runs_root=options.runs_root,
                              scenario=options.scenario, header=header,
-                             live=options.live, observers=observers,
+                             live=options.live, live_server=options.live_server,
+                             observers=observers,
                              max_wall_s=options.max_wall_s)
     if schedule is not None:
         add_fault_report(result, schedule)

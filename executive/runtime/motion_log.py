@@ -11,7 +11,7 @@ a core, the CPU time does not. The skills never see either."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import py_trees
 
@@ -21,6 +21,7 @@ from devices.client.interfaces import (
     GoalHandle,
     GripperAction,
     JointTrajectory,
+    Side,
 )
 from skills.blackboard import ESTIMATE
 from skills.context import Rig
@@ -36,6 +37,8 @@ class MotionLog:
     first_estimate_s: float | None = None  # clock at the end of the tick that made it
     first_motion_cpu_s: float | None = None  # cpu_clock at the same two moments
     first_estimate_cpu_s: float | None = None
+    # told of every trajectory goal as it is sent (the MCAP record); must not raise
+    listeners: list[Callable[[Side, JointTrajectory], None]] = field(default_factory=list)
 
     def moved(self) -> bool:
         return self.trajectories > 0
@@ -84,6 +87,8 @@ class LoggedArm(ArmClient):
 
     def send_trajectory(self, trajectory: JointTrajectory) -> GoalHandle:
         self.log.on_trajectory()
+        for listener in self.log.listeners:
+            listener(self.side, trajectory)
         return self.inner.send_trajectory(trajectory)
 
     def send_gripper(self, command: GripperAction, max_force_N: float) -> GoalHandle:

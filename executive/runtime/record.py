@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import logging
 import os
 import pathlib
 import re
 import tempfile
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import cv2
@@ -36,6 +38,9 @@ from skills.blackboard import (
     PlanEntry,
     WireEstimateEntry,
 )
+
+log = logging.getLogger(__name__)
+TraceTap = Callable[[Mapping[str, object]], None]
 
 
 def behaviour_path(node: py_trees.behaviour.Behaviour) -> str:
@@ -135,11 +140,15 @@ def new_run_dir(root: pathlib.Path, scenario: str, now: dt.datetime | None = Non
 
 
 class MissionRecord:
-    """A tick observer: traces status changes and saves frames and plans as they appear."""
+    """A tick observer: traces status changes and saves frames and plans as they appear.
+    `taps` see every trace line after it is written (the MCAP record, the terminal's status); a
+    tap that raises is dropped with a warning, and the trace goes on."""
 
-    def __init__(self, run_dir: pathlib.Path, header: dict[str, Any] | None = None) -> None:
+    def __init__(self, run_dir: pathlib.Path, header: dict[str, Any] | None = None,
+                 taps: Sequence[TraceTap] = ()) -> None:
         self.dir = run_dir
         self.trace = TraceWriter(run_dir / "trace.jsonl")
+        self._taps = list(taps)
         self._last: dict[int, tuple[Status, str]] = {}
         self._frame_index = -1
         self._estimate_index = -1
@@ -149,7 +158,7 @@ class MissionRecord:
             self._bb.register_key(key=key.name, access=py_trees.common.Access.READ)
         self.failures: list[dict[str, Any]] = []
         self.files: list[str] = []
-        self.trace.write({"event": "start", **(header or {})})
+        self._write({"event": "start", **(header or {})})
         self.trace.sync()
 
     def on_tick(self, tick: int, root: py_trees.behaviour.Behaviour, sim_s: float,
@@ -163,7 +172,7 @@ class MissionRecord:
                         "path": behaviour_path(node), "kind": type(node).__name__,
                         "from": before[0].name, "to": now[0].name, "message": now[1],
                         "leaf": not node.children}
-                self.trace.write(line)
+                self._write(line)
                 if now[0] == Status.FAILURE:
                     self.failures.append(line)
             self._last[key] = now
@@ -171,8 +180,18 @@ class MissionRecord:
         self._save_artifacts()
 
     def event(self, name: str, **fields: Any) -> None:
-        self.trace.write({"event": name, **fields})
+        self._write({"event": name, **fields})
         self.trace.sync()
+
+    def _write(self, line: dict[str, Any]) -> None:
+        self.trace.write(line)
+        for tap in list(self._taps):
+            try:
+                tap(line)
+            except Exception as exc:  # noqa: BLE001 - the trace is the record, a tap is not
+                self._taps.remove(tap)
+                log.warning("trace tap %r failed and is dropped: %s: %s", tap,
+                            type(exc).__name__, exc)
 
     def _get(self, name: str) -> Any:
         return self._bb.get(name) if self._bb.exists(name) else None
@@ -218,7 +237,7 @@ class MissionRecord:
         self.files.append(name)
 
     def finish(self, result: dict[str, Any]) -> pathlib.Path:
-        self.trace.write({"event": "end", "success": result.get("success")})
+        self._write({"event": "end", "success": result.get("success")})
         self.trace.close()
         path = self.dir / "result.json"
         write_json_atomic(path, {**result, "files": sorted(set(self.files))})
