@@ -37,6 +37,9 @@ ROT_LENGTH_M = 0.1  # [m / rad] rotation-to-length equivalence for the path para
 # joint 0.031 rad per sample, so this is 10x the speed limit
 MAX_JOINT_STEP_RAD = 10 * VEL_LIMIT_RAD_S / SAMPLE_RATE_HZ
 MIN_SPEED_SCALE = 0.05  # never retimed slower than 1/20 of the planned speed
+# [m] a deviation with a collision pair this near the IK's collision margin is the margin
+# holding the tool off the line (the other arm, itself), not the IK lagging: not retimed
+HELD_OFF_M = 0.001
 
 
 @dataclass(frozen=True)
@@ -98,17 +101,21 @@ def line_poses(T0: npt.NDArray[np.float64], T1: npt.NDArray[np.float64],
 
 
 def _failure(kin: DualArmKinematics, r: IKResult, at_s: float, dev: float, rot: float,
-             lim: CartesianLimits) -> str:
+             lim: CartesianLimits) -> tuple[str, bool]:
     """Why the line fails at path parameter `at_s`, its worst deviation so far `dev` [m] and
-    `rot` [rad], and the IK result `r` there ('' if it does not)."""
+    `rot` [rad], and the IK result `r` there ('' if it does not), and whether the IK was held
+    off the line by its collision margin (a pair within HELD_OFF_M of it): slower, the line
+    would be held off the same way."""
     if dev > lim.max_deviation_m or rot > lim.max_rot_error_rad:
         a, b, d = kin.nearest_pair(r.q)
+        params = getattr(kin, "params", None)
+        margin = float(getattr(params, "collision_margin_m", -math.inf))
         return (f"deviation {dev * 1e3:.2f} mm / {math.degrees(rot):.2f} deg at "
                 f"s={at_s:.3f}: {r.reason or 'IK lagging'} (nearest "
-                f"collision pair {a} - {b}, {d * 1e3:.1f} mm)")
+                f"collision pair {a} - {b}, {d * 1e3:.1f} mm)"), d <= margin + HELD_OFF_M
     if r.min_distance_m < 0.0:
-        return f"self-collision at s={at_s:.3f}"
-    return ""
+        return f"self-collision at s={at_s:.3f}", False
+    return "", False
 
 
 def _knots(n: int, stride: int) -> list[int]:
@@ -168,7 +175,7 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
         qs[0] = q0[s_]
         seed = {s_: q0[s_].copy(), o: q0[o]}
         dev, rot = 0.0, 0.0
-        failed = ""
+        failed, held_off = "", False
         path_s = prof.q_rad[:, 0]
 
         prev, i = 0, 0
@@ -184,7 +191,7 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
                     qs[i] = r.q[s_]
                     seed = {s_: r.q[s_], o: q0[o]}
                     dev, rot = max(dev, r.residual_pos_m), max(rot, r.residual_rot_rad)
-                    failed = _failure(kin, r, float(path_s[i]), dev, rot, lim)
+                    failed, held_off = _failure(kin, r, float(path_s[i]), dev, rot, lim)
                     if failed:
                         break
             else:
@@ -198,11 +205,12 @@ def cartesian_line(kin: DualArmKinematics, side: Side, q_start: Mapping[Side, np
                     if max(dev, d_pos) > dev or max(rot, d_rot) > rot:
                         at = j
                     dev, rot = max(dev, d_pos), max(rot, d_rot)
-                failed = _failure(kin, r, float(path_s[at]), dev, rot, lim)
+                failed, held_off = _failure(kin, r, float(path_s[at]), dev, rot, lim)
             if failed:
                 break
             prev = knot
-        if failed and failed.startswith("deviation") and attempt < lim.max_retime:
+        if failed and failed.startswith("deviation") and not held_off \
+                and attempt < lim.max_retime:
             reason = failed  # the IK lags the line (near a singularity): try it slower
             scale *= 0.5
             continue

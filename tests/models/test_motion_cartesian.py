@@ -122,3 +122,36 @@ def test_the_ik_runs_at_every_stride_th_sample_and_the_rest_are_checked_by_fk():
     assert strided.calls == len(range(5, n, 5)) + (0 if (n - 1) % 5 == 0 else 1)
     # joints linear in the path parameter between the knots: this stand-in's IK is linear too
     np.testing.assert_allclose(a.q_rad, b.q_rad, atol=1e-12)
+
+
+class HeldOffKin(JumpingKin):
+    """The IK tracks the line but is held 3 mm off it past s = 0.5 by its collision margin (the
+    nearest pair at the margin), or, with `pair_m` far from it, lags it there."""
+
+    def __init__(self, pair_m: float) -> None:
+        super().__init__()
+        self.pair_m = pair_m
+        self.params = DualArmKinematics().params
+
+    def ik(self, side, T, seed, hold_other=True, dt_s=0.01):  # noqa: ANN001, ANN201
+        r = super().ik(side, T, seed, hold_other, dt_s)
+        r.q[side][3] = 0.0  # no branch jump here
+        r.residual_pos_m = 0.003 if r.q[side][0] > 0.05 else 0.0
+        return r
+
+    def nearest_pair(self, q):  # noqa: ANN001, ANN201
+        return "left_gripper", "right_forearm", self.pair_m
+
+
+def test_a_line_held_off_by_the_collision_margin_is_not_retimed_but_a_lag_is():
+    T_goal = np.eye(4)
+    T_goal[:3, 3] = [0.4, 0.0, 0.3]  # 0.1 m along x
+    q0 = {"left": np.zeros(6), "right": np.zeros(6)}
+    margin = DualArmKinematics().params.collision_margin_m
+    held, lag = HeldOffKin(margin + 0.0005), HeldOffKin(0.05)
+    a = cartesian_line(held, "left", q0, T_goal)
+    b = cartesian_line(lag, "left", q0, T_goal)
+    assert not a.ok and not b.ok and "deviation 3.00 mm" in a.reason
+    assert "nearest collision pair left_gripper - right_forearm, 5.5 mm" in a.reason
+    # held off: one attempt; lagging: retimed max_retime times, each slower (more samples)
+    assert lag.calls > 4 * held.calls
