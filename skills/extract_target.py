@@ -39,7 +39,16 @@ class ExtractTarget(Skill):
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         held = self.bb.require(HELD_TARGET)
         side, force = held.side, self.ctx.params.target_force_N
-        return [
+        holder = wire_holder(self.bb)
+        steps: list[tuple[str, StepFn]] = []
+        if holder is not None:
+            # the wire slipped from the other hand (while this arm reached past it) would be
+            # dragged by the part coming out, and the still hand would feel nothing of it
+            wire_force = self.ctx.params.gripper_force_N
+            steps.append(("wire held", lambda: DoneOp(check_grip(
+                self.ctx, holder, self.ctx.params.wire_check, wire_force,
+                "wire before the extraction (slipped?)"))))
+        return steps + [
             ("plan extract", lambda: compute(self.ctx, "plan extract", self._plan, side)),
             ("extract", lambda: self._watched(lambda: run_plan(
                 self.ctx, side, self.results["plan extract"], "extract"), f"{side} extraction")),

@@ -157,3 +157,34 @@ def test_a_wire_arm_boxed_in_by_the_part_parks_after_the_part_is_carried_home(tm
                           "Park the target arm with the part"]  # already home: nothing to do
     assert result.outcome == "success"
     assert all(np.allclose(world.arms[s].q, 0.0) for s in ("left", "right"))  # both home
+
+
+def test_a_wire_slipped_from_its_hand_before_the_extraction_stops_it(tmp_path):
+    """The wire slips out of the still hand while the other arm takes the part (0.5 in #29 of
+    the 2ebf712 run: its pull fell from 4.6 to 0.0 N, and the extraction then dragged the loose
+    wire to 89 N): the grip is checked before the part is pulled out, and the mission never
+    says success."""
+    world = FakeWorld()
+    slipped: list[str] = []
+
+    def step(w: FakeWorld = world) -> None:
+        w.step()
+        wire = py_trees.blackboard.Blackboard.storage.get(keys.HELD_WIRE.name)
+        if wire is None or slipped:
+            return
+        other = "left" if wire.side == "right" else "right"
+        if any(kind == "close" for kind, _ in w.arms[other].sent):  # closing on the part
+            arm = w.arms[wire.side]
+            arm.holding, arm.opening_m, arm.effort_N = False, 0.0, 0.0
+            slipped.append(wire.side)
+
+    result = run_mission("clear_wire", world.ctx, runs_root=tmp_path, scenario="fake",
+                         before_tick=lambda: step(), period_s=0.0, stall_timeout_s=None,
+                         max_ticks=20000)
+    assert slipped and not result.success
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    failed = [x["message"] for x in lines
+              if x.get("kind") == "ExtractTarget" and x["to"] == "FAILURE"]
+    assert failed and failed[0].startswith(
+        f"failed: wire before the extraction (slipped?): {slipped[0]} fingers closed to 0.0 mm")
+    assert extracted() is None
