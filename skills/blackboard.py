@@ -179,6 +179,44 @@ class SearchEntry:
     reason: str  # the last exhaustion's message ('' when the last search found one)
 
 
+@dataclass(frozen=True)
+class PartEntry:
+    """One part of a maintenance mission (trees/maintenance.py) and how it went."""
+
+    index: int  # into the world model's parts (WorldModel.targets)
+    name: str
+    # not tried | running | success | refused | aborted | failed (executive.runtime.outcome's,
+    # judged for this part from the robot's own readings)
+    outcome: str
+    reason: str = ""  # the tree's own (a refusal, what is not safe); the record has the rest
+    refusal: str = ""  # the refusal, when the part's abort began with nothing to undo
+    subtree: str = ""  # the name of the part's subtree: its leaves' failures are its reasons
+
+
+@dataclass(frozen=True)
+class PartsReport:
+    """Every part the maintenance mission takes, in order, with its outcome so far."""
+
+    parts: tuple[PartEntry, ...]
+
+    def entry(self, index: int) -> PartEntry | None:
+        return next((p for p in self.parts if p.index == index), None)
+
+    def with_entry(self, entry: PartEntry) -> PartsReport:
+        return PartsReport(tuple(entry if p.index == entry.index else p for p in self.parts))
+
+
+@dataclass(frozen=True)
+class LetGoParts:
+    """The parts let go after their extraction, and where each was let go: pulled out along
+    its axis, it stays there on its guide (docs/mission.md, "Maintenance: several parts")."""
+
+    centres_m: tuple[tuple[int, tuple[float, float, float]], ...]  # (part index, centre [m])
+
+    def as_mapping(self) -> dict[int, tuple[float, float, float]]:
+        return dict(self.centres_m)
+
+
 # ---- keys ---------------------------------------------------------------------------------
 FRAME: Key[CapturedFrame] = Key("/wire/frame", CapturedFrame, "SenseWire",
                                 "latest RGB-D capture")
@@ -214,9 +252,22 @@ CLEARABILITY: Key[ClearabilityEntry] = Key("/plan/clearability", ClearabilityEnt
 SEARCH: Key[SearchEntry] = Key("/plan/search", SearchEntry, "Simulate",
                                "estimates in a row the clearing search found nothing new on")
 
+PARTS: Key[PartsReport] = Key("/maintenance/parts", PartsReport, "PartReport",
+                              "every part of a maintenance mission and its outcome so far")
+LET_GO: Key[LetGoParts] = Key("/maintenance/let_go", LetGoParts, "LetGoOfPart",
+                              "the parts let go after their extraction, and where")
+
 ALL_KEYS: tuple[Key[Any], ...] = (FRAME, ESTIMATE, ANCHORS, PLAN, CANDIDATE, ALLOCATION,
                                   MOTIONS, TARGET_WAY, GRASP_POSES, HELD_WIRE, RELEASED,
-                                  HELD_TARGET, EXTRACTED, CLEARABILITY, SEARCH)
+                                  HELD_TARGET, EXTRACTED, CLEARABILITY, SEARCH, PARTS, LET_GO)
+# what one part of a maintenance mission knew of its own target and its arms' roles: forgotten
+# before the next (skills.part_report), which begins only when no arm holds the wire. Its last
+# wire grasp too: otherwise "the wire arm" of a part taken with the path already clear would be
+# the last part's, maybe the arm now holding this part (it was sent home with it). The wire's
+# frames, estimates and anchors stay: it is the same wire
+PART_KEYS: tuple[Key[Any], ...] = (PLAN, CANDIDATE, ALLOCATION, MOTIONS, TARGET_WAY,
+                                   GRASP_POSES, HELD_WIRE, RELEASED, HELD_TARGET, EXTRACTED,
+                                   CLEARABILITY, SEARCH)
 
 
 def released_by(bb: BB) -> Side | None:
@@ -238,6 +289,12 @@ def wire_holder(bb: BB) -> Side | None:
 def reset_mission_keys() -> None:
     """Forget every mission value (call before a mission's first tick)."""
     for key in ALL_KEYS:
+        py_trees.blackboard.Blackboard.unset(key.name)
+
+
+def reset_part_keys() -> None:
+    """Forget what the last part of a maintenance mission knew of its target (PART_KEYS)."""
+    for key in PART_KEYS:
         py_trees.blackboard.Blackboard.unset(key.name)
 
 

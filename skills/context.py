@@ -17,6 +17,7 @@ from devices.client.interfaces import SIDES, ArmClient, ArmState, CameraClient, 
 from models.errors import InputError
 from models.geometry.scene import Scene
 from models.geometry.world import WorldModel
+from models.mission_file import MissionFile
 from models.wire.reach import ReachLimits
 from skills.services import Services
 
@@ -185,6 +186,9 @@ class SkillContext:
     # a loaded machine does not inflate; on the wall clock a loaded run cut allocations that an
     # idle one completes, and its decisions changed with the load. A test injects its own
     compute_clock: Callable[[], float] = time.thread_time
+    # the user's mission file (models.mission_file): the parts a maintenance mission takes, in
+    # order (None: every part of the world model, in its order); other trees ignore it
+    mission: MissionFile | None = None
 
     def wire_scene(self, nodes_m: npt.ArrayLike) -> Scene:
         """The world model with this wire (N, 3) [m] in it, at the mission's planning radius:

@@ -427,7 +427,8 @@ class FakeWorld:
     and then lets the devices answer (so a 1 s trajectory takes 1 s / dt_s ticks)."""
 
     def __init__(self, services: Services | None = None, dt_s: float = 0.1,
-                 params: Any = None) -> None:
+                 params: Any = None, world: Mapping[str, Any] | None = None) -> None:
+        """`world`: the world model's object (default WORLD, one part)."""
         from skills.context import InlineExecutor, MissionParams, Rig, SkillContext  # noqa
 
         self.clock = FakeClock()
@@ -435,7 +436,7 @@ class FakeWorld:
         self.arms = {"left": FakeArm("left", self.clock), "right": FakeArm("right", self.clock)}
         self.camera = FakeCamera(self.clock)
         self.rig = Rig(arms=self.arms, camera=self.camera,
-                       world_model=parse_world_model(WORLD))
+                       world_model=parse_world_model(WORLD if world is None else world))
         self.scripts: dict[str, Script] = {}
         if services is None:
             services, self.scripts = fake_services()

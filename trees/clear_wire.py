@@ -100,6 +100,14 @@ def clear_path(ctx: SkillContext) -> Sequence:
 
 
 def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
+    body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission(ctx), safe_abort(ctx)))
+    return Selector("clear_wire", memory=True, children=[body, after_a_halt(ctx, body)])
+
+
+def mission(ctx: SkillContext, part_home: bool = True) -> Sequence:
+    """The mission proper, from the first look to the confirmation, then the part home
+    (`part_home`; trees/maintenance.py runs it once per part, with that part the target, and
+    lets go of the part where it came out instead)."""
     p = ctx.params
     take = Selector("Take the target or put the wire back", memory=True, children=[
         Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
@@ -143,10 +151,14 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         confirm(ctx),
         # confirmed: the part goes home too, so both arms end parked (slowly: carry_slowdown;
         # where it cannot, it stays held out of the rack, as the safe abort leaves it)
-        FailureIsSuccess("Best effort: the part home", timed(ctx, GoHome(
-            ctx, "target", name="Park the target arm with the part"))),
+        *([FailureIsSuccess("Best effort: the part home", timed(ctx, GoHome(
+            ctx, "target", name="Park the target arm with the part")))] if part_home else []),
     ])
-    body = guarded(ctx, "Guarded mission", with_safe_abort(ctx, mission, safe_abort(ctx)))
+    return mission
+
+
+def after_a_halt(ctx: SkillContext, body: Sequence) -> Sequence:
+    """`body`: the guarded tree (its first two children are the guard's conditions)."""
     # After the guard halted it (a device gone, an e-stop): once every device is back and the
     # e-stop released (10 s on the mission clock at most), the safe abort still runs, so a
     # restarted arm does not keep holding the wire. Nothing waits when both arms are gone.
@@ -162,7 +174,7 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
         timed(ctx, wait, HALT_WAIT_S),
         guarded(ctx, "Safe abort after a halt", safe_abort(ctx)),
     ])
-    return Selector("clear_wire", memory=True, children=[body, after_halt])
+    return after_halt
 
 
 def park_wire_arm(ctx: SkillContext) -> Selector:

@@ -296,6 +296,11 @@
       <input_port name="retreat_if_stuck" type="bool" default="false">true | false</input_port>
       <input_port name="keep_extracted" type="bool" default="false">true | false</input_port>
     </Action>
+    <Action ID="LetGoOfPart"/>
+    <Action ID="PartReport">
+      <input_port name="part" type="int" default="0">an integer</input_port>
+      <input_port name="when" type="std::string" default="begin">begin | success | aborting | aborted | safe</input_port>
+    </Action>
     <Condition ID="DeviceAlive">
       <input_port name="devices" type="std::string" default="left;right;camera">text, or several separated by ';'</input_port>
     </Condition>
@@ -310,6 +315,7 @@
     <Condition ID="WasHalted">
       <input_port name="guard" type="std::string">the name of a ReactiveSequence built before this node (its DeviceAlive and NoEstop children are the guards) (required)</input_port>
     </Condition>
+    <Condition ID="PartsTaken"/>
     <!-- FAILURE of the child is RUNNING (py_trees FailureIsRunning): waits until the child succeeds -->
     <Decorator ID="FailureIsRunning"/>
     <SubTree ID="Perceive">

@@ -32,8 +32,10 @@ from skills.extract_target import ExtractTarget
 from skills.go_home import GoHome
 from skills.grasp_target import GraspTarget
 from skills.grasp_wire import GraspWire
+from skills.let_go_part import LetGoOfPart
 from skills.move_wire import MoveWire
 from skills.no_estop import NoEstop
+from skills.part_report import PartReport, PartsTaken
 from skills.path_clear import PathClear
 from skills.refused import NotRefused
 from skills.release import Release
@@ -65,6 +67,8 @@ LEAVES: tuple[tuple[type[py_trees.behaviour.Behaviour], NodeKind], ...] = (
     (ExtractTarget, "Action"),
     (Release, "Action"),
     (GoHome, "Action"),
+    (LetGoOfPart, "Action"),
+    (PartReport, "Action"),
     (DeviceAlive, "Condition"),
     (NoEstop, "Condition"),
     (EstimateGood, "Condition"),
@@ -73,6 +77,7 @@ LEAVES: tuple[tuple[type[py_trees.behaviour.Behaviour], NodeKind], ...] = (
     (SeenSinceRelease, "Condition"),
     (WireOffArms, "Condition"),
     (WasHalted, "Condition"),
+    (PartsTaken, "Condition"),
 )
 # decorators of the Python trees that BehaviorTree.CPP does not have: the palette declares them
 # so Groot2 knows them (its built-in controls and decorators need no model)

@@ -18,10 +18,11 @@ FILE_HINT = "FILE.xml (an existing tree file)"
 
 
 def _factories() -> dict[str, tuple[TreeFactory, str]]:
-    from trees import clear_wire, survey  # noqa: PLC0415 (keeps `import trees` cheap)
+    from trees import clear_wire, maintenance, survey  # noqa: PLC0415 (keeps `import trees` cheap)
 
     return {
         "clear_wire": (clear_wire.build, clear_wire.DOC),
+        "maintenance": (maintenance.build, maintenance.DOC),
         "survey": (survey.build, survey.DOC),
     }
 

@@ -21,6 +21,7 @@ class DepthSegRenderer:
         self.model = model
         self.width, self.height = width, height
         self._gl = mujoco.GLContext(width, height)
+        self._closed = False
         with self._current():
             self._scene = mujoco.MjvScene(model, maxgeom=10_000)
             self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
@@ -37,9 +38,10 @@ class DepthSegRenderer:
 
     @contextlib.contextmanager
     def _current(self) -> Iterator[None]:
-        """The GL context current for this block only, then released: the device server
-        renders in its sim thread and closes from its main thread, and an EGL context left
-        current in one thread cannot be made current in another (EGL_BAD_ACCESS)."""
+        """The GL context current for this block only, then released: an EGL context left
+        current in one thread cannot be made current in another (EGL_BAD_ACCESS), and a
+        SimRig may be closed from another thread than the one that rendered (in-process
+        users; the device server closes it in its sim thread)."""
         as_current = getattr(self._gl, "as_current", None)  # EGL's; OSMesa/GLFW have none
         if as_current is None:
             self._gl.make_current()
@@ -77,6 +79,13 @@ class DepthSegRenderer:
         return np.ascontiguousarray(z), table[segimage]
 
     def close(self) -> None:
+        """Free the MjrContext in this renderer's own GL context, then the context; a second
+        call does nothing. The device server calls it from the sim thread, the one that
+        rendered (devices/server/process.py); any thread works while no other one has the
+        context current, which `_current` ensures after every render."""
+        if self._closed:
+            return
+        self._closed = True
         with self._current():
             self._con.free()
         self._gl.free()
@@ -85,9 +94,8 @@ class DepthSegRenderer:
 def release_current_context() -> None:
     """Release whatever GL context this thread has current (EGL only: OSMesa and GLFW
     contexts are not bound to a thread this way). mujoco.Renderer leaves its context current
-    after rendering; the device server renders in its sim thread and closes the renderers from
-    its main thread, where a context still current elsewhere cannot be made current
-    (EGL_BAD_ACCESS)."""
+    after rendering, and a context still current in one thread cannot be made current in
+    another (EGL_BAD_ACCESS) to be freed there."""
     if os.environ.get("MUJOCO_GL", "").lower() != "egl":
         return
     from OpenGL import EGL  # noqa: PLC0415 (only with EGL, which mujoco.egl imports anyway)

@@ -82,9 +82,26 @@ def cube_home_center() -> np.ndarray:
     return np.array([PANEL_FACE_X - CUBE_SIZE / 2, 0.0, 0.0])
 
 
-def socket_walls(target_position_m: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """The four socket walls around the cube: (name, centre [m], full size [m]) in world axes.
-    Used by the MJCF builder and by the world model, so the two never disagree."""
+def target_body(index: int) -> str:
+    """The MuJoCo body of part `index` (0-based): `target` for the first, as every scenario
+    had it, `target_2`, `target_3` for the others (`targets=N`)."""
+    return "target" if index == 0 else f"target_{index + 1}"
+
+
+def socket_prefix(index: int) -> str:
+    """The first part's socket walls are `socket_top`, ...; the others' `socket_2_top`, ...
+    (every name starts `socket_`: the verdict counts them as the panel)."""
+    return "socket" if index == 0 else f"socket_{index + 1}"
+
+
+SOCKET_HALF_OUTER = CUBE_SIZE / 2 + SOCKET_CLEARANCE + SOCKET_WALL  # socket's outer half-width
+
+
+def socket_walls(target_position_m: np.ndarray, index: int = 0,
+                 ) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """The four socket walls around part `index`'s cube: (name, centre [m], full size [m]) in
+    world axes. Used by the MJCF builder and by the world model, so the two never disagree."""
+    prefix = socket_prefix(index)
     t = np.asarray(target_position_m, dtype=float)
     inner = CUBE_SIZE / 2 + SOCKET_CLEARANCE
     wx, w = SOCKET_DEPTH, SOCKET_WALL
@@ -95,6 +112,6 @@ def socket_walls(target_position_m: np.ndarray) -> list[tuple[str, np.ndarray, n
             ("bottom", 0.0, -(inner + w / 2), 2 * (inner + w), w),
             ("left", inner + w / 2, 0.0, w, 2 * inner),
             ("right", -(inner + w / 2), 0.0, w, 2 * inner)):
-        walls.append((f"socket_{name}", np.array([cx, t[1] + dy, t[2] + dz]),
+        walls.append((f"{prefix}_{name}", np.array([cx, t[1] + dy, t[2] + dz]),
                       np.array([wx, sy, sz])))
     return walls

@@ -50,6 +50,18 @@ def in_path(points: np.ndarray, target: np.ndarray, radius: float) -> np.ndarray
         & (points[:, 0] <= front + radius) & (points[:, 0] >= front - PATH_LENGTH_M))
 
 
+def in_path_count(rod: np.ndarray, target: np.ndarray, radius: float) -> int:
+    """How many points of the densely resampled rod lie in the path of a part centred at
+    `target` (0: the wire does not block it)."""
+    return int(np.count_nonzero(in_path(_dense(rod), np.asarray(target, dtype=float), radius)))
+
+
+def cube_clearance(rod: np.ndarray, target: np.ndarray, radius: float) -> float:
+    """The wire surface's distance from the cube of a part centred at `target` [m]."""
+    return float(np.min(_box_distance(_dense(rod), np.asarray(target, dtype=float),
+                                      L.CUBE_SIZE / 2))) - radius
+
+
 def obstruction_report(rod: np.ndarray, scenario: Scenario) -> ObstructionReport:
     radius = scenario.thickness_m / 2
     pts = _dense(rod)

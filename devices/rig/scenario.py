@@ -51,7 +51,7 @@ def scenario_from_spec(spec: ScenarioSpec) -> Scenario:
     if isinstance(spec, Scenario):
         return spec
     return generate(spec.seed, spec.thickness_m, spec.layout, sensing=spec.sensing,
-                    slack_range=spec.slack_range)
+                    slack_range=spec.slack_range, targets=spec.targets)
 
 
 def parse_spec(spec: str) -> Scenario:

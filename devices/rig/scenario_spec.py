@@ -3,11 +3,14 @@
 A SPEC is a JSON file (keys `seed`, `thickness`, `layout`, optionally every explicit field of
 `scenario_to_dict`) or `seed=7,thickness=0.25in,layout=vertical`. `slack=LO-HI` (fractions,
 `slack=0.15-0.35`) draws the wire's slack from that range instead of `SLACK_RANGE`; in a JSON
-file a string `slack` is that range and a number the explicit field. Parsing validates it and says
-what it names: a `SeededSpec` (a scenario still to be drawn from the seed) or, when every explicit
-field is given, the `Scenario` itself. Drawing a seeded scenario (the wire settled in MuJoCo) is
-the separate step `devices.rig.scenario_gen.generate`; `devices.rig.scenario` joins the two
-(`parse_spec`, `scenario_from_spec`). Imports numpy and models only: no MuJoCo.
+file a string `slack` is that range and a number the explicit field. `targets=N` (1 .. 3,
+default 1) puts N parts in the rack: the first as every seed always had it, the others drawn
+on a stream of their own (`devices.rig.extra_targets`), so the wire and the first part stay.
+Parsing validates it and says what it names: a `SeededSpec` (a scenario still to be drawn from
+the seed) or, when every explicit field is given, the `Scenario` itself. Drawing a seeded
+scenario (the wire settled in MuJoCo) is the separate step `devices.rig.scenario_gen.generate`;
+`devices.rig.scenario` joins the two (`parse_spec`, `scenario_from_spec`). Imports numpy and
+models only: no MuJoCo.
 
 Refused, naming the field: an empty SPEC (a record could not say what ran), a key given twice, a
 seed outside 0 .. 2**32-1, and a scene, world or MuJoCo (.xml) file passed as a scenario.
@@ -27,7 +30,7 @@ from models.units import INCH_M, parse_length
 
 Layout = Literal["horizontal", "vertical"]
 LAYOUTS: tuple[str, ...] = ("horizontal", "vertical")
-SPEC_KEYS = ("seed", "thickness", "layout", "sensing", "slack")
+SPEC_KEYS = ("seed", "thickness", "layout", "sensing", "slack", "targets")
 EFFECTS: tuple[str, ...] = ("camera", "cad", "depth", "rgb", "distractors")
 SENSING_PROFILES: tuple[str, ...] = ("realistic", "ideal")
 DEFAULT_SENSING = "realistic"  # a SPEC that does not say: the sim as unkind as a real rig
@@ -39,7 +42,12 @@ EXPLICIT_KEYS = ("end_a_m", "end_b_m", "slack", "bulge_dir", "target_position_m"
 # slack_range: the range an explicit scenario's slack was drawn from (provenance: its name
 # re-draws it), never used to draw
 OPTIONAL_KEYS = ("version", "target_quat_wxyz", "exit_a_dir", "exit_b_dir", "attempts",
-                 "slack_range")
+                 "slack_range", "extra_targets_m")
+# parts in the rack a SPEC may ask for (`targets=N`): the first is every seed's own target, the
+# others are drawn beside it (devices.rig.extra_targets); the target region fits three sockets
+# with the gripper's footprint between them, not more
+MAX_TARGETS = 3
+TARGETS_ACCEPTED = f"an integer in 1 .. {MAX_TARGETS} (parts in the rack; default 1)"
 SLACK_ACCEPTED = "LO-HI, two fractions with 0 < LO < HI < 1 (e.g. 0.15-0.35)"
 SEED_MAX = 2**32 - 1  # a seed is a 32-bit unsigned integer
 SEED_ACCEPTED = f"an integer in 0 .. {SEED_MAX}"
@@ -72,6 +80,19 @@ class Scenario:
     attempts: int = 1  # draws it took to find an obstructing scenario
     sensing: str = DEFAULT_SENSING  # canonical (sensing_name): realistic, ideal or effects
     slack_range: SlackRange | None = None  # drawn from this range (None: SLACK_RANGE)
+    # seated centres of the parts after the first (`targets=N`, N > 1), in their own sockets;
+    # every part has target_quat_wxyz's orientation. () : the one part every scenario had
+    extra_targets_m: tuple[Vec3, ...] = ()
+
+    @property
+    def targets(self) -> int:
+        """How many parts the rack holds (`targets=N`)."""
+        return 1 + len(self.extra_targets_m)
+
+    @property
+    def target_positions_m(self) -> tuple[Vec3, ...]:
+        """Every part's seated centre, the first (`target_position_m`) first."""
+        return (self.target_position_m, *self.extra_targets_m)
 
     @property
     def wire_length_m(self) -> float:
@@ -82,7 +103,7 @@ class Scenario:
     def name(self) -> str:
         return (f"seed={self.seed},thickness={self.thickness_m / INCH_M:.4g}in,"
                 f"layout={self.layout},sensing={self.sensing}"
-                + slack_spec_suffix(self.slack_range))
+                + slack_spec_suffix(self.slack_range) + targets_spec_suffix(self.targets))
 
     @property
     def effects(self) -> frozenset[str]:
@@ -99,6 +120,7 @@ class SeededSpec:
     layout: Layout
     sensing: str = DEFAULT_SENSING
     slack_range: SlackRange | None = None  # None: SLACK_RANGE, the draw every seed had before
+    targets: int = 1  # parts in the rack (1 .. MAX_TARGETS); 1: the scenario every seed had
 
 
 ScenarioSpec: TypeAlias = SeededSpec | Scenario
@@ -164,6 +186,26 @@ def slack_spec_suffix(slack_range: SlackRange | None) -> str:
     """`,slack=LO-HI` for a SPEC string, "" for the default range (a SPEC without the key keeps
     the name it always had)."""
     return "" if slack_range is None else f",slack={slack_range_name(slack_range)}"
+
+
+def parse_targets(value: object, field: str = "scenario.targets") -> int:
+    """A SPEC's `targets=N`: how many parts the rack holds. Raises InputError naming `field`."""
+    if isinstance(value, str):
+        text = value.strip()
+        n = int(text) if text.isascii() and text.isdigit() else None  # ASCII digits only
+    elif isinstance(value, int) and not isinstance(value, bool):
+        n = value
+    else:
+        n = None
+    if n is None or not 1 <= n <= MAX_TARGETS:
+        raise InputError(field, value, TARGETS_ACCEPTED)
+    return n
+
+
+def targets_spec_suffix(targets: int) -> str:
+    """`,targets=N` for a SPEC string, "" for the one part (a SPEC without the key keeps the
+    name it always had)."""
+    return "" if targets == 1 else f",targets={targets}"
 
 
 def _vec(value: Any, field: str, n: int = 3) -> tuple[float, ...]:
@@ -304,12 +346,16 @@ def scenario_spec_from_dict(obj: Any) -> ScenarioSpec:
     # number is the explicit field
     slack_is_range = isinstance(obj.get("slack"), str)
     given = [k for k in EXPLICIT_KEYS if k in obj and not (k == "slack" and slack_is_range)]
+    targets = parse_targets(obj["targets"]) if "targets" in obj else None
     if not given:
-        if "slack_range" in obj:
-            raise InputError("scenario.slack_range", obj["slack_range"],
-                             "only beside the explicit fields (a seeded SPEC says slack=LO-HI)")
+        for key, hint in (("slack_range", "a seeded SPEC says slack=LO-HI"),
+                          ("extra_targets_m", "a seeded SPEC says targets=N")):
+            if key in obj:
+                raise InputError(f"scenario.{key}", obj[key],
+                                 f"only beside the explicit fields ({hint})")
         slack_range = parse_slack_range(obj["slack"]) if slack_is_range else None
-        return SeededSpec(seed, thickness, layout, sensing, slack_range)
+        return SeededSpec(seed, thickness, layout, sensing, slack_range,
+                          1 if targets is None else targets)
     missing = [k for k in EXPLICIT_KEYS if k not in obj]
     if missing:
         raise InputError(f"scenario.{missing[0]}", None,
@@ -325,6 +371,7 @@ def scenario_spec_from_dict(obj: Any) -> ScenarioSpec:
         raise InputError("scenario.bulge_dir", obj["bulge_dir"], "a non-zero vector")
     exits = [_unit(obj.get(k, [-1.0, 0.0, 0.0]), f"scenario.{k}")
              for k in ("exit_a_dir", "exit_b_dir")]
+    extra = _extra_targets(obj.get("extra_targets_m", []), targets)
     return Scenario(seed, thickness, layout,
                     _vec3(obj["end_a_m"], "scenario.end_a_m"),
                     _vec3(obj["end_b_m"], "scenario.end_b_m"),
@@ -332,7 +379,21 @@ def scenario_spec_from_dict(obj: Any) -> ScenarioSpec:
                     _vec3(obj["target_position_m"], "scenario.target_position_m"),
                     exit_a_dir=exits[0], exit_b_dir=exits[1],
                     attempts=_attempts(obj.get("attempts", 1)), sensing=sensing,
-                    slack_range=drawn_from)
+                    slack_range=drawn_from, extra_targets_m=extra)
+
+
+def _extra_targets(value: Any, targets: int | None) -> tuple[Vec3, ...]:
+    """An explicit scenario's parts after the first: a list of seated centres [m], as many as
+    `targets` (when given) says, less the first."""
+    field = "scenario.extra_targets_m"
+    if not isinstance(value, list) or len(value) > MAX_TARGETS - 1:
+        raise InputError(field, value, f"a list of at most {MAX_TARGETS - 1} seated centres "
+                         "[x, y, z] in metres (the parts after the first)")
+    extra = tuple(_vec3(v, f"{field}[{i}]") for i, v in enumerate(value))
+    if targets is not None and targets != 1 + len(extra):
+        raise InputError("scenario.targets", targets,
+                         f"1 + the {len(extra)} centres of extra_targets_m ({1 + len(extra)})")
+    return extra
 
 
 def _unit(value: Any, field: str) -> Vec3:
@@ -352,4 +413,7 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
             "target_quat_wxyz": list(s.target_quat_wxyz), "exit_a_dir": list(s.exit_a_dir),
             "exit_b_dir": list(s.exit_b_dir), "attempts": s.attempts, "sensing": s.sensing,
             # only when drawn from a range of its own: every other scenario's file is unchanged
-            **({} if s.slack_range is None else {"slack_range": slack_range_name(s.slack_range)})}
+            **({} if s.slack_range is None else {"slack_range": slack_range_name(s.slack_range)}),
+            # only with more than one part: a one-part scenario's file is unchanged
+            **({} if not s.extra_targets_m else {
+                "targets": s.targets, "extra_targets_m": [list(t) for t in s.extra_targets_m]})}

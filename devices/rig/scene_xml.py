@@ -78,18 +78,25 @@ def _static_xml(scenario: Scenario) -> str:
 
 
 def _target_xml(scenario: Scenario) -> str:
-    t = np.array(scenario.target_position_m)
+    """Every part in its socket: the first as it always was (body `target`), the others
+    (`targets=N`) the same part in a socket of its own (`target_2`, `target_3`)."""
+    return "\n      ".join(_one_target_xml(np.array(t), k)
+                           for k, t in enumerate(scenario.target_positions_m))
+
+
+def _one_target_xml(t: np.ndarray, index: int) -> str:
     half = L.CUBE_SIZE / 2
-    walls = [_box(name, c, size, "socket") for name, c, size in L.socket_walls(t)]
+    body = L.target_body(index)
+    walls = [_box(name, c, size, "socket") for name, c, size in L.socket_walls(t, index)]
     # Target frame: local +x is the grasp axis (world -x), so rotate 180 deg about z.
     return "\n      ".join(walls) + f"""
-      <body name="target" pos="{_v(t)}" quat="0 0 0 1">
-        <joint name="target_slide" type="slide" axis="1 0 0" range="0 0.3" frictionloss="1.5"
+      <body name="{body}" pos="{_v(t)}" quat="0 0 0 1">
+        <joint name="{body}_slide" type="slide" axis="1 0 0" range="0 0.3" frictionloss="1.5"
                damping="2" armature="0.05"/>
-        <geom name="target_cube" type="box" size="{half} {half} {half}" material="orange"
+        <geom name="{body}_cube" type="box" size="{half} {half} {half}" material="orange"
               mass="0.15" friction="1.2 0.01 0.001" solref="{STIFF_SOLREF}"
               solimp="{STIFF_SOLIMP}"/>
-        <site name="target_center" size="0.004"/>
+        <site name="{body}_center" size="0.004"/>
       </body>"""
 
 

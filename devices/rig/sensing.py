@@ -156,6 +156,15 @@ def _distractors(rng: np.random.Generator, wire_rgb: tuple[float, float, float],
     return tuple(out)
 
 
+def extra_target_offsets(seed: int, count: int) -> tuple[tuple[float, float, float], ...]:
+    """The CAD's offsets (world model - built) of the parts after the first (`targets=N`),
+    as the first part's: in the panel's plane, within TARGET_TOLERANCE_M per axis. Their own
+    stream ([seed, SENSING_STREAM, 3]), so every other draw of the profile stays."""
+    rng = np.random.default_rng([seed, SENSING_STREAM, 3])
+    return tuple(_t3(rng.uniform(-TARGET_TOLERANCE_M, TARGET_TOLERANCE_M, 3)
+                     * np.array([0.0, 1.0, 1.0])) for _ in range(count))
+
+
 def draw_realistic(seed: int, effects: frozenset[str] = frozenset(EFFECTS)) -> RealisticDraw:
     """The realistic profile's draw for a scenario seed (its own stream: [seed, SENSING_STREAM]).
     Every effect is drawn whichever are in force, so a subset sees the same values."""

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from devices.client.interfaces import SIDES, ArmState, GoalStatus, JointTrajectory
+from devices.rig import layout as L
 from devices.rig.arms import ArmDriver
 from devices.rig.camera_model import DEPTH_INTRINSICS, RGB_INTRINSICS
 from devices.rig.d435_noise import (
@@ -23,6 +24,7 @@ from devices.rig.d435_noise import (
     rgb_noise,
 )
 from devices.rig.depth_render import DepthSegRenderer, release_current_context
+from devices.rig.extra_targets import blocked
 from devices.rig.faults import CameraFault, FaultState, corrupt_depth, parse_fault
 from devices.rig.gripper import GripperDriver
 from devices.rig.rgb_model import apply_realistic_rgb
@@ -94,7 +96,8 @@ class SimRig:
         self._estop = False
         self.faults = FaultState()
         self.tracker = VerdictTracker(self.model, self.rest_lengths,
-                                      wire_properties(scenario.thickness_m).radius_m)
+                                      wire_properties(scenario.thickness_m).radius_m,
+                                      blocked=blocked(rod_points(self.data), scenario))
 
     def close(self) -> None:
         for r in self._renderers.values():
@@ -254,8 +257,9 @@ class SimRig:
     def world_model(self) -> dict[str, Any]:
         return world_model_dict(self.scenario)
 
-    def target_pose(self) -> dict[str, Any]:
-        b = self.data.body("target")
+    def target_pose(self, index: int = 0) -> dict[str, Any]:
+        """Part `index`'s pose (0: the first part, `target`)."""
+        b = self.data.body(L.target_body(index))
         return {"position": [float(v) for v in b.xpos],
                 "quat_wxyz": [float(v) for v in b.xquat]}
 
@@ -266,6 +270,7 @@ class SimRig:
                 "sensing": self.scenario.sensing,
                 "marker_points_m": marker_points(rod, N_MARKERS).tolist(),
                 "target_pose": self.target_pose(),
+                "target_poses": [self.target_pose(k) for k in range(self.scenario.targets)],
                 "contacts": dict(self.tracker.pairs),
                 "max_strain": self.tracker.max_axial_strain,
                 "max_tension_N": self.tracker.max_tension_N,

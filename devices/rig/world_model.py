@@ -5,7 +5,11 @@ computed from a parsed explicit scenario alone.
 
 Under the realistic profile (devices.rig.sensing) this is the CAD, not the build: the glands and
 the target sit where the drawing says, a few mm from where the sim built them, and the camera's
-pose is the bracket's nominal, about 3 mm and 0.5 deg from the true one."""
+pose is the bracket's nominal, about 3 mm and 0.5 deg from the true one.
+
+With more than one part (`targets=N`) the file lists every part in `targets` (named `part_1`,
+`part_2`, ...; the first is also `target`, as every file had it) and every part's socket walls
+among the obstacles; a one-part scenario's file is unchanged."""
 
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ from devices.rig.sensing import (
     FIXTURE_TOLERANCE_M,
     TARGET_TOLERANCE_M,
     draw_realistic,
+    extra_target_offsets,
 )
 from models.geometry.world import CameraMount, camera_to_dict
 
@@ -62,17 +67,30 @@ def world_model_dict(scenario: Scenario, as_built: bool = False) -> dict[str, An
         c = np.array(end) + off - e * (L.GLAND_LENGTH / 2 + 0.004)
         size = np.abs(e) * L.GLAND_LENGTH + 2 * L.GLAND_RADIUS * np.sqrt(1 - e * e)
         obstacles.append(box(f"gland_{label}", c, size))
-    for name, c, size in L.socket_walls(target_m):
-        obstacles.append(box(name, c, size))
+    parts_m = [target_m]
+    extra_off = extra_target_offsets(scenario.seed, len(scenario.extra_targets_m)) \
+        if draw is not None else [(0.0, 0.0, 0.0)] * len(scenario.extra_targets_m)
+    for t, o in zip(scenario.extra_targets_m, extra_off, strict=True):
+        parts_m.append(np.array(t) + np.array(o))
+    for k, part_m in enumerate(parts_m):
+        for name, c, size in L.socket_walls(part_m, k):
+            obstacles.append(box(name, c, size))
+
+    def part(k: int, centre: np.ndarray) -> dict[str, Any]:
+        return {**({"name": f"part_{k + 1}"} if len(parts_m) > 1 else {}),
+                "position": [float(v) for v in centre],
+                "quat_wxyz": list(scenario.target_quat_wxyz),
+                "size": [L.CUBE_SIZE] * 3, "grasp_axis": [1.0, 0.0, 0.0]}
+
+    more = {"targets": [part(k, c) for k, c in enumerate(parts_m)]} if len(parts_m) > 1 else {}
     return {
         "version": 1, "units": "m",
         "panel": {"center": [float(v) for v in L.PANEL_CENTER],
                   "size": [L.PANEL_THICK, L.PANEL_WIDTH_Y, L.PANEL_HEIGHT_Z]},
         "floor": {"z": 0.0},
         "obstacles": obstacles,
-        "target": {"position": [float(v) for v in target_m],
-                   "quat_wxyz": list(scenario.target_quat_wxyz),
-                   "size": [L.CUBE_SIZE] * 3, "grasp_axis": [1.0, 0.0, 0.0]},
+        "target": {k: v for k, v in part(0, target_m).items() if k != "name"},
+        **more,
         "end_effector": {"width": L.END_EFFECTOR_WIDTH, "height": L.END_EFFECTOR_HEIGHT},
         "camera": camera_to_dict(CameraMount(
             camera_poses_world()[0] if as_built else nominal_camera(scenario), "nominal")),

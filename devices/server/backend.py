@@ -13,10 +13,11 @@ right, y down, z forward) and `T_a_b` maps points in frame b into frame a
 (waist, shoulder, elbow, forearm_roll, wrist_angle, wrist_rotate), zero as in the URDF.
 
 Threading: the server calls every member from its one sim thread, never two at once, so a
-backend needs no locks; two exceptions: diagnostics read `time_s` from a Zenoh thread (keep it a
-plain float), and `close` comes from the main thread after the sim thread stopped. No call may
-block for long: the sim thread also answers every query and publishes the arms' state (a thread
-silent for DeviceServer.watchdog_s withdraws the devices' liveliness).
+backend needs no locks; one exception: diagnostics read `time_s` from a Zenoh thread (keep it a
+plain float). `close` is the sim thread's last call, after its loop stopped (the device process;
+from the main thread only when the sim thread never ran). No call may block for long: the sim
+thread also answers every query and publishes the arms' state (a thread silent for
+DeviceServer.watchdog_s withdraws the devices' liveliness).
 
 Clock: the server advances the backend with `step(dt_s)` (CONTROL_DT_S, 5 ms) and reads
 `time_s` for every stamp. Without `--realtime` it steps as fast as it can while a goal runs, so a
@@ -68,7 +69,9 @@ class RigBackend(Protocol):
 
     def close(self) -> None:
         """Release what the rig holds (renderers' GL contexts, serial ports, USB devices). Called
-        once, from the main thread, after the server stopped; the rig is not used afterwards."""
+        once, from the sim thread once its loop stopped (so a GL context is freed on the thread
+        that rendered with it), or from the main thread when the sim thread never ran; the rig
+        is not used afterwards. Raising makes the device process exit 1."""
         ...
 
     # --- arms -----------------------------------------------------------------------------

@@ -35,6 +35,7 @@ from models.errors import WireclearError
 log = logging.getLogger("wireclear.devices.server")
 
 WATCHDOG_S = 10.0  # a sim loop silent this long withdraws the devices' liveliness tokens
+STOP_JOIN_S = 10.0  # stop() waits this long for the sim thread (its last step, the rig's close)
 _EMPTY_OK = (P.CaptureRequest, P.WorldRequest, P.DiagnosticsRequest, P.GroundTruthRequest,
              P.CommandLogRequest)
 M = TypeVar("M")
@@ -51,9 +52,13 @@ class DeviceServer(SimLoop):
                  parse_scenario: Callable[[str], object] = str,
                  control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S,
                  scenario_spec: str = "",
-                 on_executive_lost: Callable[[str], None] | None = None) -> None:
+                 on_executive_lost: Callable[[str], None] | None = None,
+                 close_rig: bool = False) -> None:
         """`on_executive_lost(reason)`: run in the sim thread when the executive's liveliness
-        token, once seen, goes (a real rig's arms hold: DriverRig.hold); None: nothing."""
+        token, once seen, goes (a real rig's arms hold: DriverRig.hold); None: nothing.
+        `close_rig`: the sim thread closes the rig as its last call once stopped, so the rig's
+        GL contexts are freed on the thread that rendered with them (`rig_close` says how it
+        went; the device process, devices/server/process.py); False: the caller closes it."""
         self.rig = RecordingRig(rig, scenario_spec, control_dt_s)  # logs what changes the rig
         self.session = session
         self.keys = P.Keys(rig_id)
@@ -78,6 +83,9 @@ class DeviceServer(SimLoop):
                             for side in SIDES}
         self._on_executive_lost = on_executive_lost
         self.executive_seen = False
+        self._close_rig = close_rig
+        self.rig_close = "pending"  # with close_rig: "closed" or "failed" once the thread ended
+        self.loop_ended_early = False  # the sim loop ended before stop() asked it to
 
     # --- lifecycle -------------------------------------------------------------------------
     def start(self) -> None:
@@ -142,17 +150,22 @@ class DeviceServer(SimLoop):
             if silent_s > self.watchdog_s and self.alive():
                 log.error("sim loop silent for %.1f s: withdrawing the devices", silent_s)
                 self._set_alive(False)
-            elif silent_s <= self.watchdog_s and not self.alive():
+            elif silent_s <= self.watchdog_s and not self.alive() and not self._stop.is_set():
                 log.warning("sim loop running again: devices back")
                 self._set_alive(True)
 
     def stop(self) -> None:
+        """Stop the sim thread (which closes the rig with `close_rig`) and the watchdog,
+        withdraw the devices, refuse what is still queued. `sim_thread_alive()` afterwards: the
+        sim thread did not end within STOP_JOIN_S (a step or a handler stuck)."""
         self._stop.set()
+        if self._watchdog.is_alive():  # first: it would declare the tokens withdrawn below
+            self._watchdog.join(timeout=2.0)  # again ("devices back") while we shut down
         self._set_alive(False)
-        if self._watchdog.is_alive():
-            self._watchdog.join(timeout=2.0)
         if self._thread.is_alive():
-            self._thread.join(timeout=5.0)
+            self._thread.join(timeout=STOP_JOIN_S)
+            if self._thread.is_alive():
+                log.error("sim thread still running %.0f s after stop", STOP_JOIN_S)
         while not self._commands.empty():
             command = self._commands.get_nowait()
             if command.query is not None:
@@ -160,6 +173,23 @@ class DeviceServer(SimLoop):
         for entity in self._entities:
             entity.undeclare()
         self._entities = []
+
+    def sim_thread_alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def _run(self) -> None:
+        """The sim thread: the loop (SimLoop._run), then, with `close_rig`, the rig's close."""
+        try:
+            super()._run()
+        finally:
+            self.loop_ended_early = not self._stop.is_set()
+            if self._close_rig:
+                try:
+                    self.rig.close()
+                    self.rig_close = "closed"
+                except Exception:  # reported: the device process then exits 1
+                    self.rig_close = "failed"
+                    log.exception("closing the rig failed")
 
     def wait(self, stop: threading.Event) -> None:
         while not stop.wait(0.2):

@@ -92,13 +92,16 @@ def serve_backend(build: Callable[[], tuple[RigBackend, ParseScenario]], endpoin
                   ready: Callable[[str], None] | None = None, parent_watch: bool = False,
                   scenario_spec: str = "") -> int:
     """Serve the rig `build()` makes (the sim, or the real rig's drivers: `wireclear rig
-    serve`) with the same protocol, auth and ACL, until SIGINT or SIGTERM."""
+    serve`) with the same protocol, auth and ACL, until SIGINT or SIGTERM; 0 after a clean
+    shutdown (the rig closed by the sim thread), 1 when it was not."""
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda *_: stop.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     if parent_watch:
         threading.Thread(target=_stop_at_stdin_eof, args=(stop,), name="parent-watch",
                          daemon=True).start()
+    server: DeviceServer | None = None
+    code = 0
     try:
         P.Keys(rig_id)  # a bad rig id fails before anything is built
         rig, parse = build()
@@ -111,23 +114,44 @@ def serve_backend(build: Callable[[], tuple[RigBackend, ParseScenario]], endpoin
             creds = security.local()
             log.info("access: user/password (%s) and ACL, commands for %s only%s",
                      creds.users_file, creds.user, "; mutual TLS" if is_tls(endpoint) else "")
+            # the sim thread closes the rig once stopped: SimRig's GL contexts are freed on the
+            # thread that rendered with them (EGL_BAD_ACCESS from any other one that has them)
             server = DeviceServer(rig, session, rig_id, realtime, parse,
                                   scenario_spec=scenario_spec,
                                   on_executive_lost=rig.hold if isinstance(rig, HoldingRig)
-                                  else None)
-            server.start()
+                                  else None, close_rig=True)
             try:
+                server.start()
                 if ready is not None:
                     ready(f"ready {endpoint} {server.keys.root}")
                 server.wait(stop)
             finally:
                 server.stop()
                 session.close()
+            code = _shutdown_code(server)
         finally:
-            rig.close()  # SimRig: free the renderers' GL contexts; drivers: hold, close ports
+            if server is None or (server.rig_close == "pending"
+                                  and not server.sim_thread_alive()):
+                rig.close()  # the sim thread never ran: free here (nothing rendered)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    return code
+
+
+def _shutdown_code(server: DeviceServer) -> int:
+    """0 for a clean shutdown; 1 (the reason logged) when the sim thread did not stop in time,
+    the rig's close failed or the sim loop had died before: the launcher reports a non-zero
+    exit (executive.runtime.launch)."""
+    if server.sim_thread_alive():
+        log.error("shutdown: the sim thread did not stop; the rig was not closed")
+        return 1
+    if server.rig_close == "failed":
+        log.error("shutdown: closing the rig failed (above)")
+        return 1
+    if server.loop_ended_early:
+        log.error("shutdown: the sim loop had ended before the stop (above)")
+        return 1
     return 0
 
 

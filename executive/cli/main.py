@@ -31,6 +31,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "evaluate": ("executive.cli.evaluate", "evaluate",
                  "Reproduce the thesis's experiment: success and vision tables."),
     "faults": ("executive.cli.faults", "faults", "Run the fault matrix against the sim."),
+    "soak": ("executive.cli.soak", "soak",
+             "N missions back to back on one rig: outcomes, memory, threads, fds, processes."),
     "fuzz": ("executive.cli.fuzz", "fuzz", "Fuzz the device protocol and file parsers."),
     "rig": ("executive.cli.rig", "rig",
             "The real rig: bring-up check and serving its drivers (docs/hardware.md)."),

@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from executive.runtime.live import LiveServer
     from executive.runtime.mcap_record import Sink
     from models.geometry.world import WorldModel
+    from models.mission_file import MissionFile
 
 DEFAULT_TREE = "clear_wire"
 DEFAULT_SCENARIO = "seed=9,thickness=0.375in,layout=horizontal"  # the README demo
@@ -105,11 +106,16 @@ def palette(out_file: pathlib.Path | None) -> None:
                    "connection > Foxglove WebSocket).")
 @click.option("--live-port", type=click.IntRange(0, 65535), default=8765, show_default=True,
               help="The port --live listens on (0: any free port, printed).")
+@click.option("--mission-file", "mission_path",
+              type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None,
+              help="Mission file (docs/mission.md, \"Maintenance: several parts\"): the parts "
+                   "the maintenance tree takes, in order, each with its grasp axis (default: "
+                   "every part of the world model).")
 def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, realtime: bool,
         method: str, runs_root: pathlib.Path, max_wall_s: float,
         fault_specs: tuple[str, ...] = (), world_file: pathlib.Path | None = None,
         calibrate: bool = True, via_drivers: bool = False, live_view: bool = False,
-        live_port: int = 8765) -> None:
+        live_port: int = 8765, mission_path: pathlib.Path | None = None) -> None:
     """Run mission NAME (or a tree file, FILE.xml) on the embedded sim (started and stopped
     here) or on --rig ENDPOINT.
 
@@ -136,13 +142,15 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         from models.geometry.world import load_world_model  # noqa: PLC0415
 
         world = load_world_model(world_file)  # bad input: exit 2 naming the field
+    mission_file = _mission_file(mission_path, world)
     live_server = _start_live(live_port) if live_view else None
     t0 = time.monotonic()
     try:
         out = run_on_rig(name, scenario_spec, rig_endpoint, realtime=realtime, method=method,
                          runs_root=runs_root, max_wall_s=max_wall_s, live=not as_json,
                          faults=faults, world=world, calibrate=calibrate,
-                         via_drivers=via_drivers, live_server=live_server)
+                         via_drivers=via_drivers, live_server=live_server,
+                         mission_file=mission_file)
     except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
         if as_json:
             click.echo(json.dumps({"success": False, "outcome": None, "tree": name,
@@ -160,6 +168,19 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
     else:
         click.echo(summary(out))
     raise click.exceptions.Exit(exit_code(out))
+
+
+def _mission_file(path: pathlib.Path | None, world: WorldModel | None) -> MissionFile | None:
+    """The mission file, read and validated before anything starts (bad input: exit 2 naming
+    the field); matched to the world file's parts now when there is one, else at connect."""
+    if path is None:
+        return None
+    from models.mission_file import load_mission_file, resolve_parts  # noqa: PLC0415
+
+    mission_file = load_mission_file(path)
+    if world is not None:
+        resolve_parts(mission_file, world)
+    return mission_file
 
 
 def _start_live(port: int) -> LiveServer:
@@ -187,7 +208,8 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
                method: str, runs_root: pathlib.Path, max_wall_s: float,
                live: bool = False, faults: Sequence[FaultSpec] = (),
                world: WorldModel | None = None, calibrate: bool = True,
-               via_drivers: bool = False, live_server: Sink | None = None) -> dict[str, Any]:
+               via_drivers: bool = False, live_server: Sink | None = None,
+               mission_file: MissionFile | None = None) -> dict[str, Any]:
     """Start the sim when no rig is given, connect, run, stop; returns the --json object.
     With `world` (a world file) the rig's `world` key is never asked. On the embedded sim with
     the `camera` effect (realistic sensing) and no world file, the camera is calibrated first
@@ -223,7 +245,8 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
             result = run_on_devices(devices, MissionOptions(
                 tree=name, scenario=scenario_spec if rig_endpoint is None else endpoint,
                 runs_root=runs_root, method=method, faults=tuple(faults), live=live,
-                max_wall_s=max_wall_s, world=world, live_server=live_server))
+                max_wall_s=max_wall_s, world=world, live_server=live_server,
+                mission=mission_file))
             # the evaluation side, after the mission: a rig given with --rig may be hardware,
             # and no answer there means no verdict
             result = with_verdict(result, sim_verdict(devices.sim,
@@ -234,8 +257,11 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
         raise RigUnavailable(f"rig: {exc}") from None
     finally:
         if sim_proc is not None:
-            sim_proc.stop()
+            sim_proc.stop()  # checks its exit: a non-zero one is warned about on stderr
     out = result.to_json()
+    rig_exit = None if sim_proc is None else sim_proc.unclean_exit()
+    if rig_exit is not None:  # in the record (result.json, the trace's last event) and --json
+        out["rig_exit"] = launch.record_rig_exit(result.record, rig_exit)
     out["launch_s"] = round(launch_s, 3)
     out["mission_wall_s"] = round(result.wall_s, 3)
     if sensing is not None:
@@ -276,6 +302,14 @@ def summary(out: dict[str, Any]) -> str:
         text = "success" if verdict.get("success") else (
             f"failure ({', '.join(map(str, failed))})" if failed else json.dumps(verdict))
         lines.append(f"  sim verdict: {text}")
+    for part in out.get("parts") or []:  # a maintenance mission's parts
+        judged = part.get("verdict") or {}
+        failed = [k for k in ("extracted", "wire_clear_of_target", "wire_clear_of_extracting_arm")
+                  if judged and not judged.get(k)]
+        sim = "" if not judged else " (sim: success)" if not failed else \
+            f" (sim: failure ({', '.join(failed)}))"
+        why = f": {part['reason']}" if part.get("reason") else ""
+        lines.append(f"  part {part['name']}: {part['outcome']}{why}{sim}")
     if out.get("sensing"):
         camera = out.get("camera") or {}
         cal = camera.get("calibration") or {}

@@ -108,7 +108,9 @@ def serve(config_file: str | None, emulated: bool, world_file: str | None, endpo
     setup_logging(log_level)
     ready: Callable[[str], None] = lambda line: click.echo(f"{line} (Ctrl-C to stop)")  # noqa: E731
     if emulated:
-        _serve_emulated(world_file, endpoint, rig_id or "sim", ready)
+        code = _serve_emulated(world_file, endpoint, rig_id or "sim", ready)
+        if code:  # not a clean shutdown (logged): exit with it
+            raise click.exceptions.Exit(code)
         return
     from devices.drivers.real_backend import real_backend  # noqa: PLC0415
     from devices.drivers.rig_config import load_rig_config  # noqa: PLC0415
@@ -118,11 +120,13 @@ def serve(config_file: str | None, emulated: bool, world_file: str | None, endpo
     def build() -> tuple[RigBackend, Callable[[str], object]]:
         return real_backend(config), str
 
-    serve_backend(build, endpoint, rig_id or config.rig_id, realtime=True, ready=ready)
+    code = serve_backend(build, endpoint, rig_id or config.rig_id, realtime=True, ready=ready)
+    if code:  # not a clean shutdown (logged): exit with it
+        raise click.exceptions.Exit(code)
 
 
 def _serve_emulated(world_file: str | None, endpoint: str, rig_id: str,
-                    ready: Callable[[str], None]) -> None:
+                    ready: Callable[[str], None]) -> int:
     from devices.drivers import bringup  # noqa: PLC0415
     from devices.drivers.real_backend import emulated_backend  # noqa: PLC0415
     from devices.server.process import serve_backend  # noqa: PLC0415
@@ -135,4 +139,4 @@ def _serve_emulated(world_file: str | None, endpoint: str, rig_id: str,
         def build() -> tuple[RigBackend, Callable[[str], object]]:
             return emulated_backend(hw, world), str
 
-        serve_backend(build, endpoint, rig_id, realtime=True, ready=ready)
+        return serve_backend(build, endpoint, rig_id, realtime=True, ready=ready)

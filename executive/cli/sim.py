@@ -51,5 +51,7 @@ def sim(scenario_spec: str, realtime: bool, endpoint: str, rig_id: str,
         return
     check_endpoint(endpoint)
     setup_logging(log_level)
-    serve(scenario_spec, endpoint, rig_id, realtime, backend,
-          ready=lambda line: click.echo(f"{line} (Ctrl-C to stop)"))
+    code = serve(scenario_spec, endpoint, rig_id, realtime, backend,
+                 ready=lambda line: click.echo(f"{line} (Ctrl-C to stop)"))
+    if code:  # not a clean shutdown (the reason logged above): exit with it
+        raise click.exceptions.Exit(code)

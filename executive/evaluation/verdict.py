@@ -26,10 +26,30 @@ def sim_verdict(sim: SimControl | None, required: bool) -> dict[str, object] | N
 
 
 def with_verdict(result: MissionResult, verdict: dict[str, object] | None) -> MissionResult:
-    """`result` with the sim's verdict, also added to its record's result.json."""
+    """`result` with the sim's verdict, also added to its record's result.json. A maintenance
+    mission's parts (`parts`) each get the sim's verdict on that part (`verdict.targets`, by
+    the part's index: the sim's parts are the world model's, in order)."""
     if verdict is None:
         return result
     path = result.record / "result.json"
     saved = json.loads(path.read_text()) if path.exists() else {}
-    write_json_atomic(path, {**saved, "verdict": verdict})
-    return dataclasses.replace(result, verdict=verdict)
+    extra = dict(result.extra)
+    parts = part_verdicts(extra.get("parts"), verdict)
+    update: dict[str, object] = {"verdict": verdict}
+    if parts is not None:
+        extra["parts"] = parts
+        update["parts"] = parts
+    write_json_atomic(path, {**saved, **update})
+    return dataclasses.replace(result, verdict=verdict, extra=extra)
+
+
+def part_verdicts(parts: object, verdict: dict[str, object]) -> list[dict[str, object]] | None:
+    """Each part's entry with the sim's verdict on it (`verdict`: extracted, the wire on it
+    during its extraction, ...; None when the sim judged no such part)."""
+    if not isinstance(parts, list):
+        return None
+    targets = verdict.get("targets")
+    judged = {t.get("index"): t for t in targets if isinstance(t, dict)} \
+        if isinstance(targets, list) else {}
+    return [{**p, "verdict": judged.get(p.get("index"))} if isinstance(p, dict) else p
+            for p in parts]

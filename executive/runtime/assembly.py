@@ -12,6 +12,7 @@ result.json.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 import time
@@ -29,6 +30,7 @@ from executive.runtime.mission import MissionResult, run_mission
 from executive.runtime.record import write_json_atomic
 from executive.runtime.tick import DeviceClock, TickObserver
 from models.geometry.world import WorldModel, parse_world_model
+from models.mission_file import MissionFile
 from skills.bindings import default_services
 from skills.context import EstimateQuality, MissionParams, Rig, SkillContext
 from skills.services import Services
@@ -55,6 +57,8 @@ class MissionOptions:
     max_wall_s: float = 600.0  # halt the mission after this much wall time
     # the world model from the user's world file; None: the one the rig serves (`world` key)
     world: WorldModel | None = None
+    # the user's mission file (models.mission_file): the parts a maintenance mission takes
+    mission: MissionFile | None = None
 
 
 def mission_params(gate: str) -> MissionParams:
@@ -118,6 +122,8 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
         ctx, schedule = skill_context(devices, options.method, mission_params(options.gate),
                                       options.faults, pool, options.world)
+        if options.mission is not None:
+            ctx = dataclasses.replace(ctx, mission=options.mission)
         if schedule is not None:
             observers.append(schedule)
             header["faults"] = [f.text() for f in options.faults]

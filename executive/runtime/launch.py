@@ -13,6 +13,7 @@ docs/security.md.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -38,15 +39,60 @@ from devices.security import credentials as security
 from models.errors import WireclearError
 
 START_TIMEOUT_S = 120.0  # compiling the MuJoCo scene and the first render take a while
-STOP_TIMEOUT_S = 10.0
+STOP_TIMEOUT_S = 20.0  # the device process's own stop waits up to 10 s for its sim thread
+EXIT_LINES = 20  # the device process's last output lines kept with a non-zero exit
 
 
 class LaunchError(WireclearError):
     """The device process did not come up (or died); the message carries its last output."""
 
 
+@dataclass(frozen=True)
+class RigExit:
+    """How the device process ended when the launcher stopped it (or found it gone)."""
+
+    code: int | None  # its exit code; negative: the signal that ended it; None: still running
+    output: tuple[str, ...]  # its last lines of output (stdout and stderr)
+    killed: bool = False  # it did not stop on SIGINT within STOP_TIMEOUT_S: SIGKILLed
+
+    @property
+    def clean(self) -> bool:
+        return self.code == 0 and not self.killed
+
+    def to_json(self) -> dict[str, Any]:
+        return {"code": self.code, "killed": self.killed, "output": list(self.output)}
+
+    def warning(self) -> str:
+        """One line for stderr."""
+        how = ("was killed after not stopping on SIGINT" if self.killed else
+               "is still running" if self.code is None else
+               f"ended by signal {-self.code}" if self.code < 0 else
+               f"exited with code {self.code}")
+        last = next((line.strip() for line in reversed(self.output) if line.strip()), "")
+        return (f"warning: the rig's device process {how}"
+                + (f"; last output: {last[:160]}" if last else "")
+                + " (the record's result.json: rig_exit)")
+
+
+def record_rig_exit(record: Path, rig_exit: RigExit) -> dict[str, Any]:
+    """Add a device process's unclean exit to a mission record: `rig_exit` in result.json and
+    a `rig_exit` event as the trace's last line; returns what it added (for --json)."""
+    from executive.runtime.record import write_json_atomic  # noqa: PLC0415 (cv2, py_trees)
+
+    entry = rig_exit.to_json()
+    path = record / "result.json"
+    if path.exists():
+        write_json_atomic(path, {**json.loads(path.read_text()), "rig_exit": entry})
+    trace = record / "trace.jsonl"
+    if trace.exists():
+        with open(trace, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"event": "rig_exit", **entry}, separators=(",", ":")) + "\n")
+    return entry
+
+
 class SimProcess:
-    """A running device process. Context manager; `.stop()` is SIGINT, then SIGKILL."""
+    """A running device process. Context manager; `.stop()` is SIGINT, then SIGKILL, and
+    checks how it ended (`exit`: a non-zero one is warned about on stderr, in one line)."""
 
     def __init__(self, proc: subprocess.Popen[str], endpoint: str, rig_id: str,
                  identity: security.Identity | None = None) -> None:
@@ -56,6 +102,8 @@ class SimProcess:
         self.identity = identity  # the executive identity the device process accepts
         self._output: list[str] = []
         self._ready = threading.Event()
+        self.exit: RigExit | None = None  # set by the first stop()
+        self._deliberate = False  # kill(): a crash on purpose, not reported
         self._reader = threading.Thread(target=self._read, name="sim-output", daemon=True)
         self._reader.start()
 
@@ -107,23 +155,42 @@ class SimProcess:
             session.close()
 
     def stop(self) -> int | None:
-        """SIGINT (clean shutdown: tokens undeclared), then SIGKILL after STOP_TIMEOUT_S.
+        """SIGINT (clean shutdown: tokens undeclared), then SIGKILL after STOP_TIMEOUT_S; the
+        exit code. A device process that exits 0 shut down cleanly (its rig closed); anything
+        else (an error, a signal, a SIGKILL here, or a process that had died already) goes to
+        `exit` and to stderr as one warning line; `record_rig_exit` puts it in a record.
 
         The process also exits by itself when its stdin pipe closes, i.e. when this (launching)
         process dies without calling stop()."""
+        killed = False
         if self.running():
             self.proc.send_signal(signal.SIGINT)
             try:
                 self.proc.wait(STOP_TIMEOUT_S)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
-                self.proc.wait(STOP_TIMEOUT_S)
+                killed = True
+                try:
+                    self.proc.wait(STOP_TIMEOUT_S)
+                except subprocess.TimeoutExpired:
+                    pass  # unkillable (D state): reported as still running
         self._reader.join(timeout=2.0)
+        if self.exit is None:
+            self.exit = RigExit(self.proc.poll(), tuple(self._output[-EXIT_LINES:]), killed)
+            if not self.exit.clean and not self._deliberate:
+                print(self.exit.warning(), file=sys.stderr, flush=True)
         return self.proc.returncode
 
+    def unclean_exit(self) -> RigExit | None:
+        """After stop(): how the process ended if not cleanly (kill() aside), else None."""
+        if self.exit is None or self.exit.clean or self._deliberate:
+            return None
+        return self.exit
+
     def kill(self) -> None:
-        """SIGKILL, as a crash would (tests of liveliness)."""
+        """SIGKILL, as a crash would (tests of liveliness); not reported as unclean."""
         if self.running():
+            self._deliberate = True
             self.proc.kill()
             self.proc.wait(STOP_TIMEOUT_S)
 

@@ -18,7 +18,7 @@ from py_trees.common import Status
 
 from executive.runtime.mcap_record import Sink, open_stream
 from executive.runtime.motion_log import EstimateStamp, MotionLog
-from executive.runtime.outcome import EXIT_CODES, Outcome, judge
+from executive.runtime.outcome import EXIT_CODES, Outcome, judge, parts_report
 from executive.runtime.record import MissionRecord, new_run_dir
 from executive.runtime.tick import TickLoop, TickObserver
 from skills.blackboard import reset_mission_keys
@@ -211,6 +211,11 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         # none.
         counts = getattr(ctx.services.motion, "plan_counts", None)
         extra: dict[str, Any] = {}
+        # a maintenance mission's parts, each with its outcome
+        parts = parts_report(judged, record.failures, lambda own: failure_reason(own, ""))
+        if parts is not None:
+            record.event("parts", parts=parts)
+            extra["parts"] = parts
         if isinstance(counts, dict):
             plans = {**counts, "total": sum(counts.values())}
             record.event("motion_plans", **plans)

@@ -14,6 +14,7 @@ Exit codes of `wireclear mission run` follow `EXIT_CODES`."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -24,9 +25,11 @@ from skills.blackboard import (
     CLEARABILITY,
     EXTRACTED,
     HELD_WIRE,
+    PARTS,
     RELEASED,
     SEARCH,
     ClearabilityEntry,
+    PartsReport,
     SearchEntry,
 )
 from skills.context import SkillContext
@@ -97,3 +100,32 @@ def judge(ctx: SkillContext, tree_succeeded: bool, moved: bool, tree_reason: str
         return Judged("failed", f"{tree_reason}; rig not safe: {why}")
     return Judged("aborted", tree_reason if refused is None else
                   f"refused after moving: {refused}")
+
+
+def parts_report(judged: Judged, failures: Sequence[dict[str, object]],
+                 reason_of: Callable[[Sequence[dict[str, object]]], str],
+                 ) -> list[dict[str, object]] | None:
+    """A maintenance mission's parts (trees/maintenance.py, skills.part_report), each with its
+    outcome and reason; None for a tree that takes no parts. `failures`: the record's failed
+    behaviours; a part's reason is `reason_of` its own (those in its subtree, not in its safe
+    abort: executive.runtime.mission.failure_reason, as for a whole mission) with what the
+    tree said (a refusal, what is not safe). A part the mission ended in (a halt, a stall) has
+    the mission's outcome and reason; one never begun is `not tried`."""
+    report = _read(PARTS.name)
+    if not isinstance(report, PartsReport):
+        return None
+    out: list[dict[str, object]] = []
+    for p in report.parts:
+        outcome, reason = p.outcome, p.reason
+        own = [f for f in failures if p.subtree and f"/{p.subtree}/" in str(f.get("path", ""))
+               and f"/{p.name} not taken/" not in str(f.get("path", ""))
+               and f.get("kind") != "PartReport"]
+        if outcome == "running":
+            outcome = "failed" if judged.outcome == "failed" else "aborted"
+            reason = judged.reason or "the mission ended during this part"
+        elif outcome == "not tried":
+            reason = "the mission stopped before this part"
+        elif outcome in ("aborted", "failed") and own:
+            reason = "; ".join(r for r in (reason_of(own), reason) if r)
+        out.append({"index": p.index, "name": p.name, "outcome": outcome, "reason": reason})
+    return out

@@ -244,19 +244,35 @@ def _obstacle(raw: object, path: str, scale: float, seen: set[str]) -> Box | Sph
     raise InputError(f"{path}.type", kind, '"box" or "sphere"')
 
 
+TARGET_KEYS = ("position", "quat_wxyz", "size", "grasp_axis")
+
+
 def _target(raw: object, scale: float) -> Target:
-    obj = mapping(raw, "target", ("position", "quat_wxyz", "size", "grasp_axis"))
-    position = vector(require(obj, "position", "target"), "target.position", 3) * scale
-    q = quat(require(obj, "quat_wxyz", "target"), "target.quat_wxyz")
-    size = vector(require(obj, "size", "target"), "target.size", 3) * scale
+    return parse_target(raw, scale)
+
+
+def parse_target(raw: object, scale: float, path: str = "target",
+                 keys: tuple[str, ...] = TARGET_KEYS) -> Target:
+    """A target object (`target`, or one of a world file's `targets` at `path`); `keys`: the
+    keys allowed (a world file's parts may also have a `name`, read by the caller)."""
+    obj = mapping(raw, path, keys)
+    position = vector(require(obj, "position", path), f"{path}.position", 3) * scale
+    q = quat(require(obj, "quat_wxyz", path), f"{path}.quat_wxyz")
+    size = vector(require(obj, "size", path), f"{path}.size", 3) * scale
     if np.any(size <= 0):
-        raise InputError("target.size", obj["size"], "three positive edge lengths")
-    axis = vector(require(obj, "grasp_axis", "target"), "target.grasp_axis", 3)
+        raise InputError(f"{path}.size", obj["size"], "three positive edge lengths")
+    axis = vector(require(obj, "grasp_axis", path), f"{path}.grasp_axis", 3)
+    return Target(frozen(position), q, frozen(size), unit_grasp_axis(axis, f"{path}.grasp_axis",
+                                                                      obj["grasp_axis"]))
+
+
+def unit_grasp_axis(axis: FloatArray, field: str, given: object) -> FloatArray:
+    """A grasp axis of any non-zero length, normalised (read-only)."""
     norm = float(np.linalg.norm(axis))
     if norm < 1e-9:
-        raise InputError("target.grasp_axis", obj["grasp_axis"],
+        raise InputError(field, given,
                          "a non-zero 3-vector in the target frame (the removal direction)")
-    return Target(frozen(position), q, frozen(size), frozen(axis / norm))
+    return frozen(axis / norm)
 
 
 def parse_wire(raw: object, scale: float) -> Wire:

@@ -132,7 +132,8 @@ def no_settle(monkeypatch: pytest.MonkeyPatch) -> list[tuple[Any, ...]]:
 
     def fake_generate(seed: int, thickness_m: float, layout: str,
                       sensing: str = "realistic",
-                      slack_range: tuple[float, float] | None = None) -> tuple[Any, ...]:
+                      slack_range: tuple[float, float] | None = None,
+                      targets: int = 1) -> tuple[Any, ...]:
         calls.append((seed, thickness_m, layout, sensing))
         return ("generated", seed, thickness_m, layout, sensing)
 

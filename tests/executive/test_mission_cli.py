@@ -32,8 +32,8 @@ def test_show_prints_the_tree_and_writes_dot_and_png(tmp_path: pathlib.Path):
 
 
 @pytest.mark.parametrize("args, words", [
-    (("mission", "show", "nope"), "tree: got 'nope'; accepted: clear_wire | survey"),
-    (("mission", "run", "nope"), "accepted: clear_wire | survey"),
+    (("mission", "show", "nope"), "tree: got 'nope'; accepted: clear_wire | maintenance | survey"),
+    (("mission", "run", "nope"), "accepted: clear_wire | maintenance | survey"),
     (("mission", "run", "--scenario", "seed=x"), "scenario.seed: got 'x'"),
     (("mission", "run", "--scenario", "seed=1,thickness=3in"), "scenario.thickness"),
     (("report", "/nonexistent/run"), "does not exist"),

@@ -51,7 +51,8 @@ def test_a_bad_tree_file_exits_2_with_one_line_before_anything_starts(tmp_path: 
 def test_run_of_a_missing_tree_file_is_bad_input(tmp_path: pathlib.Path):
     proc = wireclear("mission", "run", str(tmp_path / "nope.xml"))
     assert proc.returncode == 2
-    assert "accepted: clear_wire | survey | FILE.xml (an existing tree file)" in proc.stderr
+    assert ("accepted: clear_wire | maintenance | survey | FILE.xml (an existing tree file)"
+            in proc.stderr)
 
 
 def test_palette_prints_or_writes_the_tree_nodes_model(tmp_path: pathlib.Path):

@@ -41,7 +41,7 @@ def test_every_key_is_namespaced_and_has_one_writer():
     assert len(set(names)) == len(names)
     assert all(n.startswith("/") and n.count("/") >= 1 for n in names)
     assert {k.name.split("/")[1] for k in keys.ALL_KEYS} == {"wire", "plan", "allocation",
-                                                            "grasp"}
+                                                            "grasp", "maintenance"}
 
 
 def test_sense_wire_requests_in_initialise_and_polls_in_update():
