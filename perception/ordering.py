@@ -225,6 +225,10 @@ def skeleton_path_blobs(mask: npt.NDArray[np.uint8], min_fraction: float = 0.05,
     areas = stats[1:, cv2.CC_STAT_AREA]
     big = [1 + int(i) for i in np.argsort(-areas)
            if areas[i] >= max(min_area_px, min_fraction * areas.max())][:5]
+    if not big:  # every blob under min_area_px: specks, no wire to follow
+        raise EmptyMaskError(f"mask: no blob of {min_area_px} px or more (the largest "
+                             f"{int(areas.max()) if areas.size else 0} px); accepted: a "
+                             "visible wire")
     offset = np.array([x0, y0], dtype=np.float64)
     paths = []
     for k in big:

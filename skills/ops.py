@@ -4,6 +4,7 @@ only reads state that another thread (the Zenoh transport, an executor worker) h
 from __future__ import annotations
 
 import enum
+import logging
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass
@@ -11,6 +12,8 @@ from typing import Any
 
 from devices.client.interfaces import GoalHandle, GoalStatus
 from models.errors import WireclearError
+
+log = logging.getLogger("wireclear.skills")
 
 
 class OpStatus(enum.Enum):
@@ -71,7 +74,10 @@ class GoalOp(Op):
 
 class ComputeOp(Op):
     """A computation running on the executor. A WireclearError (bad estimate, unreachable pose)
-    is a FAILURE with its message; any other exception is a bug and propagates to the tick."""
+    is a FAILURE with its message. Any other exception is a bug in that computation: a FAILURE
+    too, named as an internal error (its traceback logged), so the tree's recovery and the safe
+    abort still run; raised into the tick, it ended the mission with the wire held and an arm
+    out (0.375 in #24 of the loose-wire run at 20e84b6)."""
 
     def __init__(self, what: str, future: Future[Any]) -> None:
         self.what = what
@@ -84,7 +90,9 @@ class ComputeOp(Op):
         if isinstance(exc, WireclearError):
             return OpResult(OpStatus.FAILURE, f"{self.what}: {exc}")
         if exc is not None:
-            raise exc
+            log.error("%s: internal error", self.what, exc_info=exc)
+            return OpResult(OpStatus.FAILURE,
+                            f"{self.what}: internal error ({type(exc).__name__}: {exc})")
         return OpResult(OpStatus.SUCCESS, "", self.future.result())
 
     def cancel(self) -> None:

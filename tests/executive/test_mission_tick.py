@@ -87,3 +87,30 @@ def test_survey_senses_estimates_and_plans_without_moving(tmp_path: pathlib.Path
     assert result.success, result.reason
     assert all(not arm.sent for arm in world.arms.values())
     assert (result.record / "plan_000.json").is_file()
+
+
+def test_a_computation_that_raises_fails_its_skill_and_the_safe_abort_runs(tmp_path: pathlib.Path):
+    """A bug inside a computation on the executor (an IndexError in perception) fails that skill
+    as an internal error, and the tree goes on as after any failed estimate: the re-sense looks
+    again and the mission ends (raised into the tick, it ended with the wire held)."""
+    import dataclasses
+
+    world = FakeWorld()
+    calls: list[int] = []
+    estimate = world.ctx.services.estimate
+
+    def crashing(frame):  # noqa: ANN001, ANN202
+        calls.append(1)
+        if len(calls) == 2:  # the look after the move
+            raise IndexError("tuple index out of range")
+        return estimate(frame)
+
+    world.ctx.services = dataclasses.replace(world.ctx.services, estimate=crashing)
+    result = run_mission("clear_wire", world.ctx, runs_root=tmp_path, scenario="crash",
+                         before_tick=world.step, period_s=0.0, stall_timeout_s=None,
+                         max_ticks=20000)
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    failed = [x["message"] for x in lines if x.get("kind") == "Estimate" and x["to"] == "FAILURE"]
+    assert failed == ["failed: estimate: internal error (IndexError: tuple index out of range)"]
+    assert result.success and result.outcome == "success", result.reason
+    assert len(calls) > 2  # looked again after the crash

@@ -442,3 +442,16 @@ EXPECTED: dict[str, Any] = json.loads(CAPTURE.read_text())
 
 if __name__ == "__main__":
     CAPTURE.write_text(json.dumps(capture(), indent=1) + "\n")
+
+
+def test_a_mask_of_specks_only_is_no_wire_not_a_crash():
+    """Every blob under the area floor (0.375 in #24 of the loose-wire run at 20e84b6: an
+    IndexError inside a tick ended the mission with no safe abort): EmptyMaskError, which the
+    mission reads as a poor estimate."""
+    from perception.errors import EmptyMaskError
+
+    mask = np.zeros((120, 160), dtype=np.uint8)
+    mask[10:14, 10:14] = 255  # 16 px
+    mask[60:65, 90:95] = 255  # 25 px
+    with pytest.raises(EmptyMaskError, match=r"no blob of 150 px or more \(the largest 25 px\)"):
+        skeleton_path_blobs(mask)
