@@ -147,7 +147,7 @@ def mission(ctx: SkillContext, part_home: bool = True) -> Sequence:
         ]),
         timed(ctx, Release(ctx, name="Release the wire")),
         look_after_release(ctx, "Look at the released wire"),
-        FailureIsSuccess("Best effort: park", park_wire_arm(ctx, part_first=part_home)),
+        FailureIsSuccess("Best effort: park", park_wire_arm(ctx)),
         confirm(ctx),
         # confirmed: the part goes home too, so both arms end parked (slowly: carry_slowdown;
         # where it cannot, it stays held out of the rack, as the safe abort leaves it)
@@ -177,21 +177,17 @@ def after_a_halt(ctx: SkillContext, body: Sequence) -> Sequence:
     return after_halt
 
 
-def park_wire_arm(ctx: SkillContext, part_first: bool = True) -> Selector:
-    """The part carried home first (slowly: carry_slowdown), then the wire arm home; where the
-    part cannot go, the wire arm alone. The hand that let go of the wire leaves it on its way
-    home, and a wire dragged along then struck the part still held out beside it (the wire on
-    the part in 5 of the 7 false successes of the loose-wire run at 20e84b6). `part_first`
-    False (a part let go where it came out: trees.maintenance): the wire arm first, the part
-    home only where it boxes the wire arm in."""
-    wire_alone = timed(ctx, GoHome(ctx, "wire", name="Park the wire arm", retreat_if_stuck=True))
-    part_then_wire = Sequence("The part home first", memory=True, children=[
-        timed(ctx, GoHome(ctx, "target", name="Carry the part home")),
-        timed(ctx, GoHome(ctx, "wire", name="Park the wire arm after the part",
-                          retreat_if_stuck=True)),
+def park_wire_arm(ctx: SkillContext) -> Selector:
+    """The wire arm home; where the arm holding the part out beside it leaves it no way home,
+    the part is carried home first (slowly: carry_slowdown), then the wire arm goes."""
+    return Selector("Park", memory=True, children=[
+        timed(ctx, GoHome(ctx, "wire", name="Park the wire arm", retreat_if_stuck=True)),
+        Sequence("The part home first", memory=True, children=[
+            timed(ctx, GoHome(ctx, "target", name="Carry the part home")),
+            timed(ctx, GoHome(ctx, "wire", name="Park the wire arm after the part",
+                              retreat_if_stuck=True)),
+        ]),
     ])
-    return Selector("Park", memory=True, children=[part_then_wire, wire_alone] if part_first
-                    else [wire_alone, part_then_wire])
 
 
 def final_look(ctx: SkillContext, name: str) -> FailureIsSuccess:

@@ -191,6 +191,9 @@
   <!-- trees.clear_wire.park_wire_arm: the wire arm home, else the part home first, then the wire arm -->
   <BehaviorTree ID="ParkWireArm">
     <Fallback name="Park">
+      <Timeout msec="{@motion_timeout_ms}">
+        <GoHome name="Park the wire arm" arms="wire" retreat_if_stuck="true"/>
+      </Timeout>
       <Sequence name="The part home first">
         <Timeout msec="{@motion_timeout_ms}">
           <GoHome name="Carry the part home" arms="target"/>
@@ -199,9 +202,6 @@
           <GoHome name="Park the wire arm after the part" arms="wire" retreat_if_stuck="true"/>
         </Timeout>
       </Sequence>
-      <Timeout msec="{@motion_timeout_ms}">
-        <GoHome name="Park the wire arm" arms="wire" retreat_if_stuck="true"/>
-      </Timeout>
     </Fallback>
   </BehaviorTree>
 

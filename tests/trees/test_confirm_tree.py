@@ -53,11 +53,8 @@ def test_a_failed_confirmation_keeps_the_extracted_part(tmp_path):
     assert held is not None and held.extracted and held.side == "left"
     assert opens_after_extraction(world, "left") == 0  # the part is kept, not dropped
     assert opens_after_extraction(world, "right") >= 1  # the wire arm let go
-    # the park carried it home once, before the confirmation; the safe abort does not move the
-    # arm holding an extracted part (where it is kept out of the rack, it stays: blocked in 5
-    # of 6 aborts that carried it home)
-    assert motion.calls.count("left:home") == 1 and "right:home" in motion.calls
-    assert motion.calls.index("left:home") < motion.calls.index("right:home")
+    # and stays out of the rack with it: not carried home (blocked in 5 of 6 such aborts)
+    assert "left:home" not in motion.calls and "right:home" in motion.calls
 
 
 class ToolAt(FakeMotion):
@@ -155,7 +152,8 @@ def test_a_wire_arm_boxed_in_by_the_part_parks_after_the_part_is_carried_home(tm
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     homes = [x["path"].rsplit("/", 1)[-1] for x in lines
              if x.get("kind") == "GoHome" and x["to"] in ("SUCCESS", "FAILURE")]
-    assert homes[-3:] == ["Carry the part home", "Park the wire arm after the part",
+    assert homes[-4:] == ["Park the wire arm", "Carry the part home",
+                          "Park the wire arm after the part",
                           "Park the target arm with the part"]  # already home: nothing to do
     assert result.outcome == "success"
     assert all(np.allclose(world.arms[s].q, 0.0) for s in ("left", "right"))  # both home

@@ -99,7 +99,7 @@ def test_nominal_mission_moves_wire_with_allocated_arm_and_extracts_with_the_oth
     started = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
                if "tick" in x and x["to"] == "RUNNING"}
     assert done["Extract target"] <= started["Release the wire"]
-    assert done["Release the wire"] <= started["Park the wire arm after the part"]
+    assert done["Release the wire"] <= started["Park the wire arm"]
 
 
 def test_grasp_retry_succeeds_on_second_try(tmp_path):
@@ -337,7 +337,7 @@ def test_trace_is_valid_jsonl_and_complete(tmp_path):
     names = {p.rsplit("/", 1)[-1] for p in first}
     for expected in ("Sense wire", "Estimate wire", "Simulate pushes", "Allocate arms",
                      "Grasp wire (primary arm)", "Move wire", "Grasp target", "Extract target",
-                     "Release the wire", "Park the wire arm after the part"):
+                     "Release the wire", "Park the wire arm"):
         assert expected in names
     files = json.loads((result.record / "result.json").read_text())["files"]
     assert "plan_000.json" in files and "frame_000_plan.png" in files
@@ -482,17 +482,17 @@ def test_after_the_short_extraction_the_target_is_carried_home_before_the_releas
     """The released wire springs back toward where it hung: after the short extraction (the
     full one failed) the target arm first takes the part home, then the wire arm lets go. After
     the full extraction the part is far enough out and nothing is carried before the release:
-    it goes home in the park, after the release and before the wire arm (whose fingers leave
-    the wire on their way and would drag it into a part still held out)."""
+    it goes home only once the mission has confirmed the wire clear (the last step)."""
     world = FakeWorld()
     result = run(world, tmp_path)
     assert result.success, result.reason
+    target = bb(keys.EXTRACTED).side
+    calls = world.services.motion.calls
+    assert calls.count(f"{target}:home") == 1 and calls[-1] == f"{target}:home"
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     done = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
             if "tick" in x and x["to"] == "SUCCESS"}
-    assert "Carry the target home" not in done  # not before the release
-    assert done["Release the wire"] < done["Carry the part home"] \
-        < done["Park the wire arm after the part"] < done["Wire off both arms?"]
+    assert done["Wire off both arms?"] < done["Park the target arm with the part"]
     keys.reset_mission_keys()
 
     extract_m = world.ctx.params.extract_m
@@ -700,7 +700,7 @@ def test_the_released_wire_is_looked_at_before_the_park_and_a_poor_look_is_not_k
         assert parks, "the wire arm was never parked"
         np.testing.assert_allclose(parks[-1], want, atol=1e-12)
         # the estimate the park planned on: the release look's when good, else the one before
-        parked_on = estimates.at_start["Park the wire arm after the part"]
+        parked_on = estimates.at_start["Park the wire arm"]
         assert parked_on.good and parked_on.index == (2 if confidence > 0.5 else 1)
         if confidence < 0.5:
             lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text()
