@@ -28,6 +28,22 @@ DRAG_HOLD_S = 0.1  # [s] a filtered rise above the limit must last this long to 
 DRAG_WINDOW_S = 0.1  # [s] the pull is the median of the samples of this last stretch
 
 
+class HoldTimer:
+    """Whether a condition has held for `hold_s` of mission clock without a break: a watch's
+    answer to a transient (a spike of the servos' torques) versus a lasting state."""
+
+    def __init__(self, hold_s: float) -> None:
+        self.hold_s = hold_s
+        self._since: float | None = None
+
+    def held(self, active: bool, now_s: float) -> bool:
+        if not active:
+            self._since = None
+            return False
+        self._since = now_s if self._since is None else self._since
+        return now_s - self._since >= self.hold_s
+
+
 class PullFilter:
     """The median of the pull samples [N] of the last `window_s` of mission clock: the servos'
     torques ripple with their control updates, and a median over a window takes that out."""
@@ -51,12 +67,12 @@ class DragWatchOp(Op):
                  window_s: float = DRAG_WINDOW_S, baseline_N: float | None = None) -> None:
         """`baseline_N`: the pull before the move was sent (None: the first poll's)."""
         self.inner, self.pull, self.limit_rise_N, self.clock = inner, pull, limit_rise_N, clock
-        self.what, self.hold_s = what, hold_s
+        self.what = what
         self._filter = PullFilter(window_s)
         self.baseline_N = baseline_N
         self.peak_rise_N = 0.0
         self.peak_N = 0.0  # the largest filtered pull
-        self._since: float | None = None
+        self._hold = HoldTimer(hold_s)
 
     def poll(self) -> OpResult:
         now = self.clock()
@@ -69,11 +85,7 @@ class DragWatchOp(Op):
         result = self.inner.poll()
         if result.status is not OpStatus.RUNNING:
             return result
-        if rise <= self.limit_rise_N:
-            self._since = None
-            return result
-        self._since = now if self._since is None else self._since
-        if now - self._since < self.hold_s:
+        if not self._hold.held(rise > self.limit_rise_N, now):
             return result
         self.inner.cancel()
         return OpResult(OpStatus.FAILURE,

@@ -46,7 +46,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
-from skills.drag_watch import PullFilter, hand_pull
+from skills.drag_watch import HoldTimer, PullFilter, hand_pull
 from skills.ops import DoneOp, NearGoalOp, Op, OpResult, OpStatus
 
 SLIP_HOLD_S = 0.2  # [s] a low squeeze must last this long to count as slip (not a transient)
@@ -60,20 +60,15 @@ class SlipWatchOp(Op):
 
     def __init__(self, inner: Op, problem: Callable[[], str | None], clock: Callable[[], float],
                  hold_s: float = SLIP_HOLD_S) -> None:
-        self.inner, self.problem, self.clock, self.hold_s = inner, problem, clock, hold_s
-        self._since: float | None = None
+        self.inner, self.problem, self.clock = inner, problem, clock
+        self._hold = HoldTimer(hold_s)
 
     def poll(self) -> OpResult:
         result = self.inner.poll()
         if result.status is not OpStatus.RUNNING:
             return result
         what = self.problem()
-        if what is None:
-            self._since = None
-            return result
-        now = self.clock()
-        self._since = now if self._since is None else self._since
-        if now - self._since < self.hold_s:
+        if not self._hold.held(what is not None, self.clock()):
             return result
         self.inner.cancel()
         return OpResult(OpStatus.FAILURE, f"slip during the move: {what}")
@@ -95,11 +90,10 @@ class PullStopOp(Op):
                  clock: Callable[[], float], hold_s: float = PULL_HOLD_S,
                  window_s: float = PULL_WINDOW_S) -> None:
         self.inner, self.pull, self.limit_N, self.clock = inner, pull, limit_N, clock
-        self.hold_s = hold_s
         self.peak_N = 0.0
         self.last_N = 0.0  # the filtered pull at the last poll (the move's end, once it ended)
         self._filter = PullFilter(window_s)
-        self._since: float | None = None
+        self._hold = HoldTimer(hold_s)
 
     def poll(self) -> OpResult:
         result = self.inner.poll()
@@ -110,11 +104,7 @@ class PullStopOp(Op):
         if result.status is not OpStatus.RUNNING:
             return OpResult(result.status, f"{result.message} (peak pull {self.peak_N:.1f} N)",
                             result.value)
-        if pull <= self.limit_N:
-            self._since = None
-            return result
-        self._since = now if self._since is None else self._since
-        if now - self._since < self.hold_s:
+        if not self._hold.held(pull > self.limit_N, now):
             return result
         self.inner.cancel()
         return OpResult(OpStatus.SUCCESS, f"stopped with the wire taut: pull {pull:.1f} N "

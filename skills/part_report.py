@@ -47,6 +47,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
+from skills.refused import something_to_undo
 
 When = Literal["begin", "success", "aborting", "aborted", "safe"]
 
@@ -150,12 +151,7 @@ class PartReport(py_trees.behaviour.Behaviour):
         return ""
 
     def _something_to_undo(self) -> str:
-        if wire_holder(self.bb) is not None:
-            return "an arm holds the wire"
-        away = self.ctx.away_from_home()
-        if away is None:
-            return "the arms' positions are unknown"
-        return f"the {' and '.join(away)} arm moved" if away else ""
+        return something_to_undo(self.ctx, self.bb)
 
     def _unsafe(self) -> str:
         """What makes the rig unsafe for the next part, from its own readings; "" if nothing."""

@@ -49,9 +49,16 @@ class NotRefused(py_trees.behaviour.Behaviour):
         return Status.FAILURE
 
     def _something_to_undo(self) -> str:
-        if wire_holder(self.bb) is not None:
-            return "an arm holds the wire"
-        away = self.ctx.away_from_home()
-        if away is None:
-            return "the arms' positions are unknown"
-        return f"the {' and '.join(away)} arm moved" if away else ""
+        return something_to_undo(self.ctx, self.bb)
+
+
+def something_to_undo(ctx: SkillContext, bb: BB) -> str:
+    """What a refusal would leave behind ("an arm holds the wire", "the left arm moved"), from
+    the rig's own readings; "" when nothing moved and nothing is held. `bb` reads HELD_WIRE and
+    RELEASED."""
+    if wire_holder(bb) is not None:
+        return "an arm holds the wire"
+    away = ctx.away_from_home()
+    if away is None:
+        return "the arms' positions are unknown"
+    return f"the {' and '.join(away)} arm moved" if away else ""
