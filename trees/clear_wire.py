@@ -104,10 +104,11 @@ def build(ctx: SkillContext) -> py_trees.behaviour.Behaviour:
     return Selector("clear_wire", memory=True, children=[body, after_a_halt(ctx, body)])
 
 
-def mission(ctx: SkillContext, part_home: bool = True) -> Sequence:
-    """The mission proper, from the first look to the confirmation, then the part home
-    (`part_home`; trees/maintenance.py runs it once per part, with that part the target, and
-    lets go of the part where it came out instead)."""
+def mission(ctx: SkillContext) -> Sequence:
+    """The mission proper, from the first look to the confirmation (trees/maintenance.py runs
+    it once per part, with that part the target, and then lets go of the part where it came
+    out). The part stays held where it came out: on the rig's slides it cannot be carried
+    home (tried after the confirmation at 20e84b6: blocked in 23 of 34 successes)."""
     p = ctx.params
     take = Selector("Take the target or put the wire back", memory=True, children=[
         Retry("Target grasp retries", timed(ctx, GraspTarget(ctx)), p.target_grasp_attempts),
@@ -149,10 +150,6 @@ def mission(ctx: SkillContext, part_home: bool = True) -> Sequence:
         look_after_release(ctx, "Look at the released wire"),
         FailureIsSuccess("Best effort: park", park_wire_arm(ctx)),
         confirm(ctx),
-        # confirmed: the part goes home too, so both arms end parked (slowly: carry_slowdown;
-        # where it cannot, it stays held out of the rack, as the safe abort leaves it)
-        *([FailureIsSuccess("Best effort: the part home", timed(ctx, GoHome(
-            ctx, "target", name="Park the target arm with the part")))] if part_home else []),
     ])
     return mission
 

@@ -72,12 +72,6 @@
               <SubTree ID="ParkWireArm"/>
             </ForceSuccess>
             <SubTree ID="Confirm"/>
-            <!-- confirmed: the part goes home too, so both arms end parked -->
-            <ForceSuccess name="Best effort: the part home">
-              <Timeout msec="{@motion_timeout_ms}">
-                <GoHome name="Park the target arm with the part" arms="target"/>
-              </Timeout>
-            </ForceSuccess>
           </Sequence>
           <SubTree ID="SafeAbort"/>
         </Fallback>

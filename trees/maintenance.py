@@ -50,7 +50,7 @@ def part_subtree(ctx: SkillContext, part: Part) -> Sequence:
     k, name = part.index, part.name
     taken = Selector(f"{name}: taken, or made safe", memory=True, children=[
         Sequence(f"Take {name}", memory=True, children=[
-            clear_wire.mission(ctx, part_home=False),
+            clear_wire.mission(ctx),
             PartReport(ctx, k, "success", name=f"{name} taken")]),
         Sequence(f"{name} not taken", memory=True, children=[
             PartReport(ctx, k, "aborting", name=f"Why {name} was not taken"),

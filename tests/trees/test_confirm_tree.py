@@ -152,9 +152,8 @@ def test_a_wire_arm_boxed_in_by_the_part_parks_after_the_part_is_carried_home(tm
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     homes = [x["path"].rsplit("/", 1)[-1] for x in lines
              if x.get("kind") == "GoHome" and x["to"] in ("SUCCESS", "FAILURE")]
-    assert homes[-4:] == ["Park the wire arm", "Carry the part home",
-                          "Park the wire arm after the part",
-                          "Park the target arm with the part"]  # already home: nothing to do
+    assert homes[-3:] == ["Park the wire arm", "Carry the part home",
+                          "Park the wire arm after the part"]
     assert result.outcome == "success"
     assert all(np.allclose(world.arms[s].q, 0.0) for s in ("left", "right"))  # both home
 

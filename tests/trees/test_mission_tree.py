@@ -481,18 +481,13 @@ def test_after_the_wire_is_put_back_and_moved_again_the_repository_starts_over(t
 def test_after_the_short_extraction_the_target_is_carried_home_before_the_release(tmp_path):
     """The released wire springs back toward where it hung: after the short extraction (the
     full one failed) the target arm first takes the part home, then the wire arm lets go. After
-    the full extraction the part is far enough out and nothing is carried before the release:
-    it goes home only once the mission has confirmed the wire clear (the last step)."""
+    the full extraction the part is far enough out and stays held there (on the rig's slides
+    it cannot be carried home)."""
     world = FakeWorld()
     result = run(world, tmp_path)
     assert result.success, result.reason
     target = bb(keys.EXTRACTED).side
-    calls = world.services.motion.calls
-    assert calls.count(f"{target}:home") == 1 and calls[-1] == f"{target}:home"
-    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
-    done = {x["path"].rsplit("/", 1)[-1]: x["tick"] for x in lines
-            if "tick" in x and x["to"] == "SUCCESS"}
-    assert done["Wire off both arms?"] < done["Park the target arm with the part"]
+    assert world.services.motion.calls.count(f"{target}:home") == 0  # full extraction
     keys.reset_mission_keys()
 
     extract_m = world.ctx.params.extract_m
