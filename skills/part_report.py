@@ -47,7 +47,7 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
-from skills.refused import something_to_undo
+from skills.refused import refusal_reason, something_to_undo
 
 When = Literal["begin", "success", "aborting", "aborted", "safe"]
 
@@ -140,15 +140,7 @@ class PartReport(py_trees.behaviour.Behaviour):
 
     # -- judgements ----------------------------------------------------------------------------
     def _refusal(self) -> str:
-        verdict = self.bb.get(CLEARABILITY)
-        if verdict is not None and verdict.refused:
-            return verdict.reason
-        search = self.bb.get(SEARCH)
-        limit = self.ctx.params.give_up_after_exhausted
-        if search is not None and search.reason and search.exhausted_in_row >= limit:
-            return f"no clearing move on {search.exhausted_in_row} looks in a row: " \
-                   f"{search.reason}"
-        return ""
+        return refusal_reason(self.ctx, self.bb.get(CLEARABILITY), self.bb.get(SEARCH)) or ""
 
     def _something_to_undo(self) -> str:
         return something_to_undo(self.ctx, self.bb)

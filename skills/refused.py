@@ -12,7 +12,16 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Status
 
-from skills.blackboard import BB, CLEARABILITY, HELD_WIRE, RELEASED, SEARCH, wire_holder
+from skills.blackboard import (
+    BB,
+    CLEARABILITY,
+    HELD_WIRE,
+    RELEASED,
+    SEARCH,
+    ClearabilityEntry,
+    SearchEntry,
+    wire_holder,
+)
 from skills.context import SkillContext
 
 
@@ -25,15 +34,7 @@ class NotRefused(py_trees.behaviour.Behaviour):
         self.bb = BB(self, reads=(CLEARABILITY, HELD_WIRE, RELEASED, SEARCH))
 
     def _why(self) -> str | None:
-        verdict = self.bb.get(CLEARABILITY)
-        if verdict is not None and verdict.refused:
-            return verdict.reason
-        search = self.bb.get(SEARCH)
-        limit = self.ctx.params.give_up_after_exhausted
-        if search is not None and search.reason and search.exhausted_in_row >= limit:
-            return (f"no clearing move on {search.exhausted_in_row} looks in a row: "
-                    f"{search.reason}")
-        return None
+        return refusal_reason(self.ctx, self.bb.get(CLEARABILITY), self.bb.get(SEARCH))
 
     def update(self) -> Status:
         why = self._why()
@@ -50,6 +51,18 @@ class NotRefused(py_trees.behaviour.Behaviour):
 
     def _something_to_undo(self) -> str:
         return something_to_undo(self.ctx, self.bb)
+
+
+def refusal_reason(ctx: SkillContext, verdict: ClearabilityEntry | None,
+                   search: SearchEntry | None) -> str | None:
+    """Why the mission refused: the clearability bound, or a search with nothing new to try on
+    `give_up_after_exhausted` looks in a row; None when it did not."""
+    if verdict is not None and verdict.refused:
+        return verdict.reason
+    limit = ctx.params.give_up_after_exhausted
+    if search is not None and search.reason and search.exhausted_in_row >= limit:
+        return f"no clearing move on {search.exhausted_in_row} looks in a row: {search.reason}"
+    return None
 
 
 def something_to_undo(ctx: SkillContext, bb: BB) -> str:

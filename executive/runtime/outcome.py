@@ -33,6 +33,7 @@ from skills.blackboard import (
     SearchEntry,
 )
 from skills.context import SkillContext
+from skills.refused import refusal_reason
 
 Outcome = Literal["success", "refused", "aborted", "failed"]
 OUTCOMES: tuple[Outcome, ...] = ("success", "refused", "aborted", "failed")
@@ -55,14 +56,9 @@ def _read(name: str) -> object:
 def refusal(ctx: SkillContext) -> str | None:
     """Why the mission refused (the clearability bound, or a search with nothing to try on
     enough looks in a row: skills.refused), or None."""
-    entry = _read(CLEARABILITY.name)
-    if isinstance(entry, ClearabilityEntry) and entry.refused:
-        return entry.reason
-    search = _read(SEARCH.name)
-    if (isinstance(search, SearchEntry) and search.reason
-            and search.exhausted_in_row >= ctx.params.give_up_after_exhausted):
-        return f"no clearing move on {search.exhausted_in_row} looks in a row: {search.reason}"
-    return None
+    entry, search = _read(CLEARABILITY.name), _read(SEARCH.name)
+    return refusal_reason(ctx, entry if isinstance(entry, ClearabilityEntry) else None,
+                          search if isinstance(search, SearchEntry) else None)
 
 
 def unsafe_because(ctx: SkillContext) -> str:
