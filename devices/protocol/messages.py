@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+import struct
 from typing import Any, Literal, TypedDict
 
 import msgspec
@@ -85,7 +86,7 @@ class Keys:
         return f"{self.root}/diagnostics"
 
     def sim(self, leaf: str) -> str:
-        """leaf: reset | ground_truth | fault | estop | log"""
+        """leaf: reset | ground_truth | fault | estop | log | advance"""
         return f"{self.root}/sim/{leaf}"
 
     def alive(self, device: str) -> str:
@@ -246,6 +247,35 @@ class EstopRequest(_Msg, tag="estop_request"):
     on: bool
 
 
+class AdvanceRequest(_Msg, tag="advance_request"):
+    """Lockstep (a rig started with --lockstep): step the sim to `until_s` once `commands`
+    commands from the executive's clients (goals, cancels, status queries, captures) have
+    arrived, so that every command takes effect at the sim time it was sent at."""
+
+    until_s: float
+    commands: int
+
+
+class AdvanceReply(_Msg, tag="advance_reply"):
+    """The sim time reached, and how many messages the rig has published on each key since it
+    started: the executive waits until its subscribers have seen as many."""
+
+    time_s: float
+    published: dict[str, int]
+
+
+_SEQ = struct.Struct("<Q")
+
+
+def seq_attachment(seq: int) -> bytes:
+    """A lockstep rig's message's attachment: its sequence number on its key."""
+    return _SEQ.pack(seq)
+
+
+def seq_from_attachment(data: bytes | None) -> int | None:
+    return _SEQ.unpack(data)[0] if data is not None and len(data) == _SEQ.size else None
+
+
 class SimReply(_Msg, tag="sim_reply"):
     """Reply of every sim-only key: `data` holds what the rig returned."""
 
@@ -275,7 +305,7 @@ Message = (
     | GoalResult | StatusRequest | CaptureRequest | CaptureReply | WorldRequest | WorldReply
     | DiagnosticsRequest | DiagnosticsReply | ResetRequest | GroundTruthRequest | FaultRequest
     | CommandLogRequest
-    | EstopRequest | SimReply | ErrorReply
+    | EstopRequest | AdvanceRequest | AdvanceReply | SimReply | ErrorReply
 )
 _TYPES: dict[str, type] = {t.__struct_config__.tag: t for t in Message.__args__}  # type: ignore
 

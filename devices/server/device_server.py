@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import queue
 import threading
 import time
@@ -24,7 +25,7 @@ from typing import Any, TypeVar
 import numpy as np
 import zenoh
 
-from devices.client.interfaces import SIDES, GoalStatus
+from devices.client.interfaces import SIDES, GoalStatus, Side
 from devices.protocol import messages as P
 from devices.server.backend import RigBackend
 from devices.server.commands import Command, GoalBook
@@ -53,16 +54,21 @@ class DeviceServer(SimLoop):
                  control_dt_s: float = CONTROL_DT_S, watchdog_s: float = WATCHDOG_S,
                  scenario_spec: str = "",
                  on_executive_lost: Callable[[str], None] | None = None,
-                 close_rig: bool = False) -> None:
+                 close_rig: bool = False, lockstep: bool = False) -> None:
         """`on_executive_lost(reason)`: run in the sim thread when the executive's liveliness
         token, once seen, goes (a real rig's arms hold: DriverRig.hold); None: nothing.
         `close_rig`: the sim thread closes the rig as its last call once stopped, so the rig's
         GL contexts are freed on the thread that rendered with them (`rig_close` says how it
-        went; the device process, devices/server/process.py); False: the caller closes it."""
+        went; the device process, devices/server/process.py); False: the caller closes it.
+        `lockstep`: sim time advances only on `sim/advance` (SimLoop, docs/lockstep.md), and
+        nothing is published with congestion control DROP, so that a seed gives one mission."""
         self.rig = RecordingRig(rig, scenario_spec, control_dt_s)  # logs what changes the rig
         self.session = session
         self.keys = P.Keys(rig_id)
         self.realtime = realtime
+        self.lockstep = lockstep
+        if lockstep and realtime:
+            raise P.ProtocolError("invalid", "lockstep and realtime: accepted one of them")
         self.parse_scenario = parse_scenario
         self.dt_s = control_dt_s
         self._commands: queue.SimpleQueue[Command] = queue.SimpleQueue()
@@ -86,6 +92,14 @@ class DeviceServer(SimLoop):
         self._close_rig = close_rig
         self.rig_close = "pending"  # with close_rig: "closed" or "failed" once the thread ended
         self.loop_ended_early = False  # the sim loop ended before stop() asked it to
+        # lockstep bookkeeping: commands from the executive's clients that have arrived (and are
+        # queued or answered), the sequence numbers published per key (all, and since the last
+        # advance), the advance waiting for its commands
+        self._count_lock = threading.Lock()
+        self.commands_received = 0
+        self._seq: Counter[str] = Counter()
+        self._window: dict[str, int] = {}
+        self._advance: Command | None = None
 
     # --- lifecycle -------------------------------------------------------------------------
     def start(self) -> None:
@@ -101,6 +115,7 @@ class DeviceServer(SimLoop):
             "sim/fault": self._query_handler(P.FaultRequest, self._do_fault),
             "sim/estop": self._query_handler(P.EstopRequest, self._do_estop),
             "sim/log": self._query_handler(P.CommandLogRequest, self._do_log),
+            "sim/advance": self._query_handler(P.AdvanceRequest, self._do_advance),
         }
         # One queryable and one subscriber for the whole rig prefix, dispatching by key, so a
         # query to a device or key nobody serves still gets an error reply naming it.
@@ -225,9 +240,38 @@ class DeviceServer(SimLoop):
             self.handled += 1
 
     def publish(self, key: str, msg: P.Message, critical: bool = False) -> None:
-        """Feedback may be dropped under congestion; results (critical) block instead."""
-        congestion = zenoh.CongestionControl.BLOCK if critical else zenoh.CongestionControl.DROP
-        self.session.put(key, P.encode(msg), congestion_control=congestion)
+        """Feedback may be dropped under congestion; results (critical) block instead. In
+        lockstep everything blocks and carries its sequence number on its key (attachment):
+        the executive waits for the last one of each advance (devices/client/lockstep.py)."""
+        if not self.lockstep:
+            congestion = (zenoh.CongestionControl.BLOCK if critical
+                          else zenoh.CongestionControl.DROP)
+            self.session.put(key, P.encode(msg), congestion_control=congestion)
+            return
+        with self._count_lock:
+            self._seq[key] += 1
+            seq = self._window[key] = self._seq[key]
+        self.session.put(key, P.encode(msg), congestion_control=zenoh.CongestionControl.BLOCK,
+                         attachment=P.seq_attachment(seq))
+
+    def publish_state(self, side: Side) -> None:
+        """One arm state message on the arm's state key."""
+        msg = P.arm_state_msg(side, self.rig.arm_state(side))
+        if self.lockstep:
+            self.publish(self.keys.arm(side, "state"), msg)
+        else:
+            self._publishers[side].put(P.encode(msg))
+
+    def take_published(self) -> dict[str, int]:
+        """Lockstep: the last sequence number per key published since the last call."""
+        with self._count_lock:
+            window, self._window = self._window, {}
+        return window
+
+    def _count_command(self) -> None:
+        """A command from an executive's client has been queued or answered (lockstep)."""
+        with self._count_lock:
+            self.commands_received += 1
 
     # --- callbacks (Zenoh threads: decode, validate, enqueue; never block) ------------------
     def _payload(self, query: zenoh.Query, expect: type[M]) -> M:
@@ -260,7 +304,16 @@ class DeviceServer(SimLoop):
         key = str(query.key_expr)
         relative = self.keys.relative(key)
         if relative is not None and relative.startswith("arm/"):
-            self._on_arm_query(query)
+            try:
+                self._on_arm_query(query)
+            finally:  # after the command is queued (or refused): see SimLoop's lockstep
+                self._count_command()
+            return
+        if relative == "camera/capture":
+            try:
+                self._routes[relative](query)
+            finally:
+                self._count_command()
             return
         handler = self._routes.get(relative or "")
         if handler is not None:
@@ -304,6 +357,12 @@ class DeviceServer(SimLoop):
 
     def _on_put(self, sample: zenoh.Sample) -> None:
         """Puts are accepted on <arm>/cancel only; anything else is logged and counted."""
+        try:
+            self._handle_put(sample)
+        finally:
+            self._count_command()
+
+    def _handle_put(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
         try:
             side, leaf = self.keys.split_arm_key(key)
@@ -355,6 +414,18 @@ class DeviceServer(SimLoop):
 
     def _do_log(self, query: zenoh.Query, _req: P.CommandLogRequest) -> None:
         self.reply(query, P.SimReply(data=dict(self.rig.log())))
+
+    def _do_advance(self, query: zenoh.Query, req: P.AdvanceRequest) -> None:
+        """Sim thread: the lockstep loop (SimLoop._run_lockstep) steps once the commands are in."""
+        if not self.lockstep:
+            raise P.ProtocolError("rejected", "sim/advance: this rig runs free (start it with "
+                                  "--lockstep); accepted only in lockstep")
+        if not math.isfinite(req.until_s) or req.commands < 0:
+            raise P.ProtocolError("invalid", f"sim/advance until_s={req.until_s!r}, commands="
+                                  f"{req.commands!r}: accepted a finite time and a count >= 0")
+        if self._advance is not None:
+            raise P.ProtocolError("rejected", "sim/advance: one is already waiting")
+        self._advance = Command(self._do_advance, query, req)
 
     def _do_estop(self, query: zenoh.Query, req: P.EstopRequest) -> None:
         self.rig.estop(bool(req.on))

@@ -78,19 +78,24 @@ def make_rig(backend: str, scenario_spec: str, fiducial: str | None = None
 def serve(scenario_spec: str, endpoint: str, rig_id: str = P.DEFAULT_RIG_ID,
           realtime: bool = False, backend: str = "sim",
           ready: Callable[[str], None] | None = None, parent_watch: bool = False,
-          fiducial: str | None = None) -> int:
+          fiducial: str | None = None, lockstep: bool = False) -> int:
     """Run the device process until SIGINT or SIGTERM (or, with `parent_watch`, until stdin
-    closes: the launching process died); bad input raises InputError."""
+    closes: the launching process died); bad input raises InputError. `lockstep`: sim time
+    advances only when the executive asks (docs/lockstep.md)."""
+    if lockstep and (realtime or backend == "via-drivers"):
+        raise InputError("lockstep", f"with backend={backend!r}, realtime={realtime}",
+                         "lockstep on the sim backend, without --realtime (the drivers and "
+                         "--realtime run on the wall clock)")
     # the drivers run on the wall clock: their servos stream set points in real time
     return serve_backend(lambda: make_rig(backend, scenario_spec, fiducial), endpoint, rig_id,
                          realtime or backend == "via-drivers", ready, parent_watch,
-                         scenario_spec)
+                         scenario_spec, lockstep=lockstep)
 
 
 def serve_backend(build: Callable[[], tuple[RigBackend, ParseScenario]], endpoint: str,
                   rig_id: str = P.DEFAULT_RIG_ID, realtime: bool = False,
                   ready: Callable[[str], None] | None = None, parent_watch: bool = False,
-                  scenario_spec: str = "") -> int:
+                  scenario_spec: str = "", lockstep: bool = False) -> int:
     """Serve the rig `build()` makes (the sim, or the real rig's drivers: `wireclear rig
     serve`) with the same protocol, auth and ACL, until SIGINT or SIGTERM; 0 after a clean
     shutdown (the rig closed by the sim thread), 1 when it was not."""
@@ -119,7 +124,7 @@ def serve_backend(build: Callable[[], tuple[RigBackend, ParseScenario]], endpoin
             server = DeviceServer(rig, session, rig_id, realtime, parse,
                                   scenario_spec=scenario_spec,
                                   on_executive_lost=rig.hold if isinstance(rig, HoldingRig)
-                                  else None, close_rig=True)
+                                  else None, close_rig=True, lockstep=lockstep)
             try:
                 server.start()
                 if ready is not None:
@@ -185,6 +190,8 @@ def main(argv: list[str] | None = None) -> int:
                              "credential directory comes from $WIRECLEAR_CREDENTIALS")
     parser.add_argument("--rig-id", default=P.DEFAULT_RIG_ID)
     parser.add_argument("--realtime", action="store_true")
+    parser.add_argument("--lockstep", action="store_true",
+                        help="sim time advances only on the executive's sim/advance")
     parser.add_argument("--backend", choices=BACKENDS, default="sim")
     parser.add_argument("--log-level", default="INFO")
     parser.add_argument("--fiducial", choices=("left", "right"), default=None,
@@ -196,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return serve(args.scenario, args.endpoint, args.rig_id, args.realtime, args.backend,
                      ready=lambda line: print(line, flush=True), parent_watch=args.parent_watch,
-                     fiducial=args.fiducial)
+                     fiducial=args.fiducial, lockstep=args.lockstep)
     except WireclearError as exc:
         print(f"error: {exc}", flush=True)
         return 2

@@ -1,7 +1,15 @@
 """The device server's sim thread: runs queued commands between steps, steps the rig in sim time
 (fast while goals run, real time while idle, or always real time with --realtime), polls goals
 and publishes arm state. Mixed into DeviceServer (devices/server/device_server.py), whose
-attributes it uses: rig, goals, realtime, dt_s, _commands, _stop, _heartbeat, _publishers, _rtf.
+attributes it uses: rig, goals, realtime, lockstep, dt_s, _commands, _stop, _heartbeat,
+_publishers, _rtf, _advance, commands_received.
+
+In lockstep (docs/lockstep.md) sim time stands still until the executive asks for
+`sim/advance`: the loop answers commands as they come, and steps to the advance's time only once
+every command the executive had sent before it has arrived. Then it publishes each arm's state,
+stamped with that time, and replies with the count of messages it published per key, for which
+the executive waits. Each command so takes effect at the sim time it was sent at, and the
+executive sees the same messages at the same ticks: a seed gives one mission.
 """
 
 from __future__ import annotations
@@ -27,12 +35,16 @@ STATE_PERIOD_S = 0.01  # arm state publication period in sim time [s]
 MIN_PUBLISH_WALL_S = 0.004  # at most one state message per arm per 4 ms of wall time
 FEEDBACK_PERIOD_S = 0.05  # feedback period in sim time [s]
 MAX_LAG_S = 0.25  # --realtime: re-anchor the clock when the sim falls this far behind
+LOCKSTEP_POLL_S = 0.05  # lockstep: the loop's wait for a command (its heartbeat)
 
 
 class SimLoop:
     rig: RigBackend
     goals: GoalBook
     realtime: bool
+    lockstep: bool
+    _advance: Command | None
+    commands_received: int
     dt_s: float
     _commands: queue.SimpleQueue[Command]
     _stop: threading.Event
@@ -45,6 +57,15 @@ class SimLoop:
         raise NotImplementedError  # provided by DeviceServer
 
     def count_error(self, code: str) -> None:
+        raise NotImplementedError  # provided by DeviceServer
+
+    def publish_state(self, side: Side) -> None:
+        raise NotImplementedError  # provided by DeviceServer
+
+    def reply(self, query: zenoh.Query, msg: P.Message) -> None:
+        raise NotImplementedError  # provided by DeviceServer
+
+    def take_published(self) -> dict[str, int]:
         raise NotImplementedError  # provided by DeviceServer
 
     def _run_commands(self, first: Command | None) -> None:
@@ -70,6 +91,9 @@ class SimLoop:
             self.count_error(exc.code if isinstance(exc, P.ProtocolError) else "internal")
 
     def _run(self) -> None:
+        if self.lockstep:
+            self._run_lockstep()
+            return
         wall0, sim0 = time.monotonic(), float(self.rig.time_s)
         next_state = next_feedback = prev_sim = sim0
         last_pub_wall = 0.0
@@ -105,8 +129,7 @@ class SimLoop:
                 if now_sim >= next_state and now_wall - last_pub_wall >= MIN_PUBLISH_WALL_S:
                     next_state, last_pub_wall = now_sim + STATE_PERIOD_S, now_wall
                     for side in SIDES:
-                        self._publishers[side].put(P.encode(P.arm_state_msg(
-                            side, self.rig.arm_state(side))))
+                        self.publish_state(side)
                 if now_wall - rtf_wall >= 1.0:
                     self._rtf = (now_sim - rtf_sim) / (now_wall - rtf_wall)
                     rtf_wall, rtf_sim = now_wall, now_sim
@@ -114,6 +137,43 @@ class SimLoop:
                 self.count_error("internal")
                 log.exception("sim loop iteration failed")
                 time.sleep(0.01)
+
+
+    def _run_lockstep(self) -> None:
+        next_feedback = float(self.rig.time_s)
+        while not self._stop.is_set():
+            self._heartbeat = time.monotonic()
+            try:
+                self._run_commands(self._commands.get(timeout=LOCKSTEP_POLL_S))
+            except queue.Empty:
+                pass
+            advance = self._advance
+            req = None if advance is None else advance.payload
+            if advance is None or advance.query is None or not isinstance(req, P.AdvanceRequest):
+                continue
+            if self.commands_received < req.commands:
+                continue  # a command sent before the advance is still on its way
+            self._advance = None
+            try:
+                if not self._commands.empty():  # what arrived with the last count runs first
+                    self._run_commands(self._commands.get_nowait())
+                next_feedback = min(next_feedback, float(self.rig.time_s))
+                # whole control steps: an `until_s` between two steps ends on the later one
+                while float(self.rig.time_s) < req.until_s - 1e-9:
+                    self.rig.step(self.dt_s)
+                    now_sim = float(self.rig.time_s)
+                    feedback = now_sim >= next_feedback
+                    if feedback:
+                        next_feedback = now_sim + FEEDBACK_PERIOD_S
+                    self.goals.poll(feedback=feedback)
+                for side in SIDES:
+                    self.publish_state(side)
+                self.reply(advance.query, P.AdvanceReply(time_s=float(self.rig.time_s),
+                                                         published=self.take_published()))
+            except Exception as exc:  # the loop survives a failing step; the advance says so
+                self.count_error("internal")
+                log.exception("lockstep advance failed")
+                self.reply_error(advance.query, exc)
 
 
 def _name(action: Callable[..., object]) -> str:

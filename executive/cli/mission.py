@@ -80,6 +80,11 @@ def palette(out_file: pathlib.Path | None) -> None:
               help="Connect to a running rig at this Zenoh endpoint instead of starting the sim.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--realtime", is_flag=True, help="Pace the embedded sim to the wall clock.")
+@click.option("--lockstep", is_flag=True,
+              help="Advance the embedded sim one tick at a time with the executive, thinking "
+                   "costing no sim time, so that a seed gives one mission (docs/lockstep.md; "
+                   "`decision_digest` compares runs). Not with --rig, --realtime, "
+                   "--via-drivers.")
 @click.option("--method", type=click.Choice(["robust", "thesis"]), default="robust",
               show_default=True, help="Perception method.")
 @click.option("--runs", "runs_root", type=click.Path(file_okay=False, path_type=pathlib.Path),
@@ -115,7 +120,8 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
         method: str, runs_root: pathlib.Path, max_wall_s: float,
         fault_specs: tuple[str, ...] = (), world_file: pathlib.Path | None = None,
         calibrate: bool = True, via_drivers: bool = False, live_view: bool = False,
-        live_port: int = 8765, mission_path: pathlib.Path | None = None) -> None:
+        live_port: int = 8765, mission_path: pathlib.Path | None = None,
+        lockstep: bool = False) -> None:
     """Run mission NAME (or a tree file, FILE.xml) on the embedded sim (started and stopped
     here) or on --rig ENDPOINT.
 
@@ -128,6 +134,13 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
     Foxglove with docs/foxglove-layout.json); --live serves the same channels while it runs."""
     from trees import registry  # noqa: PLC0415
 
+    if lockstep:
+        for flag, given in (("--rig", rig_endpoint is not None), ("--realtime", realtime),
+                            ("--via-drivers", via_drivers)):
+            if given:
+                raise click.BadParameter(f"--lockstep with {flag}; accepted: --lockstep on the "
+                                         "embedded sim only (a real rig and the drivers run "
+                                         "on the wall clock)", param_hint="--lockstep")
     if not registry.known(name):
         raise click.BadParameter(f"{name!r}; accepted: {registry.accepted()}", param_hint="NAME")
     if registry.is_tree_file(name):
@@ -150,7 +163,7 @@ def run(name: str, scenario_spec: str, rig_endpoint: str | None, as_json: bool, 
                          runs_root=runs_root, max_wall_s=max_wall_s, live=not as_json,
                          faults=faults, world=world, calibrate=calibrate,
                          via_drivers=via_drivers, live_server=live_server,
-                         mission_file=mission_file)
+                         mission_file=mission_file, lockstep=lockstep)
     except RigUnavailable as exc:  # not bad input: the mission could not run (exit 1)
         if as_json:
             click.echo(json.dumps({"success": False, "outcome": None, "tree": name,
@@ -209,13 +222,15 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
                live: bool = False, faults: Sequence[FaultSpec] = (),
                world: WorldModel | None = None, calibrate: bool = True,
                via_drivers: bool = False, live_server: Sink | None = None,
-               mission_file: MissionFile | None = None) -> dict[str, Any]:
+               mission_file: MissionFile | None = None,
+               lockstep: bool = False) -> dict[str, Any]:
     """Start the sim when no rig is given, connect, run, stop; returns the --json object.
     With `world` (a world file) the rig's `world` key is never asked. On the embedded sim with
     the `camera` effect (realistic sensing) and no world file, the camera is calibrated first
     (`calibrate`; executive.runtime.calibration.calibrate_on_sim), as a user calibrates a rig
     before a mission: the mission then runs on the calibrated pose. `live` prints the tree's
-    status as it ticks; `live_server` (the live view) gets the mission's channels."""
+    status as it ticks; `live_server` (the live view) gets the mission's channels. `lockstep`:
+    the embedded sim advances with the ticks (docs/lockstep.md)."""
     sensing = None
     calibration: dict[str, Any] | None = None
     if rig_endpoint is None:
@@ -224,7 +239,7 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
         # bad input: InputError naming the field, exit 2 (parsed only: the sim draws it)
         sensing = parse_scenario_spec(scenario_spec).sensing
         if calibrate and world is None and "camera" in parse_sensing(sensing):
-            world, calibration = _calibrated(scenario_spec)
+            world, calibration = _calibrated(scenario_spec, lockstep)
     from executive.evaluation.verdict import sim_verdict, with_verdict  # noqa: PLC0415
     from executive.runtime import launch  # noqa: PLC0415
     from executive.runtime.assembly import MissionOptions, run_on_devices  # noqa: PLC0415
@@ -235,12 +250,14 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
         if rig_endpoint is None:
             t = time.monotonic()
             sim_proc = launch.start_sim(scenario_spec, realtime=realtime,
-                                        backend="via-drivers" if via_drivers else "sim")
+                                        backend="via-drivers" if via_drivers else "sim",
+                                        lockstep=lockstep)
             launch_s = time.monotonic() - t
             endpoint = sim_proc.endpoint
         else:
             endpoint = rig_endpoint
-        devices = launch.connect(endpoint, sim_control=True, fetch_world=world is None)
+        devices = launch.connect(endpoint, sim_control=True, fetch_world=world is None,
+                                 lockstep=lockstep)
         try:
             result = run_on_devices(devices, MissionOptions(
                 tree=name, scenario=scenario_spec if rig_endpoint is None else endpoint,
@@ -274,14 +291,15 @@ def run_on_rig(name: str, scenario_spec: str, rig_endpoint: str | None, *, realt
     return out
 
 
-def _calibrated(scenario_spec: str) -> tuple[WorldModel | None, dict[str, Any]]:
+def _calibrated(scenario_spec: str, lockstep: bool = False,
+                ) -> tuple[WorldModel | None, dict[str, Any]]:
     """The world model with the camera calibrated on a fiducial sim of this scenario, and what
     the calibration reported; a refused calibration leaves the nominal pose (None) and says
     why."""
     from executive.runtime.calibration import calibrate_on_sim  # noqa: PLC0415
 
     t = time.monotonic()
-    cal = calibrate_on_sim(scenario_spec)
+    cal = calibrate_on_sim(scenario_spec, lockstep=lockstep)
     info: dict[str, Any] = cal.summary(time.monotonic() - t)
     return (None if cal.error is not None else cal.world), info
 

@@ -16,8 +16,8 @@ import dataclasses
 import json
 import pathlib
 import time
-from collections.abc import Mapping, Sequence
-from concurrent.futures import Executor, ThreadPoolExecutor
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +25,7 @@ from executive.faults.spec import FaultSchedule, FaultSpec
 from executive.faults.wrappers import inject
 from executive.runtime.errors import RigUnavailable
 from executive.runtime.launch import Devices
+from executive.runtime.lockstep import LockstepPacer, TrackedExecutor, WorkClock
 from executive.runtime.mcap_record import Sink
 from executive.runtime.mission import MissionResult, run_mission
 from executive.runtime.record import write_json_atomic
@@ -94,7 +95,8 @@ def mission_services(method: str, world: WorldModel,
 
 def skill_context(devices: Devices, method: str, params: MissionParams,
                   faults: Sequence[FaultSpec], executor: Executor,
-                  world: WorldModel | None = None
+                  world: WorldModel | None = None,
+                  compute_clock: Callable[[], float] | None = None,
                   ) -> tuple[SkillContext, FaultSchedule | None]:
     """What the skills are given, and the fault schedule (None without faults). With
     `mission_services`, the one place in the executive that builds a mission's Rig, services and
@@ -109,8 +111,11 @@ def skill_context(devices: Devices, method: str, params: MissionParams,
     schedule = None
     if faults:
         rig, services, schedule = inject(rig, services, devices.sim, faults, DeviceClock(rig))
-    return SkillContext(rig=rig, services=services, clock=DeviceClock(rig), executor=executor,
-                        params=params), schedule
+    ctx = SkillContext(rig=rig, services=services, clock=DeviceClock(rig), executor=executor,
+                       params=params)
+    if compute_clock is not None:
+        ctx = dataclasses.replace(ctx, compute_clock=compute_clock)
+    return ctx, schedule
 
 
 def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
@@ -118,10 +123,17 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
     adds it (executive.evaluation.verdict), so the runtime reads only what a real rig gives."""
     header: dict[str, Any] = {"method": options.method, **options.header}
     observers = list(options.observers)
+    link = devices.lockstep
     # one worker: a skill's computations run one at a time, never inside a tick
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="skills") as pool:
+    with TrackedExecutor() as pool:
+        sleep: Callable[[float], None] = time.sleep
+        compute_clock: Callable[[], float] | None = None
+        if link is not None:
+            link.sync()  # the arms' states, before wait_for_state
+            sleep, compute_clock = LockstepPacer(link, pool), WorkClock()
+            header["lockstep"] = True
         ctx, schedule = skill_context(devices, options.method, mission_params(options.gate),
-                                      options.faults, pool, options.world)
+                                      options.faults, pool, options.world, compute_clock)
         if options.mission is not None:
             ctx = dataclasses.replace(ctx, mission=options.mission)
         if schedule is not None:
@@ -131,7 +143,7 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
                              scenario=options.scenario, header=header,
                              live=options.live, live_server=options.live_server,
                              observers=observers,
-                             max_wall_s=options.max_wall_s)
+                             max_wall_s=options.max_wall_s, sleep=sleep)
     if schedule is not None:
         add_fault_report(result, schedule)
     return result

@@ -171,7 +171,10 @@ def keep_out_scene(world: WorldModel, depth_m: float = KEEP_OUT_FROM_PANEL_M) ->
     return dataclasses.replace(world.scene, obstacles=(*world.scene.obstacles, slab))
 
 
-def _state(arm: ArmClient, timeout_s: float = STATE_TIMEOUT_S) -> ArmState:
+Pause = Callable[[float], None]  # lets time pass: wall time, or a lockstep rig's sim time
+
+
+def _state(arm: ArmClient, pause: Pause, timeout_s: float = STATE_TIMEOUT_S) -> ArmState:
     deadline = time.monotonic() + timeout_s
     while True:
         state = arm.read_state()
@@ -179,31 +182,31 @@ def _state(arm: ArmClient, timeout_s: float = STATE_TIMEOUT_S) -> ArmState:
             return state
         if time.monotonic() > deadline:
             raise CalibrationRunError(f"{arm.side} arm: no joint state within {timeout_s:g} s")
-        time.sleep(0.01)
+        pause(0.01)
 
 
-def _still(arm: ArmClient) -> ArmState:
+def _still(arm: ArmClient, pause: Pause) -> ArmState:
     """The arm's state once it stands still (every joint slower than STILL_SPEED_RAD_S)."""
-    time.sleep(SETTLE_S)
+    pause(SETTLE_S)
     deadline = time.monotonic() + STILL_TIMEOUT_S
     while True:
-        state = _state(arm)
+        state = _state(arm, pause)
         if float(np.max(np.abs(state.qd_rad_s))) < STILL_SPEED_RAD_S:
             return state
         if time.monotonic() > deadline:
             raise CalibrationRunError(f"{arm.side} arm: still moving {STILL_TIMEOUT_S:g} s after "
                                       "its goal")
-        time.sleep(0.02)
+        pause(0.02)
 
 
-def _execute(arm: ArmClient, t_s: F64, q_rad: F64, what: str) -> None:
+def _execute(arm: ArmClient, t_s: F64, q_rad: F64, what: str, pause: Pause) -> None:
     """Send a planned joint trajectory and wait for its end (as skills.arm_ops.run_plan does:
     a plan that starts away from where the arm is gets a short blend)."""
     t = np.asarray(t_s, dtype=np.float64)
     q = np.asarray(q_rad, dtype=np.float64)
     if t.size == 0:
         return
-    gap = float(np.max(np.abs(q[0] - _state(arm).q_rad)))
+    gap = float(np.max(np.abs(q[0] - _state(arm, pause).q_rad)))
     if t[0] <= 0.0 and gap > START_TOLERANCE_RAD:
         t = t + max(0.1, gap / BLEND_SPEED_RAD_S)
     if t.size == 1 and gap <= START_TOLERANCE_RAD:
@@ -215,7 +218,7 @@ def _execute(arm: ArmClient, t_s: F64, q_rad: F64, what: str) -> None:
             arm.cancel(handle)
             raise CalibrationRunError(f"{arm.side} arm: {what} not done within "
                                       f"{MOVE_TIMEOUT_S + float(t[-1]):.0f} s")
-        time.sleep(0.01)
+        pause(0.01)
     snap = handle.snapshot()
     if snap.status is not GoalStatus.SUCCEEDED:
         raise CalibrationRunError(f"{arm.side} arm: {what} {snap.status.value}: {snap.message}")
@@ -236,7 +239,8 @@ def run_calibration(dev: Devices, world: WorldModel, side: Side, n_poses: int,
     say = log or (lambda _m: None)
     t0 = time.perf_counter()
     arm: ArmClient = dev.arms[side]
-    q = {s: np.asarray(_state(dev.arms[s]).q_rad, dtype=np.float64) for s in SIDES}
+    pause = dev.pause
+    q = {s: np.asarray(_state(dev.arms[s], pause).q_rad, dtype=np.float64) for s in SIDES}
     home = q[side].copy()
     kin = DualArmKinematics()
     planner = MotionPlanner(kin, keep_out_scene(world))
@@ -261,13 +265,14 @@ def run_calibration(dev: Devices, world: WorldModel, side: Side, n_poses: int,
                 records.append(PoseRecord(i, "no path", reason=plan.reason))
                 say(f"pose {i + 1}/{n_poses}: no collision-free path ({plan.reason})")
                 continue
-            _execute(arm, plan.t_s, plan.q_rad, f"pose {i + 1}")
-            before = _still(arm)
+            _execute(arm, plan.t_s, plan.q_rad, f"pose {i + 1}", pause)
+            before = _still(arm, pause)
             q = {**q, side: np.asarray(before.q_rad, dtype=np.float64)}
             try:
                 frame, _ms = _capture(dev.camera)
-                if float(np.max(np.abs(_state(arm).q_rad - before.q_rad))) > DRIFT_TOLERANCE_RAD:
-                    before = _still(arm)  # moved during the capture: read again, capture again
+                if float(np.max(np.abs(_state(arm, pause).q_rad - before.q_rad))) \
+                        > DRIFT_TOLERANCE_RAD:
+                    before = _still(arm, pause)  # moved during the capture: read again, capture again
                     frame, _ms = _capture(dev.camera)
             except CaptureError as exc:
                 records.append(PoseRecord(i, "no frame", reason=str(exc)))
@@ -300,14 +305,15 @@ def _park(dev: Devices, planner: MotionPlanner, side: Side, home: F64,
           say: Callable[[str], None]) -> bool:
     """Take the arm back to where the run started; False (and said why) if it could not."""
     try:
-        q = {s: np.asarray(_state(dev.arms[s]).q_rad, dtype=np.float64) for s in SIDES}
+        q = {s: np.asarray(_state(dev.arms[s], dev.pause).q_rad, dtype=np.float64)
+             for s in SIDES}
         if float(np.max(np.abs(q[side] - home))) <= START_TOLERANCE_RAD:
             return True
         plan = planner.joint_move(side, q, home)
         if not plan.ok:
             say(f"park: no collision-free path back ({plan.reason})")
             return False
-        _execute(dev.arms[side], plan.t_s, plan.q_rad, "park")
+        _execute(dev.arms[side], plan.t_s, plan.q_rad, "park", dev.pause)
     except WireclearError as exc:
         say(f"park failed: {exc}")
         return False
@@ -339,14 +345,15 @@ class SimCalibration:
 
 
 def calibrate_on_sim(scenario_spec: str, side: Side = "left", n_poses: int = DEFAULT_POSES,
-                     world: WorldModel | None = None) -> SimCalibration:
+                     world: WorldModel | None = None, lockstep: bool = False) -> SimCalibration:
     """Start the sim for `scenario_spec` with the plate on `side`, calibrate, stop it. A real
     rig is calibrated once with `wireclear calibrate --out`; on the sim every scenario draws its
-    own camera error, so each is calibrated on its own."""
+    own camera error, so each is calibrated on its own. `lockstep`: the sim advances only with
+    the calibration's waits, so a seed gives one calibration (docs/lockstep.md)."""
     from executive.runtime.launch import connect, start_sim  # noqa: PLC0415
 
-    with start_sim(scenario_spec, fiducial=side) as sim, \
-            connect(sim.endpoint, fetch_world=world is None) as dev:
+    with start_sim(scenario_spec, fiducial=side, lockstep=lockstep) as sim, \
+            connect(sim.endpoint, fetch_world=world is None, lockstep=lockstep) as dev:
         base = world if world is not None else parse_world_model(dev.world_model)
         run = run_calibration(dev, base, side, n_poses)
     if run.calibration is None:

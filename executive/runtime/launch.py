@@ -22,11 +22,12 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import zenoh
 
 from devices.client.interfaces import SIDES, Side
+from devices.client.lockstep import CountingSession, LockstepLink
 from devices.client.zenoh_clients import (
     ZenohArmClient,
     ZenohCameraClient,
@@ -204,13 +205,15 @@ class SimProcess:
 def start_sim(scenario_spec: str, endpoint: str | None = None, realtime: bool = False,
               rig_id: str = P.DEFAULT_RIG_ID, backend: str = "sim",
               timeout_s: float = START_TIMEOUT_S, tls: bool = False,
-              credentials_dir: Path | None = None, fiducial: str | None = None) -> SimProcess:
+              credentials_dir: Path | None = None, fiducial: str | None = None,
+              lockstep: bool = False) -> SimProcess:
     """Start the device process and wait until left, right and camera are alive.
 
     With no endpoint, a free loopback port (tls/ if `tls`). The local credential (in
     `credentials_dir`, default `security.default_dir()`) is created first if missing, so that
     this process and the child agree on it; the child finds it through its environment.
-    `fiducial` ("left" | "right") mounts the calibration plate on that gripper."""
+    `fiducial` ("left" | "right") mounts the calibration plate on that gripper. `lockstep`: the
+    sim advances only when the executive asks (connect with lockstep=True; docs/lockstep.md)."""
     endpoint = check_endpoint(endpoint) if endpoint else free_endpoint(
         scheme="tls" if tls else "tcp")
     creds = security.local(credentials_dir)
@@ -219,6 +222,8 @@ def start_sim(scenario_spec: str, endpoint: str | None = None, realtime: bool = 
            "--endpoint", endpoint, "--rig-id", rig_id, "--backend", backend, "--parent-watch"]
     if realtime:
         cmd.append("--realtime")
+    if lockstep:
+        cmd.append("--lockstep")
     if fiducial is not None:
         cmd += ["--fiducial", fiducial]
     env = dict(os.environ)
@@ -247,6 +252,17 @@ class Devices:
     sim: ZenohSimControl | None = None
     _closed: bool = field(default=False, repr=False)
     token: zenoh.LivelinessToken | None = None  # the executive's: a real rig holds without it
+    # a lockstep rig's advance (connect(lockstep=True)); None: the rig runs on its own clock
+    lockstep: LockstepLink | None = None
+
+    def pause(self, dt_s: float) -> None:
+        """Let `dt_s` pass outside a mission (calibration's waits): wall time, or on a lockstep
+        rig that much sim time."""
+        if self.lockstep is None:
+            time.sleep(dt_s)
+            return
+        now = self.lockstep.time_s if self.lockstep.time_s is not None else self.lockstep.sync()
+        self.lockstep.advance(now + dt_s)
 
     def close(self) -> None:
         if self._closed:
@@ -268,7 +284,7 @@ class Devices:
 
 def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = True,
             timeout_s: float = 10.0, identity: security.Identity | None = None,
-            fetch_world: bool = True) -> Devices:
+            fetch_world: bool = True, lockstep: bool = False) -> Devices:
     """Open a session to `endpoint`, connect the arm and camera clients, fetch the world model
     (unless `fetch_world` is False: the executive has a world file, and never asks the rig's
     `world` key; `Devices.world_model` is then empty and the arms' first states tell that
@@ -277,12 +293,16 @@ def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = T
     `identity` defaults to the local executive credential (`SimProcess.identity` is the one
     a process from `start_sim` accepts). Raises LaunchError if the world model does not arrive
     within `timeout_s` (which is also what a refused credential looks like: Zenoh gives no
-    reason to the peer it refuses).
+    reason to the peer it refuses). `lockstep`: the rig was started with --lockstep; the
+    clients' traffic is counted and `Devices.lockstep` advances the rig (docs/lockstep.md).
     """
     session = open_connecting(check_endpoint(endpoint), identity)
     try:
-        arms = {side: ZenohArmClient(session, side, rig_id) for side in SIDES}
-        camera = ZenohCameraClient(session, rig_id)
+        counting = CountingSession(session, P.Keys(rig_id)) if lockstep else None
+        # the clients take the counting session where it exists (it passes everything through)
+        client_session = cast(zenoh.Session, counting) if counting is not None else session
+        arms = {side: ZenohArmClient(client_session, side, rig_id) for side in SIDES}
+        camera = ZenohCameraClient(client_session, rig_id)
         for device in (*arms.values(), camera):
             device.connect()
         info = ZenohRigInfo(session, rig_id)
@@ -300,7 +320,8 @@ def connect(endpoint: str, rig_id: str = P.DEFAULT_RIG_ID, sim_control: bool = T
                 time.sleep(0.1)
         sim = ZenohSimControl(session, rig_id) if sim_control else None
         token = session.liveliness().declare_token(P.Keys(rig_id).executive_alive())
-        return Devices(session, arms, camera, world, info, sim, token=token)
+        link = LockstepLink(counting) if counting is not None else None
+        return Devices(session, arms, camera, world, info, sim, token=token, lockstep=link)
     except BaseException:
         session.close()
         raise

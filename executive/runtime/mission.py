@@ -16,6 +16,7 @@ from typing import Any, TextIO
 import py_trees
 from py_trees.common import Status
 
+from executive.runtime.digest import DecisionLog
 from executive.runtime.mcap_record import Sink, open_stream
 from executive.runtime.motion_log import EstimateStamp, MotionLog
 from executive.runtime.outcome import EXIT_CODES, Outcome, judge, parts_report
@@ -168,14 +169,16 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                 max_ticks: int | None = None,
                 observers: Sequence[TickObserver] = (),
                 wall_clock: Callable[[], float] = time.monotonic,
-                cpu_clock: Callable[[], float] | None = time.process_time) -> MissionResult:
+                cpu_clock: Callable[[], float] | None = time.process_time,
+                sleep: Callable[[float], None] = time.sleep) -> MissionResult:
     """Build `tree` fresh, tick it to the end, write the record. The runtime reads only what a
     real rig gives; a sim's verdict is added afterwards by the evaluation side
     (executive.evaluation.verdict). The arms are reached through a MotionLog, so the outcome
     knows whether anything moved, and when. Beside the record (trace.jsonl, pictures,
     result.json) the mission writes mission.mcap (executive.runtime.mcap_record), and serves the
     same channels on `live_server` when one is given; `live` prints the tree's status as it
-    ticks (LiveStatus)."""
+    ticks (LiveStatus). `sleep` runs between ticks: the wall clock's, or a lockstep rig's advance
+    (executive.runtime.lockstep.LockstepPacer)."""
     reset_mission_keys()
     log = MotionLog(wall_clock, cpu_clock)
     ctx = dataclasses.replace(ctx, rig=log.wrap(ctx.rig), home_q={})
@@ -192,17 +195,21 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         record = MissionRecord(run_dir, start, taps=[stream.trace_line] + (
             [status.trace_line] if status is not None else []))
         log.listeners.append(stream.trajectory_sent)
-        obs: list[TickObserver] = [record, stream, EstimateStamp(log), *observers]
+        decisions = DecisionLog()
+        log.goal_listeners.append(decisions.on_goal)
+        obs: list[TickObserver] = [record, stream, EstimateStamp(log), decisions, *observers]
         if status is not None:
             obs.append(status)
         loop = TickLoop(root, ctx.clock, period_s=period_s, observers=obs,
                         before_tick=before_tick, stall_timeout_s=stall_timeout_s,
-                        max_wall_s=max_wall_s, max_ticks=max_ticks)
+                        max_wall_s=max_wall_s, max_ticks=max_ticks, sleep=sleep)
         outcome = loop.run()
         success = outcome.status == py_trees.common.Status.SUCCESS
         judged = judge(ctx, success, log.moved(),
                        "" if success else failure_reason(record.failures, outcome.halted))
         reason = judged.reason
+        decisions.outcome(judged.outcome, reason)
+        decisions.write(run_dir)
         record.event("outcome", outcome=judged.outcome, reason=reason,
                      trajectory_goals=log.trajectories, gripper_goals=log.gripper_goals,
                      decision_s=log.decision_s())
@@ -210,7 +217,7 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
         # once): in the trace and in result.json. A motion service that does not count them has
         # none.
         counts = getattr(ctx.services.motion, "plan_counts", None)
-        extra: dict[str, Any] = {}
+        extra: dict[str, Any] = {"decision_digest": decisions.digest()}
         # a maintenance mission's parts, each with its outcome
         parts = parts_report(judged, record.failures, lambda own: failure_reason(own, ""))
         if parts is not None:

@@ -39,6 +39,13 @@ class MotionLog:
     first_estimate_cpu_s: float | None = None
     # told of every trajectory goal as it is sent (the MCAP record); must not raise
     listeners: list[Callable[[Side, JointTrajectory], None]] = field(default_factory=list)
+    # told of every goal and cancel as it is sent: (side, "trajectory" | "gripper" | "cancel",
+    # the trajectory | (command, max_force_N) | None) (the decision digest); must not raise
+    goal_listeners: list[Callable[[Side, str, object], None]] = field(default_factory=list)
+
+    def tell(self, side: Side, kind: str, detail: object) -> None:
+        for listener in self.goal_listeners:
+            listener(side, kind, detail)
 
     def moved(self) -> bool:
         return self.trajectories > 0
@@ -89,13 +96,16 @@ class LoggedArm(ArmClient):
         self.log.on_trajectory()
         for listener in self.log.listeners:
             listener(self.side, trajectory)
+        self.log.tell(self.side, "trajectory", trajectory)
         return self.inner.send_trajectory(trajectory)
 
     def send_gripper(self, command: GripperAction, max_force_N: float) -> GoalHandle:
         self.log.gripper_goals += 1
+        self.log.tell(self.side, "gripper", (command, max_force_N))
         return self.inner.send_gripper(command, max_force_N)
 
     def cancel(self, handle: GoalHandle) -> None:
+        self.log.tell(self.side, "cancel", None)
         self.inner.cancel(handle)
 
 

@@ -116,7 +116,12 @@ class TickLoop:
             if halted:
                 self._halt()
                 break
-            self.sleep(self.period_s)
+            try:
+                self.sleep(self.period_s)
+            except Exception as exc:  # noqa: BLE001 - a lockstep rig gone: halt, keep the record
+                halted = f"pacing failed: {exc}"
+                self._halt()
+                break
         final = Status.SUCCESS if (not halted and self.root.status == Status.SUCCESS) \
             else Status.FAILURE
         return TickOutcome(final, self.ticks, self.clock(), self.wall() - self._wall0,
