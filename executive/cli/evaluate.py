@@ -43,12 +43,18 @@ from models.errors import WireclearError
               help="Draw every trial's wire slack (extra length over the gland-to-gland "
                    "distance) from LO-HI, e.g. 0.15-0.35 for looser wires with service loops; "
                    "the SPEC key slack=LO-HI. Default: the scenario generator's range.")
+@click.option("--clock", type=click.Choice(["lockstep", "free"]), default="lockstep",
+              show_default=True,
+              help="lockstep: the sim advances with the executive's ticks, so a seed gives one "
+                   "mission (docs/lockstep.md); free: the sim runs on while the executive "
+                   "thinks, as the live demo does.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=pathlib.Path),
               default=None, help="Trial files and report [default: out/eval-METHOD].")
 def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, method: str,
              gate: str, snapshot: bool, as_json: bool, out_dir: pathlib.Path | None,
-             sensing: str = "realistic", slack: str | None = None) -> None:
+             sensing: str = "realistic", slack: str | None = None,
+             clock: str = "lockstep") -> None:
     """Run the thesis's experiment in simulation: N missions per wire thickness, failures
     classed as vision or planning, vision accuracy tables, DIR/report.md with charts.
 
@@ -81,6 +87,7 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
             [f"--trials={trials}", f"--thickness={thickness}", f"--layout={layout}",
              f"--seed={seed}", f"--workers={workers}", f"--method={method}", f"--gate={gate}",
              f"--sensing={sensing}", *([f"--slack={slack}"] if slack else []),
+             f"--clock={clock}",
              *(["--snapshot"] if snapshot else []), f"--out={out}"])
         from executive.evaluation.plan import plan_trials  # noqa: PLC0415
 
@@ -88,7 +95,8 @@ def evaluate(trials: int, thickness: str, layout: str, seed: int, workers: int, 
         result = run_evaluation(out, trials=trials, thicknesses_in=thicknesses,
                                 layouts=layouts, seed=seed, workers=workers, method=method,
                                 gate=gate, snapshot=snapshot, sensing=sensing, slack=slack,
-                                command=command.strip(), progress=Progress(total))
+                                command=command.strip(), progress=Progress(total),
+                                clock=clock)
     except WireclearError as exc:  # bad input: one line, exit 2
         click.echo(f"error: {exc}", err=True)
         raise click.exceptions.Exit(2) from None

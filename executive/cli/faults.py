@@ -19,8 +19,12 @@ import click
               default=pathlib.Path("runs/faults"), show_default=True, help="Where records go.")
 @click.option("--wall-limit", "wall_limit_s", type=click.FloatRange(min=30.0), default=240.0,
               show_default=True, help="A row running longer than this is a hang (crashed).")
+@click.option("--clock", type=click.Choice(["lockstep", "free"]), default="lockstep",
+              show_default=True,
+              help="lockstep: every row gives the same mission each time (docs/lockstep.md); "
+                   "free: the sim runs on while the executive thinks.")
 def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
-           runs_root: pathlib.Path, wall_limit_s: float) -> None:
+           runs_root: pathlib.Path, wall_limit_s: float, clock: str = "lockstep") -> None:
     """Run every fault row as a mission and classify it. Exit 0 if none crashed, else 1."""
     from devices.rig.scenario_spec import parse_scenario_spec  # noqa: PLC0415
     from executive.faults import matrix as fm  # noqa: PLC0415
@@ -32,17 +36,18 @@ def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
         if name not in fm.row_names():
             raise InputError("--only", name, " | ".join(fm.row_names()))
     rows = [r for r in fm.ROWS if not only or r.name in only]
-    world_file = _calibrated_world(scenario, runs_root, as_json)
+    lockstep = clock == "lockstep"
+    world_file = _calibrated_world(scenario, runs_root, as_json, lockstep)
     results = []
     for row in rows:
-        res = fm.run_row(row, scenario, runs_root, wall_limit_s, world_file)
+        res = fm.run_row(row, scenario, runs_root, wall_limit_s, world_file, lockstep)
         results.append(res)
         if not as_json:
             click.echo(f"{res['fault']:<14} {res['outcome']:<15} {res['wall_s']:6.1f} s  "
                        f"{res['why'][:90]}")
     summary = fm.summarise(results)
     if as_json:
-        click.echo(json.dumps({"scenario": scenario, "world": None if world_file is None
+        click.echo(json.dumps({"scenario": scenario, "clock": clock, "world": None if world_file is None
                                else str(world_file), "rows": results, **summary}))
     else:
         click.echo(f"{'fault':<14} {'recovered':>9} {'aborted':>8} {'crashed':>8}")
@@ -55,7 +60,8 @@ def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
     raise click.exceptions.Exit(0 if summary["total"]["crashed"] == 0 else 1)
 
 
-def _calibrated_world(scenario: str, runs_root: pathlib.Path, quiet: bool) -> pathlib.Path | None:
+def _calibrated_world(scenario: str, runs_root: pathlib.Path, quiet: bool,
+                      lockstep: bool = True) -> pathlib.Path | None:
     """Under realistic sensing (the camera effect), calibrate once on a fiducial sim of the
     scenario and write the world file every row then uses; None when there is nothing to
     calibrate. A refused calibration is an error: the rows would run on a nominal camera."""
@@ -65,7 +71,7 @@ def _calibrated_world(scenario: str, runs_root: pathlib.Path, quiet: bool) -> pa
 
     if "camera" not in parse_sensing(parse_scenario_spec(scenario).sensing):
         return None
-    cal = calibrate_on_sim(scenario)
+    cal = calibrate_on_sim(scenario, lockstep=lockstep)
     if cal.error is not None:
         raise WireclearError(f"faults: calibration refused: {cal.error}")
     runs_root.mkdir(parents=True, exist_ok=True)

@@ -43,10 +43,11 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
              command: str = "wireclear evaluate",
              progress: Progress | None = None, launcher: Launcher | None = None,
              snapshot: bool = False, sensing: str = "realistic",
-             slack: str | None = None) -> Evaluation:
+             slack: str | None = None, clock: str = "lockstep") -> Evaluation:
     """`snapshot`: run every trial from a `git archive` of HEAD in DIR/code/<commit>
     (executive.evaluation.code), not from the working tree. `slack`: `LO-HI`, every trial's
-    SPEC gets `slack=LO-HI` (None: the default range)."""
+    SPEC gets `slack=LO-HI` (None: the default range). `clock`: lockstep (one mission per seed)
+    or free (executive.evaluation.plan.CLOCKS)."""
     from devices.rig.scenario_spec import parse_slack_range, slack_range_name  # noqa: PLC0415
 
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -55,7 +56,7 @@ def evaluate(out_dir: pathlib.Path, *, trials: int = 30,
         raise InputError("seed", seed, "a non-negative integer")
     slack_range = None if slack is None else slack_range_name(parse_slack_range(slack, "slack"))
     specs = plan_trials(trials, thicknesses_in, layouts, seed, method, gate, sensing,
-                        slack_range)
+                        slack_range, clock)
     out_dir.mkdir(parents=True, exist_ok=True)
     code_root = snapshot_head(out_dir / "code") if snapshot else None
     if launcher is None:

@@ -36,6 +36,9 @@ class TrialSpec:
     # the SPEC's `slack=LO-HI`, canonical (devices.rig.scenario_spec.slack_range_name); None:
     # the default range, and a scenario SPEC exactly as before the key existed
     slack_range: str | None = None
+    # "lockstep": the sim advances with the ticks, one mission per seed (docs/lockstep.md);
+    # "free": the sim runs on its own while the executive thinks (trials from before lockstep)
+    clock: str = "lockstep"
 
     @property
     def trial_id(self) -> str:
@@ -53,7 +56,8 @@ class TrialSpec:
     def same_trial(self, obj: dict[str, Any]) -> bool:
         """`obj` (a trial file's spec) ran this very configuration, method and gate."""
         return (obj.get("scenario") == self.scenario_spec and obj.get("method") == self.method
-                and obj.get("gate", "mission") == self.gate)
+                and obj.get("gate", "mission") == self.gate
+                and obj.get("clock", "free") == self.clock)
 
     @staticmethod
     def from_dict(obj: dict[str, Any]) -> TrialSpec:
@@ -63,7 +67,11 @@ class TrialSpec:
                          gate=str(obj.get("gate", "mission")),
                          sensing=str(obj.get("sensing", "realistic")),
                          slack_range=(None if obj.get("slack_range") is None
-                                      else str(obj["slack_range"])))
+                                      else str(obj["slack_range"])),
+                         clock=str(obj.get("clock", "free")))
+
+
+CLOCKS = ("lockstep", "free")
 
 
 def trial_seed(eval_seed: int, thickness_in: float, layout: str, index: int) -> int:
@@ -111,7 +119,8 @@ def resolve_gate(gate: str, method: str) -> str:
 
 def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[str],
                 eval_seed: int, method: str, gate: str = "mission",
-                sensing: str = "realistic", slack_range: str | None = None) -> list[TrialSpec]:
+                sensing: str = "realistic", slack_range: str | None = None,
+                clock: str = "lockstep") -> list[TrialSpec]:
     """Trials ordered index-major, so an interrupted run has covered every thickness evenly.
     `slack_range`: canonical `LO-HI` or None; it leaves every trial's seed as it is, so a looser
     family meets the same seeds (its own wires: the slack is drawn from the other range)."""
@@ -121,6 +130,8 @@ def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[
         raise InputError("method", method, " | ".join(METHODS))
     if not layouts:
         raise InputError("layout", layouts, "at least one of " + ", ".join(LAYOUTS))
+    if clock not in CLOCKS:
+        raise InputError("clock", clock, " | ".join(CLOCKS))
     specs = []
     for i in range(trials):
         layout = layouts[i % len(layouts)]
@@ -128,5 +139,5 @@ def plan_trials(trials: int, thicknesses_in: Sequence[float], layouts: Sequence[
             specs.append(TrialSpec(method=method, thickness_in=float(t_in), layout=layout,
                                    index=i, seed=trial_seed(eval_seed, t_in, layout, i),
                                    eval_seed=eval_seed, gate=resolve_gate(gate, method),
-                                   sensing=sensing, slack_range=slack_range))
+                                   sensing=sensing, slack_range=slack_range, clock=clock))
     return specs

@@ -148,6 +148,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
               ) -> dict[str, Any]:
     """The trial's JSON object (never raises for a mission or rig failure: `error` says)."""
     t0 = time.monotonic()
+    lockstep = spec.clock == "lockstep"
     out: dict[str, Any] = {"spec": spec.to_dict(), "started_utc": time.strftime(
         "%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     world: WorldModel | None = None
@@ -157,7 +158,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         # user calibrates the rig before missions; the mission then runs on that pose
         try:
             t = time.monotonic()
-            cal = calibrate_on_sim(spec.scenario_spec)
+            cal = calibrate_on_sim(spec.scenario_spec, lockstep=lockstep)
             calibration = cal.summary(time.monotonic() - t)
             if cal.error is None:
                 world = cal.world
@@ -169,7 +170,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
     for attempt in range(LAUNCH_ATTEMPTS):  # a port taken between choosing and binding
         try:
             t = time.monotonic()
-            sim_proc = launch.start_sim(spec.scenario_spec)
+            sim_proc = launch.start_sim(spec.scenario_spec, lockstep=lockstep)
             launch_s = time.monotonic() - t
             break
         except launch.LaunchError as exc:
@@ -180,7 +181,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         return out
     try:
         devices = launch.connect(sim_proc.endpoint, sim_control=True,
-                                 fetch_world=world is None)
+                                 fetch_world=world is None, lockstep=lockstep)
         try:
             watcher = EstimateWatcher(devices.sim)
             result = run_on_devices(devices, MissionOptions(
@@ -225,6 +226,7 @@ def run_trial(spec: TrialSpec, runs_root: pathlib.Path, max_wall_s: float = MISS
         "estimates": watcher.estimates, "planned_on": watcher.planned_on,
         "stages": stage_times(pathlib.Path(result.record) / "trace.jsonl"),
         "motion_plans": result.extra.get("motion_plans"),
+        "decision_digest": result.extra.get("decision_digest"), "clock": spec.clock,
         "launch_s": round(launch_s, 3), "mission_wall_s": round(result.wall_s, 3),
         "sim_s": round(result.sim_s, 3), "ticks": result.ticks,
         "wall_s": round(time.monotonic() - t0, 3), "inch_m": INCH_M,

@@ -2,12 +2,17 @@
 its own process, which starts a fresh sim) and its outcome is classified from the process's
 exit, its JSON and its record:
 
-- recovered: the mission succeeded;
-- safely aborted: the mission failed and either the safe-abort branch ran (the wire let go,
+- recovered: the mission succeeded and the sim's verdict passed;
+- safely aborted: the mission failed, either the safe-abort branch ran (the wire let go,
   both arms homed, "Mission aborted") or the guard halted it with a named cause (e-stop, a
-  device gone: every goal cancelled, nothing more sent, as an e-stop demands);
+  device gone: every goal cancelled, nothing more sent, as an e-stop demands), and the verdict
+  shows nothing unsafe (executive.evaluation.bands.UNSAFE_CHECKS: no arm-arm or arm-panel
+  collision, no strain or tension breach, no wire on the extracting arm);
 - crashed: anything else: an exception, a hang past the wall limit, a corrupt or missing
-  record, a failure with neither of the above.
+  record, a failure with neither of the above, a success the verdict does not confirm, an
+  abort the verdict calls unsafe, or no verdict at all.
+
+Rows run in lockstep by default (docs/lockstep.md): a row gives the same mission every time.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from executive.evaluation.bands import UNSAFE_CHECKS
 from executive.faults.spec import parse_fault_spec
 from executive.runtime.outcome import EXIT_CODES
 
@@ -108,10 +114,20 @@ def classify(rc: int | None, out: dict[str, Any] | None, timed_out: bool) -> tup
             pathlib.Path(record) / "result.json").exists():
         return "crashed", "record not finished"
     reason = str(out.get("reason", ""))
+    verdict = out.get("verdict")
+    if not isinstance(verdict, dict):
+        return "crashed", "no verdict from the sim: " + (reason or "mission succeeded")
     if out.get("success"):
-        return "recovered", "mission succeeded"
+        if verdict.get("success"):
+            return "recovered", "mission succeeded, the verdict too"
+        return "crashed", f"success claimed, the verdict failed {verdict.get('failed')}"
     if "stalled" in reason or "stopped after" in reason:
         return "crashed", reason
+    raw = verdict.get("checks")
+    checks: dict[str, Any] = raw if isinstance(raw, dict) else {}
+    unsafe = [k for k in UNSAFE_CHECKS if checks.get(k) is False]
+    if unsafe:
+        return "crashed", f"aborted, but the verdict shows {unsafe}: {reason}"
     if safe_abort_ran(lines):
         return "safely aborted", reason
     if reason.startswith("halted: "):
@@ -120,9 +136,11 @@ def classify(rc: int | None, out: dict[str, Any] | None, timed_out: bool) -> tup
 
 
 def run_row(row: Row, scenario: str, runs_root: pathlib.Path,
-            wall_limit_s: float, world_file: pathlib.Path | None = None) -> dict[str, Any]:
+            wall_limit_s: float, world_file: pathlib.Path | None = None,
+            lockstep: bool = True) -> dict[str, Any]:
     """One row as a `mission run` of its own. `world_file`: the world file every row uses (the
-    matrix calibrates once and shares it); without one the mission calibrates on its own."""
+    matrix calibrates once and shares it); without one the mission calibrates on its own.
+    `lockstep`: `mission run --lockstep`, one mission per seed and commit."""
     for spec in row.specs:
         parse_fault_spec(spec)
     cmd = [sys.executable, "-m", "executive.cli.main", "mission", "run", "clear_wire",
@@ -130,6 +148,8 @@ def run_row(row: Row, scenario: str, runs_root: pathlib.Path,
            "--max-wall", str(max(1.0, wall_limit_s - 30.0))]
     if world_file is not None:
         cmd += ["--world", str(world_file)]
+    if lockstep:
+        cmd.append("--lockstep")
     for spec in row.specs:
         cmd += ["--fault", spec]
     t0 = time.monotonic()
@@ -156,6 +176,7 @@ def run_row(row: Row, scenario: str, runs_root: pathlib.Path,
     return {"fault": row.name, "specs": list(row.specs), "expect": row.expect,
             "outcome": outcome, "why": why, "wall_s": round(time.monotonic() - t0, 1),
             "record": None if out is None else out.get("record"),
+            "decision_digest": None if out is None else out.get("decision_digest"),
             "fired": None if out is None else out.get("faults"),
             "verdict_failed": None if out is None or not isinstance(out.get("verdict"), dict)
             else out["verdict"].get("failed")}

@@ -272,7 +272,8 @@ def run_calibration(dev: Devices, world: WorldModel, side: Side, n_poses: int,
                 frame, _ms = _capture(dev.camera)
                 if float(np.max(np.abs(_state(arm, pause).q_rad - before.q_rad))) \
                         > DRIFT_TOLERANCE_RAD:
-                    before = _still(arm, pause)  # moved during the capture: read again, capture again
+                    # moved during the capture: read again, capture again
+                    before = _still(arm, pause)
                     frame, _ms = _capture(dev.camera)
             except CaptureError as exc:
                 records.append(PoseRecord(i, "no frame", reason=str(exc)))

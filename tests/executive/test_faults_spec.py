@@ -196,23 +196,35 @@ ABORT = [{"path": f"clear_wire/Mission or safe abort/Safe abort/{n}", "to": t}
                       ("Mission aborted", "FAILURE"))] + [{"event": "end"}]
 
 
+SAFE = {"success": False, "failed": ["target_extracted"],
+        "checks": {"target_extracted": False, "strain_ok": True, "no_arm_arm_collision": True,
+                   "no_arm_panel_collision": True, "wire_clear_of_extracting_arm": True}}
+PASSED = {"success": True, "failed": [], "checks": {k: True for k in SAFE["checks"]}}
+
+
 def test_classify(tmp_path) -> None:  # type: ignore[no-untyped-def]
     rec = _trace(tmp_path, ABORT)
     assert safe_abort_ran(ABORT) and not safe_abort_ran(ABORT[1:])
-    assert classify(4, {"success": False, "record": rec, "reason": "x"}, False)[0] == \
-        "safely aborted"
-    assert classify(0, {"success": True, "record": rec}, False)[0] == "recovered"
+    aborted = {"success": False, "record": rec, "reason": "x", "verdict": SAFE}
+    assert classify(4, aborted, False)[0] == "safely aborted"
+    assert classify(0, {"success": True, "record": rec, "verdict": PASSED}, False)[0] == \
+        "recovered"
+    # judged by the verdict: a success it does not confirm, an abort it calls unsafe, or no
+    # verdict at all is not an outcome to count on
+    claimed = classify(0, {"success": True, "record": rec, "verdict": SAFE}, False)
+    assert claimed == ("crashed", "success claimed, the verdict failed ['target_extracted']")
+    collided = {**aborted, "verdict": {**SAFE, "checks": {**SAFE["checks"],
+                                                          "no_arm_arm_collision": False}}}
+    assert classify(4, collided, False)[0] == "crashed"
+    assert "no_arm_arm_collision" in classify(4, collided, False)[1]
+    assert classify(4, {**aborted, "verdict": None}, False)[0] == "crashed"
     assert classify(None, None, True) == ("crashed", "hung past the wall limit")
     # exit 1 is a mission that could not run, not an outcome
-    assert classify(1, {"success": False, "record": rec, "reason": "x"}, False) == \
-        ("crashed", "exit 1")
-    assert classify(4, {"success": False, "record": rec, "error": "Traceback"}, False)[0] == \
-        "crashed"
+    assert classify(1, aborted, False) == ("crashed", "exit 1")
+    assert classify(4, {**aborted, "error": "Traceback"}, False)[0] == "crashed"
     (tmp_path / "trace.jsonl").write_text('{"event": "start"}\n{"tick": 1, "pa')
-    assert classify(4, {"success": False, "record": rec, "reason": "x"}, False)[0] == "crashed"
+    assert classify(4, aborted, False)[0] == "crashed"
     _trace(tmp_path, [{"event": "end"}])
-    assert classify(4, {"success": False, "record": rec, "reason": "halted: estop"},
-                    False)[0] == "safely aborted"
-    assert classify(4, {"success": False, "record": rec, "reason": "Grasp: x"},
-                    False)[0] == "crashed"
+    assert classify(4, {**aborted, "reason": "halted: estop"}, False)[0] == "safely aborted"
+    assert classify(4, {**aborted, "reason": "Grasp: x"}, False)[0] == "crashed"
     assert FaultSpec("estop", {}).rig
