@@ -11,16 +11,22 @@ mission: `decision_digest` (executive.runtime.digest) says so.
 
 from __future__ import annotations
 
+import logging
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ThreadPoolExecutor, wait
 from typing import Any, ParamSpec, TypeVar
 
 from devices.client.lockstep import LockstepError, LockstepLink
+from models.errors import WireclearError
 
 LOCKSTEP_TICK_S = 0.01  # sim time between two ticks [s]: two control steps of the rig
 COMPUTE_TIMEOUT_S = 900.0  # a computation running longer than this ends the mission
 WORK_STEP_S = 1.0  # the allocation budget's charge per variant in lockstep [budget s]
+RETRY_WALL_S = 0.05  # after a failed advance, the wall time before the next tick [s]
+
+log = logging.getLogger("wireclear.executive")
 
 P = ParamSpec("P")
 T = TypeVar("T")
@@ -70,15 +76,32 @@ class WorkClock:
 
 class LockstepPacer:
     """The tick loop's `sleep` in lockstep: wait for the computations, then advance the rig by
-    `tick_s` of sim time."""
+    `tick_s` of sim time.
+
+    An advance that fails (the rig died, or stopped answering) does not end the mission here:
+    the pacer waits `retry_wall_s` of wall time and returns, so the tree's own guards see the
+    device go (liveliness) and halt it with that cause, as they do on a free-running rig; a rig
+    that only hangs stops the mission clock, and the tick loop's stall watchdog ends it."""
 
     def __init__(self, link: LockstepLink, executor: TrackedExecutor,
-                 tick_s: float = LOCKSTEP_TICK_S) -> None:
+                 tick_s: float = LOCKSTEP_TICK_S, retry_wall_s: float = RETRY_WALL_S,
+                 wall_sleep: Callable[[float], None] = time.sleep) -> None:
         self.link = link
         self.executor = executor
         self.tick_s = tick_s
+        self.retry_wall_s = retry_wall_s
+        self.wall_sleep = wall_sleep
+        self.failed_advances = 0
+        self.last_error = ""
 
     def __call__(self, _period_s: float) -> None:
         self.executor.wait_idle()
-        now = self.link.time_s if self.link.time_s is not None else self.link.sync()
-        self.link.advance(now + self.tick_s)
+        try:
+            now = self.link.time_s if self.link.time_s is not None else self.link.sync()
+            self.link.advance(now + self.tick_s)
+        except WireclearError as exc:  # the rig gone or silent: the guards and watchdog judge
+            self.failed_advances += 1
+            if str(exc) != self.last_error:
+                log.warning("lockstep advance failed: %s", exc)
+            self.last_error = str(exc)
+            self.wall_sleep(self.retry_wall_s)

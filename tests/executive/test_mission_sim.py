@@ -1,23 +1,18 @@
-"""The real mission against the real sim process over Zenoh (executive.runtime.launch.start_sim):
-a few
-seeds of each thickness, checked against the sim's own verdict, and a rig killed mid-mission."""
+"""The real mission against the real sim process over Zenoh (executive.runtime.launch.start_sim),
+in lockstep: a seed of each thickness, checked against the sim's own verdict, a replay that
+gives the same decisions, and a rig killed mid-mission."""
 
 from __future__ import annotations
 
 import json
 import pathlib
-from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
 from executive.evaluation.verdict import sim_verdict, with_verdict
-from executive.runtime.assembly import wait_for_state
+from executive.runtime.assembly import MissionOptions, run_on_devices
 from executive.runtime.launch import connect, start_sim
-from executive.runtime.mission import MissionResult, run_mission
-from executive.runtime.tick import DeviceClock
-from models.geometry.world import parse_world_model
-from skills.bindings import default_services
-from skills.context import Rig, SkillContext
+from executive.runtime.mission import MissionResult
 from skills.grasp_wire import GraspWire
 
 pytestmark = pytest.mark.sim  # MuJoCo: the simulated rig
@@ -30,18 +25,16 @@ CASES = [  # one per thickness, both layouts
 
 
 def mission(spec: str, runs: pathlib.Path, observers=()) -> tuple[MissionResult, dict]:  # noqa: ANN001
-    with start_sim(spec, timeout_s=90.0) as sim, connect(sim.endpoint) as dev:
-        rig = Rig(arms=dev.arms, camera=dev.camera,
-                  world_model=parse_world_model(dev.world_model))
-        wait_for_state(rig)
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            ctx = SkillContext(rig=rig, services=default_services("robust"),
-                               clock=DeviceClock(rig), executor=pool)
-            obs = [o(sim) for o in observers]
-            result = run_mission("clear_wire", ctx, runs_root=runs, scenario=spec,
-                                 observers=obs, stall_timeout_s=10.0, max_wall_s=120.0)
-            if not observers:  # the evaluation side reads the sim's verdict afterwards
-                result = with_verdict(result, sim_verdict(dev.sim, required=True))
+    """One mission in lockstep (docs/lockstep.md): the seed gives one mission, so its outcome
+    is asserted, not a floor over several."""
+    with start_sim(spec, timeout_s=90.0, lockstep=True) as sim, \
+            connect(sim.endpoint, lockstep=True) as dev:
+        obs = tuple(o(sim) for o in observers)
+        result = run_on_devices(dev, MissionOptions(tree="clear_wire", scenario=spec,
+                                                    runs_root=runs, observers=obs,
+                                                    max_wall_s=110.0))
+        if not observers:  # the evaluation side reads the sim's verdict afterwards
+            result = with_verdict(result, sim_verdict(dev.sim, required=True))
     return result, json.loads((result.record / "result.json").read_text())
 
 
@@ -49,46 +42,44 @@ def trace(result: MissionResult) -> list[dict]:
     return [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
 
 
-OUTCOMES: dict[str, dict] = {}  # spec -> saved result.json, shared with the last test
+OUTCOMES: dict[str, dict] = {}  # spec -> saved result.json, shared with the replay test
 
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("spec", CASES)
-def test_mission_on_the_sim_agrees_with_the_sim_verdict(spec: str, tmp_path: pathlib.Path):
+def test_mission_on_the_sim_succeeds_and_the_sim_verdict_agrees(spec: str,
+                                                                 tmp_path: pathlib.Path):
+    """In lockstep each seed gives one mission: every case here succeeds, and the sim's full
+    verdict (target out, the wire never on the target or the extracting arm, no damage, no
+    arm-arm or arm-panel contact) confirms it."""
     result, saved = mission(spec, tmp_path)
     OUTCOMES[spec] = saved
     verdict = saved["verdict"]
-    checks = verdict["checks"]
-    # the executive never claims a success the sim does not see: the target came out
-    if result.success:
-        assert checks["target_extracted"] is True, verdict
-        assert verdict["extraction_m"] >= verdict["extraction_needed_m"]
-    else:  # and a failure is a safe abort or a guard halt, with its cause
-        assert saved["reason"], saved
-        lines = trace(result)
-        aborted = any(x.get("path", "").endswith("Safe abort") and x["to"] == "FAILURE"
-                      for x in lines)
-        assert aborted or saved["reason"].startswith("halted:"), saved["reason"]
-    # allocation keeps the arms on their own sides: they never touch
-    assert checks["no_arm_arm_collision"] is True, verdict
+    assert result.outcome == "success" and result.success, saved["reason"]
+    assert verdict["success"] is True and verdict["failed"] == [], verdict
+    assert verdict["extraction_m"] >= verdict["extraction_needed_m"]
+    assert saved["decision_digest"] == result.extra["decision_digest"]
     lines = trace(result)
     assert lines[0]["event"] == "start" and lines[-1]["event"] == "end"
+    assert lines[0]["lockstep"] is True
     perceived = [x for x in lines if x.get("kind") == "Estimate" and x["to"] == "SUCCESS"]
     assert perceived, "the wire was never estimated"
     assert "frame_000_estimate.png" in saved["files"]
+    decisions = (result.record / "decisions.jsonl").read_text().splitlines()
+    assert json.loads(decisions[-1])["value"] == {"outcome": "success", "reason": ""}
 
 
 @pytest.mark.timeout(240)
-def test_the_sim_judges_at_least_one_mission_a_full_success(tmp_path: pathlib.Path):
-    """The sim's full verdict (target out, the wire never on the target or the extracting arm,
-    no damage, no arm-arm or arm-panel contact) on the seeds above. A single run is a trial, not
-    a fixed outcome: the sim runs free of the executive's ticks and captures are noisy, so the
-    floor asserted here is one full success of three (each succeeded in most runs here)."""
-    for spec in CASES:
-        if spec not in OUTCOMES:  # run on its own, or in another order
-            OUTCOMES[spec] = mission(spec, tmp_path)[1]
-    verdicts = {spec: saved["verdict"] for spec, saved in OUTCOMES.items() if spec in CASES}
-    assert any(v["success"] for v in verdicts.values()), verdicts
+def test_the_same_seed_gives_the_same_decisions(tmp_path: pathlib.Path):
+    """A replay: the first case again, on a fresh rig process, makes the same decisions at the
+    same ticks (one decision_digest), and takes as many ticks and as much sim time."""
+    spec = CASES[0]
+    if spec not in OUTCOMES:  # run on its own, or in another order
+        OUTCOMES[spec] = mission(spec, tmp_path / "first")[1]
+    again = mission(spec, tmp_path / "again")[1]
+    first = OUTCOMES[spec]
+    assert again["decision_digest"] == first["decision_digest"]
+    assert (again["ticks"], again["sim_s"]) == (first["ticks"], first["sim_s"])
 
 
 class KillAtGrasp:
@@ -124,7 +115,8 @@ def test_rig_killed_mid_mission_ends_with_a_clear_failure_and_an_intact_trace(tm
     # nothing of the mission ran after the halt, and what ran was preempted, not left running
     assert not [x for x in lines if x.get("tick", 0) > halted_at and x["to"] == "RUNNING"
                 and "/Guarded mission/Mission or safe abort/" in x["path"]]
-    if killers and killers[0].killed_at is not None:  # (a loaded machine can drop the
-        grasp = [x for x in lines if x.get("kind") == "GraspWire"]  # tokens before the kill)
-        assert grasp[0]["to"] == "RUNNING" and grasp[-1]["to"] == "INVALID"
-        assert halted_at >= killers[0].killed_at
+    # in lockstep the kill comes at the first tick of the grasp, every time
+    assert killers and killers[0].killed_at is not None
+    grasp = [x for x in lines if x.get("kind") == "GraspWire"]
+    assert grasp[0]["to"] == "RUNNING" and grasp[-1]["to"] == "INVALID"
+    assert halted_at >= killers[0].killed_at
