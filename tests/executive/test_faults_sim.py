@@ -1,9 +1,14 @@
 """Every fault row against the real sim over Zenoh: each mission is `wireclear mission run
---fault ...` as its own process with a fresh sim (executive.faults.matrix.run_row), on a
-scenario where the clean mission succeeds. Rows that do not interfere share a mission. Each
+--lockstep --fault ...` as its own process with a fresh sim (executive.faults.matrix.run_row),
+on a scenario where the clean mission succeeds. Rows that do not interfere share a mission. Each
 test asserts the fault fired, the trace shows it was detected the way docs/faults.md says, and
-the outcome is recovered or safely aborted (never crashed). About 4-5 minutes on a loaded
-machine."""
+the outcome its seed gives, judged by the sim's verdict (lockstep: one mission per seed).
+
+Three rows are strict xfails, each a known defect the verdict exposes (docs/faults.md,
+docs/testing.md): after the recovery the released hand's park drags the wire past the tension
+limit while the mission calls it a success (issue 20's park drag), and after the hung arm
+comes back the arms touch. A fix turns them into passes, which fails the xfail: the test is
+then changed to assert the good outcome. About 6 minutes."""
 
 from __future__ import annotations
 
@@ -26,7 +31,7 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
 
     from executive.runtime.calibration import calibrate_on_sim
 
-    cal = calibrate_on_sim(SCENARIO)
+    cal = calibrate_on_sim(SCENARIO, lockstep=True)
     assert cal.error is None, cal.error
     path = tmp_path_factory.mktemp("faults") / "world-calibrated.json"
     path.write_text(json.dumps(dict(cal.world.source)), encoding="utf-8")
@@ -41,16 +46,14 @@ def leaf_failures(record: str, kind: str | None = None) -> list[str]:
 
 
 def run(tmp_path: pathlib.Path, world: pathlib.Path, *specs: str) -> dict:
-    res = run_row(Row("test", specs, ""), SCENARIO, tmp_path, WALL_LIMIT_S, world)
-    if "liveliness lost" in res["why"] and not any(s.startswith("arm_restart") for s in specs):
-        # not injected: the rig's Zenoh lease ran out on an overloaded machine (the guard
-        # halted and the safe abort ran, as it should); the row's own fault never got its
-        # chance, so run it once more (docs/faults.md, "Spurious liveliness loss")
-        res = run_row(Row("test", specs, ""), SCENARIO, tmp_path / "again", WALL_LIMIT_S, world)
-    assert res["outcome"] in ("recovered", "safely aborted"), res
+    res = run_row(Row("test", specs, ""), SCENARIO, tmp_path, WALL_LIMIT_S, world, lockstep=True)
     fired = res["fired"] or []
     assert all(f.get("fired", True) for f in fired), fired  # every scheduled fault fired
     return res
+
+
+PARK_DRAG = ("issue 20: after the recovery the released hand's park drags the wire past the "
+             "10 N tension limit, and the mission, which cannot sense it, calls it a success")
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
@@ -63,18 +66,17 @@ def test_camera_drop_zeroed_depth_and_rejected_goal(tmp_path: pathlib.Path,
     poor = leaf_failures(res["record"], "EstimateGood") + leaf_failures(res["record"], "Estimate")
     assert len(poor) >= 1, poor  # the zeroed depth never backs an estimate
     assert any("injected fault goal_rejected" in m for m in msgs)  # retried
-    assert res["outcome"] == "recovered", res
+    assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
 
 
+@pytest.mark.xfail(strict=True, reason=PARK_DRAG)
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_rgb_blackout_and_invalid_depth(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
     res = run(tmp_path, world, "rgb_blackout", "depth_corrupt:mode=invalid,at=capture2")
     sense = leaf_failures(res["record"], "Estimate")
     assert any("no pixel of the image" in m for m in sense), sense  # the black frame: re-sensed
-    # the invalid depth (half the pixels saturated, 60-65 m) is either judged poor or, when
-    # the rest of the depth still backs the wire, used: either way the mission goes on
-    assert res["outcome"] == "recovered" or leaf_failures(res["record"], "EstimateGood"), res
+    assert res["outcome"] == "recovered", res["why"]
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
@@ -84,6 +86,7 @@ def test_missed_grasp_is_detected_from_opening_and_effort(tmp_path: pathlib.Path
     grasp = leaf_failures(res["record"], "GraspWire")
     assert any("nothing between them" in m or "did not close" in m or "squeeze" in m
                for m in grasp), grasp
+    assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
@@ -92,6 +95,10 @@ def test_slip_during_the_move_is_detected(tmp_path: pathlib.Path,
     res = run(tmp_path, world, "gripper_slip")
     move = leaf_failures(res["record"], "MoveWire")
     assert any("slip during the move" in m or "slip?" in m for m in move), move
+    # put back; the next estimate shows a wire too short to go around: refused, made safe
+    assert res["outcome"] == "safely aborted", res["why"]
+    assert res["why"].startswith("refused after moving: the wire needs"), res["why"]
+    assert res["verdict_failed"] == ["target_extracted"]
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
@@ -99,15 +106,17 @@ def test_estop_mid_motion_halts(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
     res = run(tmp_path, world, "estop")
     assert res["outcome"] == "safely aborted" and "halted: e-stop engaged" in res["why"], res
+    assert res["verdict_failed"] == ["target_extracted"]
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_arm_process_restart_halts_then_aborts_safely(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
     res = run(tmp_path, world, "arm_restart")
-    assert "halted: liveliness lost" in res["why"], res
+    assert (res["outcome"], res["why"]) == ("safely aborted", "halted: liveliness lost: right")
     lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
     assert safe_abort_ran(lines)  # released and homed once the arm was back
+    assert res["verdict_failed"] == ["target_extracted"]
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
@@ -117,24 +126,24 @@ def test_ik_infeasible_target_aborts_safely_striped_depth_no_crash(
     # the unreachable target aborts the mission before anything moves
     res = run(tmp_path, world, "ik_infeasible", "depth_corrupt:mode=stripes")
     assert res["outcome"] == "safely aborted", res
-    # the long, GIL-holding search over every target grasp can starve the executive's Zenoh
-    # threads past the 1 s lease: then the guard halts first (docs/faults.md)
-    # (or every candidate's allocation found no target grasp, and the search ran out of
-    # candidates: the trace names the target as the cause)
-    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
-    no_grasp = any(ln.get("kind") == "Allocate" and "take the target" in
-                   str(ln.get("message") or "") for ln in lines)
-    assert "target" in res["why"] or "halted: liveliness lost" in res["why"] or no_grasp, res
+    assert res["why"].startswith("Allocate arms: failed: allocate: no arm can take the target"), \
+        res["why"]
+    assert res["verdict_failed"] == ["target_extracted"]
 
 
+@pytest.mark.xfail(strict=True, reason=PARK_DRAG)
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_far_off_estimate_is_judged_poor(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
     res = run(tmp_path, world, "estimate_off:offset_mm=80,skip=1")
     poor = leaf_failures(res["record"], "EstimateGood")
     assert any("fixtures" in m or "poor" in m for m in poor), poor
+    assert res["outcome"] == "recovered", res["why"]
 
 
+@pytest.mark.xfail(strict=True, reason="after the hung arm is back (70 s) the put-back and the "
+                   "abort bring the arms into contact (the verdict's arm-arm collision): a "
+                   "known defect, docs/faults.md")
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_hung_arm_times_out(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
@@ -142,3 +151,4 @@ def test_hung_arm_times_out(tmp_path: pathlib.Path,
     lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
     assert any(ln.get("kind") == "ClockTimeout" and "Move wire" in ln.get("path", "")
                and ln.get("to") == "FAILURE" for ln in lines)
+    assert res["outcome"] == "safely aborted", res["why"]

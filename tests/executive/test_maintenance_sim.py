@@ -1,6 +1,6 @@
 """`wireclear mission run maintenance` on the embedded sim with two parts in the rack, as a user
-runs it: one JSON object with each part's outcome and the sim's verdict on it, and the exit code
-of the mission's outcome."""
+runs it (in lockstep: one mission for the seed): one JSON object with each part's outcome and the
+sim's verdict on it, and the exit code of the mission's outcome."""
 
 from __future__ import annotations
 
@@ -22,11 +22,15 @@ PART_OUTCOMES = (*OUTCOMES, "not tried")
 @pytest.mark.timeout(600)
 def test_maintenance_on_the_sim_reports_every_part_with_the_sim_verdict(tmp_path: pathlib.Path):
     proc = subprocess.run([sys.executable, "-m", "executive.cli.main", "mission", "run",
-                           "maintenance", "--scenario", SPEC, "--json", "--runs", str(tmp_path)],
+                           "maintenance", "--scenario", SPEC, "--json", "--lockstep", "--runs",
+                           str(tmp_path)],
                           capture_output=True, text=True, timeout=590)
     out = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert out["outcome"] in OUTCOMES and proc.returncode == EXIT_CODES[out["outcome"]], \
-        proc.stderr[-2000:]
+    # lockstep: the seed gives one mission, and in it both parts come out
+    assert out["outcome"] == "success" and proc.returncode == EXIT_CODES["success"], \
+        (out.get("reason"), proc.stderr[-2000:])
+    assert [p["outcome"] for p in out["parts"]] == ["success", "success"], out["parts"]
+    assert out["verdict"]["success"] is True, out["verdict"]["failed"]
     parts = out["parts"]
     assert [(p["index"], p["name"]) for p in parts] == [(0, "part_1"), (1, "part_2")]
     assert all(p["outcome"] in PART_OUTCOMES for p in parts)

@@ -11,7 +11,7 @@ import pytest
 
 from executive.cli.report import render
 from executive.runtime.mission import run_mission
-from executive.runtime.outcome import EXIT_CODES, OUTCOMES
+from executive.runtime.outcome import EXIT_CODES
 from tests.fakes import FakeWorld
 
 
@@ -60,14 +60,30 @@ def test_report_renders_a_record(tmp_path: pathlib.Path):
 @pytest.mark.sim
 @pytest.mark.timeout(150)
 def test_run_on_the_embedded_sim_prints_json_and_exits_by_the_outcome(tmp_path: pathlib.Path):
+    """In lockstep (docs/lockstep.md) the seed gives one mission: on this one (calibrated
+    first, under the default realistic sensing) the mission says success and exits 0, with the
+    sim's verdict beside it. (The verdict finds the wire pulled past its tension limit by the
+    released hand's park here: issue 20's park drag, which the mission cannot sense; the
+    mission's quality is asserted against the verdict in test_mission_sim.py.)"""
     proc = wireclear("mission", "run", "clear_wire", "--scenario",
-                     "seed=4,thickness=0.5in,layout=horizontal", "--json",
+                     "seed=4,thickness=0.5in,layout=horizontal", "--json", "--lockstep",
                      "--runs", str(tmp_path), timeout=140.0)
     out = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert out["outcome"] in OUTCOMES and proc.returncode == EXIT_CODES[out["outcome"]], \
-        proc.stderr
-    assert {"success", "record", "wall_s", "verdict"} <= set(out)
-    assert out["verdict"]["checks"]["target_extracted"] is True or not out["success"]
+    assert out["outcome"] == "success" and proc.returncode == EXIT_CODES["success"] == 0, \
+        (out.get("reason"), proc.stderr[-2000:])
+    assert {"success", "record", "wall_s", "verdict", "decision_digest"} <= set(out)
+    assert out["verdict"]["checks"]["target_extracted"] is True, out["verdict"]
+    assert len(out["decision_digest"]) == 16 and out["camera"]["source"] == "calibrated"
     record = pathlib.Path(out["record"])
     assert record.parent == tmp_path and (record / "result.json").is_file()
-    assert json.loads((record / "result.json").read_text())["success"] == out["success"]
+    saved = json.loads((record / "result.json").read_text())
+    assert saved["success"] is True and saved["decision_digest"] == out["decision_digest"]
+    assert saved["verdict"] == out["verdict"]
+
+
+@pytest.mark.parametrize("flag", ["--realtime", "--via-drivers"])
+def test_lockstep_is_refused_with_a_wall_clock_rig(flag: str):
+    proc = wireclear("mission", "run", "--lockstep", flag)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert f"--lockstep with {flag}; accepted: --lockstep on the embedded sim only" \
+        in proc.stderr and "Traceback" not in proc.stderr
