@@ -22,8 +22,10 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
+# prints the slowest tests and the suite's wall time at the end (`make test` tells its time)
 test: $(STAMP) lint typecheck
-	$(BIN)/python -m pytest -q
+	@start=$$(date +%s); $(BIN)/python -m pytest -q --durations=15; rc=$$?; \
+	echo "make test: pytest took $$(( $$(date +%s) - start )) s"; exit $$rc
 
 # the inner loop: everything but the tests that run the MuJoCo rig (@pytest.mark.sim)
 test-fast: $(STAMP) lint typecheck
