@@ -138,6 +138,13 @@ class MissionParams:
                                     # fraction of the planned speed: its open fingers leave
                                     # the wire on the way
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
+    # the open wire hand yields to a wire pushing it harder than this [N] (skills.yield_wire),
+    # at most yield_steps times, each a line along the push of (push / stiffness), at most
+    # yield_step_m; 0 steps: no yield
+    yield_pull_N: float = 2.0
+    yield_steps: int = 3
+    yield_step_m: float = 0.03
+    yield_stiffness_N_m: float = 400.0
     unload_m: float = 0.04  # before it: the wire taken back this far of its move (skills.release)
     unload_deviation_m: float = 0.006  # off its line [m], as models.motion's wire move line
     extract_m: float = 0.22  # how far the target is pulled out along its grasp axis: its depth

@@ -26,7 +26,7 @@ import numpy as np
 from devices.client.interfaces import SIDES, Side
 from models.geometry.scene import Scene
 from skills.arm_ops import arm_state, compute, gripper, joints, motion_scene, run_plan
-from skills.base import Skill, StepFn
+from skills.base import Skill, StepFailed, StepFn
 from skills.blackboard import (
     BB,
     ESTIMATE,
@@ -40,8 +40,9 @@ from skills.blackboard import (
     wire_holder,
 )
 from skills.context import SkillContext
-from skills.ops import SKIPPED, AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
+from skills.ops import AllOp, BestEffortOp, DoneOp, NearGoalOp, Op
 from skills.services import PlannedMotion
+from skills.yield_wire import WireYield
 
 APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches along +x_tool
 
@@ -49,6 +50,9 @@ APPROACH_AXIS_TOOL = np.array([1.0, 0.0, 0.0])  # the ViperX gripper approaches 
 # the take-back is tried whole, then half as far: a wire released where the move left it
 # springs against a finger, and the back-off then drags it (docs/decisions.md, "Release")
 UNLOAD_FRACTIONS = (1.0, 0.5)
+# the back-off, where it passes too near the other arm, is tried shorter: the fingers need only
+# leave the wire (docs/decisions.md, "Yield before the park")
+BACK_OFF_FRACTIONS = (1.0, 0.6, 0.35)
 
 
 class Release(Skill):
@@ -64,6 +68,7 @@ class Release(Skill):
         self.bb = BB(self, reads=(HELD_WIRE, RELEASED, ESTIMATE, PLAN, GRASP_POSES, EXTRACTED,
                                   FRAME), writes=(RELEASED,))
         self._released: tuple[Side, ...] = ()
+        self._yield: WireYield | None = None
 
     def steps(self) -> Sequence[tuple[str, StepFn]]:
         if self.sides is None:
@@ -88,11 +93,26 @@ class Release(Skill):
                           ("unload", functools.partial(self._unload_op, holder))]
         steps.append(("open", lambda: AllOp([gripper(self.ctx, s, "open", force)
                                              for s in self._released])))
+        self._yield = None
+        if self.sides is None and holder is not None and self.ctx.params.yield_steps > 0:
+            wy = self._yield = WireYield(self.ctx, holder,
+                                         lambda: motion_scene(self.ctx, self.bb))
+            for i in range(self.ctx.params.yield_steps):
+                steps += [(f"read {holder} {i}", wy.read_op),
+                          (f"plan yield {holder} {i}", wy.plan_op),
+                          (f"yield {holder} {i}",
+                           functools.partial(self._yield_op, f"plan yield {holder} {i}"))]
+            steps.append((f"read {holder} {self.ctx.params.yield_steps}", wy.read_op))
         if self.back_off:
             for side in self._released:
                 steps += [(f"plan back off {side}", functools.partial(self._plan_op, side)),
                           (f"back off {side}", functools.partial(self._back_off_op, side))]
         return steps
+
+    def _yield_op(self, plan_step: str) -> Op:
+        if self._yield is None:
+            return DoneOp()
+        return self._yield.move_op(self.results.get(plan_step))
 
     def _plan_unload_op(self, side: Side, back_m: np.ndarray) -> Op:
         return compute(self.ctx, "plan unload", self._plan_unload, side, back_m)
@@ -122,15 +142,10 @@ class Release(Skill):
             lambda: self._near(side, "plan unload")))
 
     def _no_back_off(self) -> str | None:
-        """Why this release makes no back-off, or None: after a take-back that was made the
-        fingers leave the wire on the way home instead (the back-off dragged it). A take-back
-        skipped (best effort: not planned, or stopped away from its goal) leaves the wire
-        against a finger, so the back-off is made."""
-        made = self.results.get("unload", SKIPPED)
-        if not (isinstance(made, str) and made.startswith(SKIPPED)):
-            return ("not made: after the take-back the fingers leave the wire on the way home "
-                    "(a back-off then dragged it: 12 and 27 N in 0.5 in #1 and #20, 2.2 and "
-                    "2.9 N without)")
+        """Why this release makes no back-off, or None. Every release backs off now: the yield
+        (skills.yield_wire) has taken the wire's push off the fingers first, and a back-off
+        too near the other arm is tried shorter (BACK_OFF_FRACTIONS). A back-off that still
+        cannot be planned is skipped (best effort), and the way home leaves the wire."""
         return None
 
     def _plan_op(self, side: Side) -> Op:
@@ -164,15 +179,29 @@ class Release(Skill):
                                                frame_index=-1 if frame is None else frame.index))
         notes = [f"{k} {v}" for k, v in self.results.items()
                  if k.startswith(("back off", "unload")) and isinstance(v, str)]
+        if self._yield is not None and self._yield.summary():
+            notes.append(self._yield.summary())
         self.feedback_message = (f"released {', '.join(self._released) or 'nothing'}"
                                  + (f" ({'; '.join(notes)})" if notes else ""))
 
 
 def back_off_line(ctx: SkillContext, side: Side, q: Mapping[Side, np.ndarray],
-                  scene: Scene | None) -> PlannedMotion:
+                  scene: Scene | None,
+                  fractions: Sequence[float] = BACK_OFF_FRACTIONS) -> PlannedMotion:
     """A straight line of `side`'s tool retreat_m back along its approach axis, its open
-    fingers allowed on the wire (they leave it on the way)."""
+    fingers allowed on the wire (they leave it on the way); where that line passes too near
+    something (the other arm, holding the part out beside this one), the same line shorter:
+    `fractions` of retreat_m in turn. The first failure when none can be planned."""
     motion = ctx.services.motion
-    T = np.array(motion.tool_pose(side, q), dtype=float)
-    T[:3, 3] -= ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
-    return motion.line(side, q, T, scene, holding_wire=side)
+    T0 = np.array(motion.tool_pose(side, q), dtype=float)
+    first: PlannedMotion | None = None
+    for fraction in fractions:
+        T = T0.copy()
+        T[:3, 3] -= fraction * ctx.params.retreat_m * (T[:3, :3] @ APPROACH_AXIS_TOOL)
+        plan: PlannedMotion = motion.line(side, q, T, scene, holding_wire=side)
+        if plan.ok:
+            return plan
+        first = plan if first is None else first
+    if first is None:
+        raise StepFailed("back off: no fraction of the retreat to try")
+    return first
