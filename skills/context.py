@@ -138,6 +138,9 @@ class MissionParams:
                                     # fraction of the planned speed: its open fingers leave
                                     # the wire on the way
     retreat_m: float = 0.06  # back-off along the tool's approach axis after a release
+    # the release backs off (after the yield); False: it leaves the wire to the way home, whose
+    # own retreat (skills.go_home retreat_if_stuck) backs off only where home is refused
+    release_back_off: bool = True
     # the open wire hand yields to a wire pushing it harder than this [N] (skills.yield_wire),
     # at most yield_steps times, each a line along the push of (push / stiffness), at most
     # yield_step_m; 0 steps: no yield

@@ -142,10 +142,13 @@ class Release(Skill):
             lambda: self._near(side, "plan unload")))
 
     def _no_back_off(self) -> str | None:
-        """Why this release makes no back-off, or None. Every release backs off now: the yield
-        (skills.yield_wire) has taken the wire's push off the fingers first, and a back-off
-        too near the other arm is tried shorter (BACK_OFF_FRACTIONS). A back-off that still
-        cannot be planned is skipped (best effort), and the way home leaves the wire."""
+        """Why this release makes no back-off, or None. Every release backs off
+        (MissionParams.release_back_off): the yield (skills.yield_wire) has taken the wire's
+        push off the fingers first, and a back-off too near the other arm is tried shorter
+        (BACK_OFF_FRACTIONS). A back-off that still cannot be planned is skipped (best effort),
+        and the way home leaves the wire."""
+        if not self.ctx.params.release_back_off:
+            return "not made: release_back_off is off"
         return None
 
     def _plan_op(self, side: Side) -> Op:

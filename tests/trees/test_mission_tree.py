@@ -15,7 +15,9 @@ import pytest
 from py_trees.common import Status
 
 from executive.runtime.mission import MissionResult, run_mission
+from models.robot.hand_wrench import HandWrench
 from skills import blackboard as keys
+from skills.context import MissionParams
 from tests.fakes import (
     FailingLines,
     FakeMotion,
@@ -506,8 +508,8 @@ def test_after_the_short_extraction_the_target_is_carried_home_before_the_releas
 def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     """Released where the move left it, the wire springs against a finger and the next move
     drags it: the wire arm first takes the tool back unload_m along the wire move reversed,
-    then opens and goes home with no back-off; a take-back that cannot be planned is skipped
-    (best effort), the wire is still let go, and the fingers back off it before going home."""
+    then opens, backs off and goes home; a take-back that cannot be planned is skipped (best
+    effort), the wire is still let go, and the fingers back off it before going home."""
     steps: list[tuple[str, np.ndarray, float | None]] = []
 
     class Recording(FakeMotion):
@@ -531,13 +533,14 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     sent = world.arms[side].sent
     last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
     kinds = [kind for kind, _ in sent[last_open - 1:last_open + 2]]
-    assert kinds == ["trajectory", "open", "trajectory"], kinds  # take back, open, home
+    assert kinds == ["trajectory", "open", "trajectory"], kinds  # take back, open, back off
     before_open = sum(kind == "trajectory" for kind, _ in sent[:last_open])
-    # no back-off: after the open only the move home (Park the wire arm)
-    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
+    # after the open: the back-off and the move home (Park the wire arm); no yield, as the
+    # fake services have no wrench estimate
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 2
     keys.reset_mission_keys()
 
-    # the whole take-back cannot be planned: half of it is made, and still no back-off
+    # the whole take-back cannot be planned: half of it is made, then the back-off
     half: list[np.ndarray] = []
 
     class HalfOnly(FailingLines):
@@ -556,7 +559,7 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     sent = world.arms[bb(keys.HELD_WIRE).side].sent
     last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
     assert sum(kind == "trajectory" for kind, _ in sent[:last_open]) == before_open
-    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 1
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 2
     keys.reset_mission_keys()
 
     # neither can: the take-back is skipped
@@ -576,7 +579,48 @@ def test_the_wire_is_taken_back_before_the_gripper_opens(tmp_path):
     lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
     done = [x["message"] for x in lines if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
     assert done and "unload skipped: " in done[-1] and "line collides" in done[-1]
-    assert "not made: after the take-back" not in done[-1]
+
+
+def test_the_open_wire_hand_yields_to_the_wire_push_before_backing_off(tmp_path):
+    """After the open, the still hand reads 5 N pushing it along +y: it moves along the push
+    (5 N / 400 N/m = 12.5 mm, under the 30 mm cap), reads again (0.5 N, under 2 N), and stops
+    yielding; the back-off and the move home follow. The release names the readings."""
+    lines: list[tuple[str, np.ndarray]] = []
+
+    class Recording(FakeMotion):
+        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            lines.append((side, np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]))
+            return super().line(side, q, T_world_goal, scene, **kw)
+
+    opened: dict[str, np.ndarray] = {}
+    world_ref: list[FakeWorld] = []
+
+    def wrench(side, q, effort):  # noqa: ANN001, ANN202
+        kinds = [kind for kind, _ in world_ref[0].arms[side].sent]
+        let_go = "close" in kinds and "open" in kinds[kinds.index("close"):]
+        if not let_go:  # holding the wire, or never held it
+            return HandWrench(np.zeros(3), np.zeros(3), 0.0)
+        q = np.asarray(q, dtype=float)
+        at = opened.setdefault(side, q.copy())  # where the hand was when it let go
+        pushing = np.allclose(q, at)  # the fake wire pushes until the hand moved along it
+        return HandWrench(np.array([0.0, 5.0 if pushing else 0.5, 0.0]), np.zeros(3), 0.0)
+
+    services, _ = fake_services(motion=Recording())
+    services = dataclasses.replace(services, hand_wrench=wrench)
+    world = FakeWorld(services)
+    world_ref.append(world)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    side = bb(keys.HELD_WIRE).side
+    yields = [d for s, d in lines if s == side and np.allclose(d, [0.0, 0.0125, 0.0], atol=1e-9)]
+    assert len(yields) == 1, lines  # one step along the push, then the push was gone
+    sent = world.arms[side].sent
+    last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
+    # the yield, the back-off, the move home
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 3
+    trace = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    done = [x["message"] for x in trace if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
+    assert done and "yield: the hand read 5.0 -> 0.5 N" in done[-1], done
 
 
 class StuckHome(FakeMotion):
@@ -603,17 +647,21 @@ class StuckHome(FakeMotion):
         return plan
 
 
+# the release makes no back-off of its own: the park's retreat (where home is refused) alone
+NO_RELEASE_BACK_OFF = MissionParams(release_back_off=False)
+
+
 def test_an_arm_stuck_on_the_released_wire_backs_off_then_goes_home(tmp_path):
     """Before a retry the arm that let go of the wire must leave the view, and at the end it is
     parked: when its move home is refused it backs off along its approach axis (fingers allowed
     on the wire), pauses, and goes home in one trajectory. An arm that never held the wire
-    does not back off."""
+    does not back off. (The release's own back-off is off here, as where it cannot be made.)"""
     retreat = FakeWorld().ctx.params.retreat_m
     side = ""
     for wire_side in ("right", "left"):  # whichever arm the allocation gives the wire
         motion = StuckHome(wire_side, retreat)
         services, _ = fake_services(motion=motion, clear=[False, True, False, True])
-        world = FakeWorld(services)
+        world = FakeWorld(services, params=NO_RELEASE_BACK_OFF)
         tries = world.ctx.params.target_grasp_attempts
         target_side = "left" if wire_side == "right" else "right"
         world.arms[target_side].close_script.extend(["miss"] * tries + ["hold"])
@@ -642,7 +690,7 @@ def test_an_arm_stuck_on_the_released_wire_backs_off_then_goes_home(tmp_path):
     keys.reset_mission_keys()
     motion = StuckHome(side, retreat)
     services, _ = fake_services(motion=motion)
-    world = FakeWorld(services)
+    world = FakeWorld(services, params=NO_RELEASE_BACK_OFF)
     result = run(world, tmp_path)
     assert bb(keys.HELD_WIRE).side == side
     assert result.success, result.reason
@@ -653,7 +701,7 @@ def test_an_arm_stuck_on_the_released_wire_backs_off_then_goes_home(tmp_path):
     other = "left" if side == "right" else "right"
     motion = StuckHome(other, retreat)
     services, _ = fake_services(motion=motion, clear=[False, True, False, True])
-    world = FakeWorld(services)
+    world = FakeWorld(services, params=NO_RELEASE_BACK_OFF)
     world.arms[other].close_script.extend(["miss"] * tries + ["hold"])
     result = run(world, tmp_path)
     assert bb(keys.HELD_WIRE).side == side
@@ -708,7 +756,6 @@ def test_the_released_wire_is_looked_at_before_the_park_and_a_poor_look_is_not_k
 
 def _pulling(world: FakeWorld, pull_N: float):  # noqa: ANN202
     """A hand-wrench service: `pull_N` on an arm moving while it holds the wire, else 0.3 N."""
-    from models.robot.hand_wrench import HandWrench
 
     def wrench(side, q, effort):  # noqa: ANN001, ANN202
         arm = world.arms[side]
@@ -909,7 +956,7 @@ def _parked_right(tmp_path: pathlib.Path, motion_type: type[HiddenStretchHome]
     GoHome fails."""
     motion = motion_type("right", FakeWorld().ctx.params.retreat_m)
     services, _ = fake_services(motion=motion)
-    world = FakeWorld(services)
+    world = FakeWorld(services, params=NO_RELEASE_BACK_OFF)
     result = run(world, tmp_path)
     assert bb(keys.HELD_WIRE).side == "right"
     assert result.success, result.reason
@@ -929,11 +976,12 @@ def test_after_the_back_off_the_park_may_touch_the_stretch_the_arm_hid(tmp_path)
 
 
 class NoBackOff(HiddenStretchHome):
-    """The back-off line cannot be made (too near the other arm): refused."""
+    """The back-off line cannot be made (too near the other arm), whole or shorter: refused."""
 
     def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
         plan = super().line(side, q, T_world_goal, scene, **kw)
-        if self.backed_off and side == self.side:
+        step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+        if side == self.side and step[0] < 0.0 and np.allclose(step[1:], 0.0, atol=1e-12):
             self.backed_off = False
             return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "line collides: the arms")
         return plan
@@ -949,3 +997,36 @@ def test_a_park_whose_back_off_cannot_be_made_goes_home_touching_the_wire(tmp_pa
     assert motion.homes[-2:] == [None, "right"]  # refused, then home with the contact allowed
     last = [tr for kind, tr in world.arms["right"].sent if kind == "trajectory"][-1]
     assert last.t_s.size == 2  # no back-off chained in
+
+
+def test_a_back_off_too_near_the_other_arm_is_made_shorter(tmp_path):
+    """The release's back-off passes too near the other arm whole: it is made at 0.6 of
+    retreat_m (skills.release BACK_OFF_FRACTIONS), and the park follows."""
+    from skills.release import BACK_OFF_FRACTIONS
+
+    retreat = FakeWorld().ctx.params.retreat_m
+    tried: list[float] = []
+
+    class WholeCollides(FakeMotion):
+        def line(self, side, q, T_world_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            plan = super().line(side, q, T_world_goal, scene, **kw)
+            step = np.asarray(T_world_goal)[:3, 3] - self.tool_pose(side, q)[:3, 3]
+            back_off = -retreat - 1e-12 <= step[0] < 0.0  # not the extraction's longer pull
+            if back_off and np.allclose(step[1:], 0.0, atol=1e-12):
+                tried.append(round(-step[0] / retreat, 9))
+                if np.isclose(step[0], -retreat, atol=1e-12):
+                    return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "line collides: arms")
+            return plan
+
+    services, _ = fake_services(motion=WholeCollides())
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success, result.reason
+    assert tried == [1.0, BACK_OFF_FRACTIONS[1]], tried
+    trace = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    done = [x["message"] for x in trace if x.get("kind") == "Release" and x["to"] == "SUCCESS"]
+    assert done and "back off" not in done[-1], done  # made: nothing to report
+    side = bb(keys.HELD_WIRE).side
+    sent = world.arms[side].sent
+    last_open = max(i for i, (kind, _) in enumerate(sent) if kind == "open")
+    assert sum(kind == "trajectory" for kind, _ in sent[last_open:]) == 2  # back off, home
