@@ -295,9 +295,12 @@ def test_the_trial_records_the_missions_outcome_and_decision_time(
     from executive.evaluation import trial as T
 
     result = types.SimpleNamespace(success=False, reason="x", verdict=None, record=tmp_path,
-                                   wall_s=12.0, sim_s=30.0, ticks=5, extra={}, **extra)
-    monkeypatch.setattr(T.launch, "start_sim", lambda _spec: _Proc())
-    monkeypatch.setattr(T.launch, "connect", lambda *_a, **_k: _Devices())
+                                   wall_s=12.0, sim_s=30.0, ticks=5,
+                                   extra={"decision_digest": "0123456789abcdef"}, **extra)
+    launched: list[dict] = []
+    monkeypatch.setattr(T.launch, "start_sim",
+                        lambda _spec, **k: launched.append(k) or _Proc())
+    monkeypatch.setattr(T.launch, "connect", lambda *_a, **k: launched.append(k) or _Devices())
     monkeypatch.setattr(T, "run_on_devices", lambda *_a, **_k: result)
     monkeypatch.setattr(T, "trial_clearability", lambda _out: {"length_needed": 0.9})
     monkeypatch.setattr(T, "code_identity", lambda: {})
@@ -307,3 +310,6 @@ def test_the_trial_records_the_missions_outcome_and_decision_time(
     assert out["mission_outcome"] == outcome and out["decision_s"] == decision
     assert out["decision_cpu_s"] == decision
     assert out["outcome"] == "vision"  # the evaluation's own class, kept beside it
+    # a trial runs in lockstep by default: the rig started and connected so, and recorded
+    assert [k.get("lockstep") for k in launched] == [True, True]
+    assert out["clock"] == "lockstep" and out["decision_digest"] == "0123456789abcdef"
