@@ -4,11 +4,10 @@ on a scenario where the clean mission succeeds. Rows that do not interfere share
 test asserts the fault fired, the trace shows it was detected the way docs/faults.md says, and
 the outcome its seed gives, judged by the sim's verdict (lockstep: one mission per seed).
 
-Three rows are strict xfails, each a known defect the verdict exposes (docs/faults.md,
-docs/testing.md): after the recovery the released hand's park drags the wire past the tension
-limit while the mission calls it a success (issue 20's park drag), and after the hung arm
-comes back the arms touch. A fix turns them into passes, which fails the xfail: the test is
-then changed to assert the good outcome. About 6 minutes."""
+One row is a strict xfail, a known defect the verdict exposes (docs/faults.md,
+docs/testing.md): after the hung arm comes back, the part arm's way home touches the wire arm.
+A fix turns it into a pass, which fails the xfail: the test is then changed to assert the good
+outcome. About 6 minutes."""
 
 from __future__ import annotations
 
@@ -52,10 +51,6 @@ def run(tmp_path: pathlib.Path, world: pathlib.Path, *specs: str) -> dict:
     return res
 
 
-PARK_DRAG = ("issue 20: after the recovery the released hand's park drags the wire past the "
-             "10 N tension limit, and the mission, which cannot sense it, calls it a success")
-
-
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_camera_drop_zeroed_depth_and_rejected_goal(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
@@ -69,14 +64,14 @@ def test_camera_drop_zeroed_depth_and_rejected_goal(tmp_path: pathlib.Path,
     assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
 
 
-@pytest.mark.xfail(strict=True, reason=PARK_DRAG)
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_rgb_blackout_and_invalid_depth(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
     res = run(tmp_path, world, "rgb_blackout", "depth_corrupt:mode=invalid,at=capture2")
     sense = leaf_failures(res["record"], "Estimate")
     assert any("no pixel of the image" in m for m in sense), sense  # the black frame: re-sensed
-    assert res["outcome"] == "recovered", res["why"]
+    # (before the release's yield, the park then dragged the wire to 22 N: a false success)
+    assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
@@ -131,19 +126,18 @@ def test_ik_infeasible_target_aborts_safely_striped_depth_no_crash(
     assert res["verdict_failed"] == ["target_extracted"]
 
 
-@pytest.mark.xfail(strict=True, reason=PARK_DRAG)
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_far_off_estimate_is_judged_poor(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
     res = run(tmp_path, world, "estimate_off:offset_mm=80,skip=1")
     poor = leaf_failures(res["record"], "EstimateGood")
     assert any("fixtures" in m or "poor" in m for m in poor), poor
-    assert res["outcome"] == "recovered", res["why"]
+    assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
 
 
-@pytest.mark.xfail(strict=True, reason="after the hung arm is back (70 s) the put-back and the "
-                   "abort bring the arms into contact (the verdict's arm-arm collision): a "
-                   "known defect, docs/faults.md")
+@pytest.mark.xfail(strict=True, reason="after the hung arm is back (70 s) the next candidate's "
+                   "part arm, carried home after a short extraction, touches the wire arm (the "
+                   "verdict's arm-arm collision): a known defect, docs/faults.md")
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
 def test_hung_arm_times_out(tmp_path: pathlib.Path,
         world: pathlib.Path) -> None:
