@@ -47,8 +47,9 @@ def faults(as_json: bool, only: tuple[str, ...], scenario_spec: str | None,
                        f"{res['why'][:90]}")
     summary = fm.summarise(results)
     if as_json:
-        click.echo(json.dumps({"scenario": scenario, "clock": clock, "world": None if world_file is None
-                               else str(world_file), "rows": results, **summary}))
+        click.echo(json.dumps({"scenario": scenario, "clock": clock,
+                               "world": None if world_file is None else str(world_file),
+                               "rows": results, **summary}))
     else:
         click.echo(f"{'fault':<14} {'recovered':>9} {'aborted':>8} {'crashed':>8}")
         for name, c in summary["per_fault"].items():

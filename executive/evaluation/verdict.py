@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 
 from devices.client.interfaces import SimControl
 from executive.runtime.mission import MissionResult
 from executive.runtime.record import write_json_atomic
 
+log = logging.getLogger("wireclear.evaluation")
 
 def sim_verdict(sim: SimControl | None, required: bool) -> dict[str, object] | None:
     """The rig's verdict, or None with no sim control. A sim that does not answer is recorded
@@ -32,14 +34,17 @@ def with_verdict(result: MissionResult, verdict: dict[str, object] | None) -> Mi
     if verdict is None:
         return result
     path = result.record / "result.json"
-    saved = json.loads(path.read_text()) if path.exists() else {}
     extra = dict(result.extra)
     parts = part_verdicts(extra.get("parts"), verdict)
     update: dict[str, object] = {"verdict": verdict}
     if parts is not None:
         extra["parts"] = parts
         update["parts"] = parts
-    write_json_atomic(path, {**saved, **update})
+    if path.exists():  # a record whose result.json a full disk refused gets none made here
+        try:
+            write_json_atomic(path, {**json.loads(path.read_text()), **update})
+        except OSError as exc:  # the verdict is still in the returned result (--json)
+            log.warning("verdict not added to %s: %s", path, exc)
     return dataclasses.replace(result, verdict=verdict, extra=extra)
 
 

@@ -63,6 +63,9 @@ ROWS: tuple[Row, ...] = (
         "the estimate misses the wire's anchors: poor, re-sense"),
     Row("estop", ("estop:at=MoveWire,delay_s=0.3",),
         "guard halts at once; goals aborted; nothing more sent while it is engaged"),
+    Row("disk_full", ("disk_full:at=MoveWire,bytes=200",),
+        "the record's disk fills mid-move: the mission goes on; the trace keeps whole lines; "
+        "`record_lost` says what was lost"),
 )
 
 
@@ -110,9 +113,10 @@ def classify(rc: int | None, out: dict[str, Any] | None, timed_out: bool) -> tup
     lines, bad = read_trace(pathlib.Path(record) / "trace.jsonl")
     if bad:
         return "crashed", bad
-    if not lines or lines[-1].get("event") != "end" and not (
-            pathlib.Path(record) / "result.json").exists():
-        return "crashed", "record not finished"
+    lost = out.get("record_lost")
+    if lost is None and (not lines or lines[-1].get("event") != "end" and not (
+            pathlib.Path(record) / "result.json").exists()):
+        return "crashed", "record not finished"  # and nothing says the disk refused it
     reason = str(out.get("reason", ""))
     verdict = out.get("verdict")
     if not isinstance(verdict, dict):
@@ -177,6 +181,7 @@ def run_row(row: Row, scenario: str, runs_root: pathlib.Path,
             "outcome": outcome, "why": why, "wall_s": round(time.monotonic() - t0, 1),
             "record": None if out is None else out.get("record"),
             "decision_digest": None if out is None else out.get("decision_digest"),
+            "record_lost": None if out is None else out.get("record_lost"),
             "fired": None if out is None else out.get("faults"),
             "verdict_failed": None if out is None or not isinstance(out.get("verdict"), dict)
             else out["verdict"].get("failed")}

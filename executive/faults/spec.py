@@ -7,7 +7,8 @@ outcome):
   depth_corrupt, rgb_blackout, gripper_slip, arm_hung, estop;
 - executive-side faults are wrappers around the executive's own device clients, world model and
   services (executive/faults/wrappers.py): missed_grasp, estimate_off, ik_infeasible,
-  goal_rejected, arm_restart. Skills and trees know nothing of either.
+  goal_rejected, arm_restart; and disk_full, which fills the disk under the mission's record
+  (executive.runtime.disk). Skills and trees know nothing of either.
 
 Every fault takes `at=` (when it fires: `start`; a skill's class name, when that skill starts,
 e.g. `at=MoveWire`; `capture<N>`, once N captures have succeeded) and `delay_s=` (mission-clock
@@ -31,7 +32,8 @@ from skills.blackboard import wire_holder
 
 RIG_FAULTS = ("camera_drop", "depth_corrupt", "rgb_blackout", "gripper_slip", "arm_hung",
               "estop", "clear")  # clear: every rig fault gone (a hung driver came back)
-EXEC_FAULTS = ("missed_grasp", "estimate_off", "ik_infeasible", "goal_rejected", "arm_restart")
+EXEC_FAULTS = ("missed_grasp", "estimate_off", "ik_infeasible", "goal_rejected", "arm_restart",
+               "disk_full")
 FAULTS = RIG_FAULTS + EXEC_FAULTS
 TRIGGER = ("at", "delay_s")
 PARAMS: dict[str, tuple[str, ...]] = {
@@ -42,9 +44,10 @@ PARAMS: dict[str, tuple[str, ...]] = {
     "estimate_off": ("offset_mm", "rot_deg", "count", "skip"),
     "ik_infeasible": ("offset_m",), "goal_rejected": ("side", "count"),
     "arm_restart": ("side", "down_s"),
+    "disk_full": ("bytes",),
 }
 DEFAULT_AT = {"gripper_slip": "MoveWire", "arm_hung": "MoveWire", "estop": "MoveWire",
-              "arm_restart": "MoveWire"}
+              "arm_restart": "MoveWire", "disk_full": "MoveWire"}
 DEFAULT_DELAY_S = {"estop": 0.3, "arm_restart": 0.3}
 SIDES_OR = ("left", "right", "both", "active")  # active: the arm of the skill that triggered
 AT_PATTERN = re.compile(r"^(start|capture[1-9][0-9]*|[A-Z][A-Za-z]+)$")
@@ -148,6 +151,11 @@ def _check_params(name: str, raw: dict[str, Any]) -> dict[str, Any]:
                                  ("offset_m", 0.1, 100.0, 1.5), ("down_s", 0.0, 600.0, 1.0)):
         if key in PARAMS[name]:
             out[key] = _number(f"{f}.{key}", raw.get(key, default), lo, hi)
+    if name == "disk_full":  # the bytes the disk still takes: part of a line, then nothing
+        left = raw.get("bytes", 0)
+        if isinstance(left, bool) or not isinstance(left, int) or not 0 <= left <= 10**9:
+            raise InputError(f"{f}.bytes", left, "an integer in [0, 1000000000]")
+        out["bytes"] = left
     return out
 
 

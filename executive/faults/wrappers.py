@@ -29,6 +29,7 @@ from devices.client.interfaces import (
     SimControl,
 )
 from executive.faults.spec import FaultSchedule, FaultSpec
+from executive.runtime.disk import RecordDisk
 from models.geometry.world import WorldModel, parse_world_model
 from perception.frame import RGBDFrame
 from skills.context import Rig
@@ -184,10 +185,11 @@ class Injector:
     executive-side wrapper."""
 
     def __init__(self, sim: SimControl | None, arms: Mapping[Side, FaultArmClient],
-                 services: ServiceFaults) -> None:
+                 services: ServiceFaults, disk: RecordDisk | None = None) -> None:
         self.sim = sim
         self.arms = arms
         self.services = services
+        self.disk = disk
 
     def sides(self, spec: FaultSpec, active: Side | None) -> tuple[Side, ...]:
         side = spec.params.get("side", "both")
@@ -221,15 +223,21 @@ class Injector:
             for side in self.sides(spec, active):
                 self.arms[side].kill(p["down_s"])
             return {"sides": list(self.sides(spec, active))}
+        elif name == "disk_full":
+            if self.disk is None:
+                return {"error": "no record disk to fill"}
+            self.disk.fill(p["bytes"])
+            return {"bytes_left": p["bytes"]}
         return {"armed": True}
 
 
 def inject(rig: Rig, services: Services, sim: SimControl | None, specs: Sequence[FaultSpec],
-           clock: Callable[[], float]) -> tuple[Rig, Services, FaultSchedule]:
+           clock: Callable[[], float], disk: RecordDisk | None = None,
+           ) -> tuple[Rig, Services, FaultSchedule]:
     """The rig and services a faulted mission runs on, and its schedule (a TickObserver).
     `clock`: the mission clock of `rig` (executive.runtime.tick.DeviceClock), on which a killed
     arm's down time runs. The faulted rig is `rig` with the wrapped arms and world model, every
-    other field kept."""
+    other field kept. `disk`: the mission record's (executive.runtime.disk), for disk_full."""
     arms = {side: FaultArmClient(rig.arm(side), clock) for side in SIDES}
     world = rig.world_model
     for spec in specs:
@@ -237,6 +245,6 @@ def inject(rig: Rig, services: Services, sim: SimControl | None, specs: Sequence
             world = unreachable_world(world, spec.params["offset_m"])
     faulted = dataclasses.replace(rig, arms=arms, world_model=world)
     service_faults = ServiceFaults()
-    injector = Injector(sim, arms, service_faults)
+    injector = Injector(sim, arms, service_faults, disk)
     live = [s for s in specs if s.name != "ik_infeasible"]
     return faulted, faulty_services(services, service_faults), FaultSchedule(live, injector.fire)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import pathlib
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -23,6 +24,7 @@ from typing import Any
 
 from executive.faults.spec import FaultSchedule, FaultSpec
 from executive.faults.wrappers import inject
+from executive.runtime.disk import RecordDisk
 from executive.runtime.errors import RigUnavailable
 from executive.runtime.launch import Devices
 from executive.runtime.lockstep import LockstepPacer, TrackedExecutor, WorkClock
@@ -35,6 +37,8 @@ from models.mission_file import MissionFile
 from skills.bindings import default_services
 from skills.context import EstimateQuality, MissionParams, Rig, SkillContext
 from skills.services import Services
+
+log = logging.getLogger("wireclear.executive")
 
 STATE_TIMEOUT_S = 10.0
 
@@ -97,6 +101,7 @@ def skill_context(devices: Devices, method: str, params: MissionParams,
                   faults: Sequence[FaultSpec], executor: Executor,
                   world: WorldModel | None = None,
                   compute_clock: Callable[[], float] | None = None,
+                  disk: RecordDisk | None = None,
                   ) -> tuple[SkillContext, FaultSchedule | None]:
     """What the skills are given, and the fault schedule (None without faults). With
     `mission_services`, the one place in the executive that builds a mission's Rig, services and
@@ -110,7 +115,8 @@ def skill_context(devices: Devices, method: str, params: MissionParams,
     services = mission_services(method, world, params)
     schedule = None
     if faults:
-        rig, services, schedule = inject(rig, services, devices.sim, faults, DeviceClock(rig))
+        rig, services, schedule = inject(rig, services, devices.sim, faults, DeviceClock(rig),
+                                         disk)
     ctx = SkillContext(rig=rig, services=services, clock=DeviceClock(rig), executor=executor,
                        params=params)
     if compute_clock is not None:
@@ -124,6 +130,7 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
     header: dict[str, Any] = {"method": options.method, **options.header}
     observers = list(options.observers)
     link = devices.lockstep
+    disk = RecordDisk()  # the record's; the disk_full fault fills it
     # one worker: a skill's computations run one at a time, never inside a tick
     with TrackedExecutor() as pool:
         sleep: Callable[[float], None] = time.sleep
@@ -133,7 +140,8 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
             sleep, compute_clock = LockstepPacer(link, pool), WorkClock()
             header["lockstep"] = True
         ctx, schedule = skill_context(devices, options.method, mission_params(options.gate),
-                                      options.faults, pool, options.world, compute_clock)
+                                      options.faults, pool, options.world, compute_clock,
+                                      disk)
         if options.mission is not None:
             ctx = dataclasses.replace(ctx, mission=options.mission)
         if schedule is not None:
@@ -143,7 +151,7 @@ def run_on_devices(devices: Devices, options: MissionOptions) -> MissionResult:
                              scenario=options.scenario, header=header,
                              live=options.live, live_server=options.live_server,
                              observers=observers,
-                             max_wall_s=options.max_wall_s, sleep=sleep)
+                             max_wall_s=options.max_wall_s, sleep=sleep, disk=disk)
     if schedule is not None:
         add_fault_report(result, schedule)
     return result
@@ -153,5 +161,9 @@ def add_fault_report(result: MissionResult, schedule: FaultSchedule) -> None:
     """The faults that fired (and those that never did) in the result and its result.json."""
     result.extra["faults"] = schedule.report()
     path = result.record / "result.json"
-    saved = json.loads(path.read_text()) if path.exists() else {}
-    write_json_atomic(path, {**saved, "faults": result.extra["faults"]})
+    if not path.exists():  # refused by a full disk (record_lost): the result carries them
+        return
+    try:
+        write_json_atomic(path, {**json.loads(path.read_text()), "faults": result.extra["faults"]})
+    except OSError as exc:
+        log.warning("faults not added to %s: %s", path, exc)

@@ -24,6 +24,7 @@ import numpy as np
 import py_trees
 
 from devices.client.interfaces import JointTrajectory, Side
+from executive.runtime.disk import RecordDisk
 from skills.blackboard import ALLOCATION, CANDIDATE
 
 log = logging.getLogger("wireclear.executive")
@@ -97,13 +98,13 @@ class DecisionLog:
     def digest(self) -> str:
         return decision_digest(self.decisions)
 
-    def write(self, record: Path) -> None:
+    def write(self, record: Path, disk: RecordDisk | None = None) -> None:
         """decisions.jsonl in the record (one decision a line); never raises (a record that
         cannot take it loses only this file)."""
+        text = "".join(json.dumps(d, sort_keys=True, separators=(",", ":")) + "\n"
+                       for d in self.decisions)
         try:
-            with open(record / "decisions.jsonl", "w", encoding="utf-8") as fh:
-                for decision in self.decisions:
-                    fh.write(json.dumps(decision, sort_keys=True, separators=(",", ":")) + "\n")
+            (disk or RecordDisk()).write_file(record / "decisions.jsonl", text.encode())
         except OSError as exc:  # the digest in result.json still compares the runs
             log.warning("decisions.jsonl not written in %s: %s", record, exc)
 

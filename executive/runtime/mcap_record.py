@@ -56,6 +56,7 @@ from mcap.writer import CompressionType, Writer
 from py_trees.common import Status
 
 from devices.client.interfaces import ARM_JOINTS, SIDES, ArmState, JointTrajectory, Side
+from executive.runtime.disk import RecordDisk
 from executive.runtime.foxglove_schemas import schema_bytes
 from executive.runtime.record import behaviour_path, to_jsonable
 from models.geometry.scene import Box, Scene, Sphere, quat_to_matrix
@@ -1045,13 +1046,15 @@ def _event_log(line: Mapping[str, object]) -> Json:
 
 
 def open_stream(run_dir: pathlib.Path, rig: Rig | None, clock: Callable[[], float] | None,
-                start: Mapping[str, object], live: Sink | None = None) -> MissionStream:
+                start: Mapping[str, object], live: Sink | None = None,
+                disk: RecordDisk | None = None) -> MissionStream:
     """The mission's stream: run_dir/mission.mcap, and `live` (the live view) when given; the
     file's `mission` metadata is the trace's start line (values as strings). Never raises: a
     sink that cannot begin is dropped with a warning."""
     metadata = {str(k): v if isinstance(v, str) else json.dumps(to_jsonable(v))
                 for k, v in start.items()}
-    sinks: list[Sink] = [McapSink(run_dir / MCAP_NAME, metadata)]
+    sinks: list[Sink] = [McapSink(run_dir / MCAP_NAME, metadata,
+                                  opener=None if disk is None else disk.opener)]
     if live is not None:
         sinks.append(live)
     return MissionStream(sinks, rig=rig, clock=clock)

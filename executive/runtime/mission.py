@@ -17,6 +17,7 @@ import py_trees
 from py_trees.common import Status
 
 from executive.runtime.digest import DecisionLog
+from executive.runtime.disk import RecordDisk
 from executive.runtime.mcap_record import Sink, open_stream
 from executive.runtime.motion_log import EstimateStamp, MotionLog
 from executive.runtime.outcome import EXIT_CODES, Outcome, judge, parts_report
@@ -170,7 +171,8 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                 observers: Sequence[TickObserver] = (),
                 wall_clock: Callable[[], float] = time.monotonic,
                 cpu_clock: Callable[[], float] | None = time.process_time,
-                sleep: Callable[[float], None] = time.sleep) -> MissionResult:
+                sleep: Callable[[float], None] = time.sleep,
+                disk: RecordDisk | None = None) -> MissionResult:
     """Build `tree` fresh, tick it to the end, write the record. The runtime reads only what a
     real rig gives; a sim's verdict is added afterwards by the evaluation side
     (executive.evaluation.verdict). The arms are reached through a MotionLog, so the outcome
@@ -178,8 +180,11 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
     result.json) the mission writes mission.mcap (executive.runtime.mcap_record), and serves the
     same channels on `live_server` when one is given; `live` prints the tree's status as it
     ticks (LiveStatus). `sleep` runs between ticks: the wall clock's, or a lockstep rig's advance
-    (executive.runtime.lockstep.LockstepPacer)."""
+    (executive.runtime.lockstep.LockstepPacer). `disk`: what the record writes through
+    (executive.runtime.disk; the `disk_full` fault fills it); a full disk costs the record
+    lines and files, never the mission, and `record_lost` says what."""
     reset_mission_keys()
+    disk = disk or RecordDisk()
     log = MotionLog(wall_clock, cpu_clock)
     ctx = dataclasses.replace(ctx, rig=log.wrap(ctx.rig), home_q={})
     ctx.capture_home()
@@ -189,11 +194,12 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
     start = {"tree": tree, "scenario": scenario,
              "wall_clock_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
              **(header or {})}
-    stream = open_stream(run_dir, ctx.rig, ctx.clock, start, live_server)  # never raises
+    stream = open_stream(run_dir, ctx.rig, ctx.clock, start, live_server,
+                         disk=disk)  # never raises
     status = LiveStatus() if live else None
     try:
         record = MissionRecord(run_dir, start, taps=[stream.trace_line] + (
-            [status.trace_line] if status is not None else []))
+            [status.trace_line] if status is not None else []), disk=disk)
         log.listeners.append(stream.trajectory_sent)
         decisions = DecisionLog()
         log.goal_listeners.append(decisions.on_goal)
@@ -209,7 +215,7 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
                        "" if success else failure_reason(record.failures, outcome.halted))
         reason = judged.reason
         decisions.outcome(judged.outcome, reason)
-        decisions.write(run_dir)
+        decisions.write(run_dir, disk)
         record.event("outcome", outcome=judged.outcome, reason=reason,
                      trajectory_goals=log.trajectories, gripper_goals=log.gripper_goals,
                      decision_s=log.decision_s())
@@ -227,6 +233,9 @@ def run_mission(tree: str, ctx: SkillContext, *, runs_root: pathlib.Path,
             plans = {**counts, "total": sum(counts.values())}
             record.event("motion_plans", **plans)
             extra["motion_plans"] = plans
+        lost = record.lost()
+        if lost is not None:  # in --json too: result.json may be what the disk refused
+            extra["record_lost"] = lost
         result = MissionResult(success=success, tree=tree, reason=reason, record=run_dir,
                                wall_s=outcome.wall_s, sim_s=outcome.sim_s, ticks=outcome.ticks,
                                failures=tuple(record.failures), extra=extra,

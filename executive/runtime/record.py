@@ -28,6 +28,7 @@ import py_trees
 from py_trees.common import Status
 
 from executive.pictures.overlay import draw_overlays
+from executive.runtime.disk import RecordDisk
 from models.planning.planner import Candidate
 from skills.blackboard import (
     CANDIDATE,
@@ -82,20 +83,23 @@ _FILE_MODE = 0o666 & ~_umask()
 
 
 def write_json_atomic(path: pathlib.Path, obj: Any, *, indent: int = 2,
-                      allow_nan: bool = False) -> None:
+                      allow_nan: bool = False, disk: RecordDisk | None = None) -> None:
     """Write `obj` (through `to_jsonable`) as JSON so that `path` is always either the old file
     or the whole new one, also after a crash or a power cut: a temporary file of its own in the
     same directory (os.replace is atomic only within one file system, and two writers never
     share it), written, fsync'd, then renamed over `path`; removed if anything fails. The
-    parent directory is created if missing."""
+    parent directory is created if missing. `disk`: a record's (executive.runtime.disk), whose
+    room the bytes take."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    data = json.dumps(to_jsonable(obj, allow_nan=allow_nan), indent=indent).encode()
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, _FILE_MODE)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(to_jsonable(obj, allow_nan=allow_nan), fh, indent=indent)
-            fh.flush()
-            os.fsync(fh.fileno())
+        try:
+            (disk or RecordDisk()).write_fd(fd, data)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     except BaseException:
         pathlib.Path(tmp).unlink(missing_ok=True)
@@ -103,28 +107,68 @@ def write_json_atomic(path: pathlib.Path, obj: Any, *, indent: int = 2,
 
 
 class TraceWriter:
-    """JSONL lines, each flushed to the OS as it is written (a killed process loses none);
-    `sync()` fsyncs them to the disk (once per tick: a power cut loses at most one tick)."""
+    """JSONL lines, each written to the OS whole as it comes (a killed process loses none);
+    `sync()` fsyncs them to the disk (once per tick: a power cut loses at most one tick).
 
-    def __init__(self, path: pathlib.Path) -> None:
+    A write that fails (a full disk: OSError) is cut back to the last whole line, so the file
+    stays lines that parse, and the line is counted lost; the first line written after losses
+    is a `record_lost` event naming how many and why. Nothing raises out of here: the mission
+    goes on without its record rather than stop for it."""
+
+    def __init__(self, path: pathlib.Path, disk: RecordDisk | None = None) -> None:
         self.path = path
-        self._fh = open(path, "a", encoding="utf-8")  # noqa: SIM115 - kept open for the run
+        self.disk = disk or RecordDisk()
+        self._fd: int | None = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT,
+                                       0o666 & ~_umask())
+        self._good = os.lseek(self._fd, 0, os.SEEK_END)  # the end of the last whole line
         self._dirty = False
+        self.lost_lines = 0  # in all
+        self._unreported = 0  # lost since the last record_lost line
+        self.error = ""  # the first failure's
 
     def write(self, line: dict[str, Any]) -> None:
-        self._fh.write(json.dumps(to_jsonable(line), separators=(",", ":")) + "\n")
-        self._fh.flush()
+        if self._unreported and not self._put({"event": "record_lost",
+                                               "lines": self._unreported,
+                                               "error": self.error}):
+            self.lost_lines += 1
+            self._unreported += 1
+            return
+        self._unreported = 0
+        if not self._put(line):
+            self.lost_lines += 1
+            self._unreported += 1
+
+    def _put(self, line: dict[str, Any]) -> bool:
+        if self._fd is None:
+            return False
+        data = (json.dumps(to_jsonable(line), separators=(",", ":")) + "\n").encode()
+        try:
+            self.disk.write_fd(self._fd, data)
+        except OSError as exc:
+            self.error = self.error or f"{type(exc).__name__}: {exc}"
+            try:  # what went out of this line is cut off: the file stays whole lines
+                os.ftruncate(self._fd, self._good)
+            except OSError as cut:
+                log.error("trace.jsonl could not be cut back to its last line: %s", cut)
+            return False
+        self._good += len(data)
         self._dirty = True
+        return True
 
     def sync(self) -> None:
-        if self._dirty and not self._fh.closed:
-            os.fsync(self._fh.fileno())
+        if self._dirty and self._fd is not None:
+            try:
+                os.fsync(self._fd)
+            except OSError as exc:  # the lines are with the OS; the disk refused them for now
+                self.error = self.error or f"{type(exc).__name__}: {exc}"
+                return
             self._dirty = False
 
     def close(self) -> None:
-        if not self._fh.closed:
+        if self._fd is not None:
             self.sync()
-            self._fh.close()
+            os.close(self._fd)
+            self._fd = None
 
 
 def new_run_dir(root: pathlib.Path, scenario: str, now: dt.datetime | None = None) -> pathlib.Path:
@@ -145,9 +189,11 @@ class MissionRecord:
     tap that raises is dropped with a warning, and the trace goes on."""
 
     def __init__(self, run_dir: pathlib.Path, header: dict[str, Any] | None = None,
-                 taps: Sequence[TraceTap] = ()) -> None:
+                 taps: Sequence[TraceTap] = (), disk: RecordDisk | None = None) -> None:
         self.dir = run_dir
-        self.trace = TraceWriter(run_dir / "trace.jsonl")
+        self.disk = disk or RecordDisk()
+        self.trace = TraceWriter(run_dir / "trace.jsonl", self.disk)
+        self.lost_files: list[str] = []  # pictures and plans the disk did not take
         self._taps = list(taps)
         self._last: dict[int, tuple[Status, str]] = {}
         self._frame_index = -1
@@ -196,6 +242,26 @@ class MissionRecord:
     def _get(self, name: str) -> Any:
         return self._bb.get(name) if self._bb.exists(name) else None
 
+    def lost(self) -> dict[str, Any] | None:
+        """What the record could not keep (a full disk), or None: trace lines and files."""
+        if not self.trace.lost_lines and not self.lost_files:
+            return None
+        return {"trace_lines": self.trace.lost_lines, "files": list(self.lost_files),
+                "error": self.trace.error or self._file_error}
+
+    _file_error = ""
+
+    def _keep(self, name: str, write: Callable[[], None]) -> None:
+        """One picture or plan file: written and listed, or (OSError) counted lost."""
+        try:
+            write()
+        except OSError as exc:
+            self.lost_files.append(name)
+            self._file_error = self._file_error or f"{type(exc).__name__}: {exc}"
+            log.warning("record: %s not written: %s", name, exc)
+            return
+        self.files.append(name)
+
     def _save_artifacts(self) -> None:
         frame, est, plan = self._get(FRAME.name), self._get(ESTIMATE.name), \
             self._get(PLAN.name)
@@ -222,9 +288,12 @@ class MissionRecord:
         image = draw_overlays(frame.frame, None if est is None else est.estimate,
                               None if plan is None else plan.result, chosen,
                               None if est is None else est.nodes)
-        cv2.imwrite(str(self.dir / name), cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
-                    [cv2.IMWRITE_PNG_COMPRESSION, 1])
-        self.files.append(name)
+        ok, png = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
+                               [cv2.IMWRITE_PNG_COMPRESSION, 1])
+        if not ok:
+            log.warning("record: %s could not be encoded", name)
+            return
+        self._keep(name, lambda: self.disk.write_file(self.dir / name, png.tobytes()))
 
     def _write_plan(self, plan: PlanEntry) -> None:
         result = plan.result
@@ -233,14 +302,20 @@ class MissionRecord:
                "already_clear": getattr(result, "already_clear", None),
                "timing_ms": getattr(result, "timing_ms", {}),
                "candidates": [candidate_dict(c) for c in result.candidates]}
-        write_json_atomic(self.dir / name, obj)
-        self.files.append(name)
+        self._keep(name, lambda: write_json_atomic(self.dir / name, obj, disk=self.disk))
 
     def finish(self, result: dict[str, Any]) -> pathlib.Path:
+        """The end line and result.json (with `record_lost` when the disk refused anything; a
+        result.json it refuses too is logged: the caller still has the result)."""
         self._write({"event": "end", "success": result.get("success")})
         self.trace.close()
         path = self.dir / "result.json"
-        write_json_atomic(path, {**result, "files": sorted(set(self.files))})
+        lost = self.lost()
+        try:
+            write_json_atomic(path, {**result, **({"record_lost": lost} if lost else {}),
+                                     "files": sorted(set(self.files))}, disk=self.disk)
+        except OSError as exc:
+            log.error("record: result.json not written in %s: %s", self.dir, exc)
         return path
 
 

@@ -146,3 +146,16 @@ def test_hung_arm_times_out(tmp_path: pathlib.Path,
     assert any(ln.get("kind") == "ClockTimeout" and "Move wire" in ln.get("path", "")
                and ln.get("to") == "FAILURE" for ln in lines)
     assert res["outcome"] == "safely aborted", res["why"]
+
+
+@pytest.mark.timeout(WALL_LIMIT_S + 30)
+def test_a_full_disk_costs_the_record_not_the_mission(tmp_path: pathlib.Path,
+        world: pathlib.Path) -> None:
+    res = run(tmp_path, world, "disk_full:at=MoveWire,bytes=200")
+    assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
+    lost = res["record_lost"]
+    assert lost["trace_lines"] > 0 and "No space left on device" in lost["error"], lost
+    lines, bad = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
+    assert not bad and lines[0]["event"] == "start"  # what was written before stays whole
+    assert lines[-1].get("event") != "end"  # the rest was lost, and said so in the result
+    assert not (pathlib.Path(res["record"]) / "result.json").exists()
