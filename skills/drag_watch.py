@@ -18,6 +18,7 @@ from collections import deque
 from collections.abc import Callable
 
 import numpy as np
+import numpy.typing as npt
 
 from devices.client.interfaces import Side
 from skills.arm_ops import arm_state
@@ -97,20 +98,29 @@ class DragWatchOp(Op):
         self.inner.cancel()
 
 
-def hand_pull(ctx: SkillContext, side: Side) -> Callable[[], float] | None:
-    """The force on `side`'s hand now [N], from its joint efforts; None: the mission has no
-    wrench estimate."""
+def hand_force(ctx: SkillContext, side: Side) -> Callable[[], npt.NDArray[np.float64]] | None:
+    """The force on `side`'s hand now (world axes) [N], from its joint efforts; None: the
+    mission has no wrench estimate."""
     estimate = ctx.services.hand_wrench
     if estimate is None:
         return None
     wrench = estimate
 
-    def pull() -> float:
+    def force() -> npt.NDArray[np.float64]:
         state = arm_state(ctx, side)
-        return float(wrench(side, np.asarray(state.q_rad, dtype=float),
-                            np.asarray(state.effort_Nm, dtype=float)).pull_N)
+        return np.asarray(wrench(side, np.asarray(state.q_rad, dtype=float),
+                                 np.asarray(state.effort_Nm, dtype=float)).force_N, dtype=float)
 
-    return pull
+    return force
+
+
+def hand_pull(ctx: SkillContext, side: Side) -> Callable[[], float] | None:
+    """The magnitude of the force on `side`'s hand now [N]; None: no wrench estimate."""
+    force = hand_force(ctx, side)
+    if force is None:
+        return None
+    read = force
+    return lambda: float(np.linalg.norm(read()))
 
 
 def drag_watched(ctx: SkillContext, holder: Side | None, start: Callable[[], Op],

@@ -23,31 +23,15 @@ import numpy.typing as npt
 
 from devices.client.interfaces import Side
 from models.geometry.scene import Scene
-from skills.arm_ops import arm_state, compute, joints, run_plan
+from skills.arm_ops import compute, joints, run_plan
 from skills.context import SkillContext
+from skills.drag_watch import hand_force
 from skills.ops import DoneOp, Op, OpResult, OpStatus
 from skills.services import PlannedMotion
 
 Vector = npt.NDArray[np.float64]
 STILL_WAIT_S = 0.2  # [s, mission clock] the still hand's reading is taken after this
 WINDOW_S = 0.1  # [s] the reading: the per-axis median of the samples of this last stretch
-
-
-def hand_force(ctx: SkillContext, side: Side) -> Callable[[], Vector] | None:
-    """The force on `side`'s hand now (world axes) [N], from its joint efforts; None: the
-    mission has no wrench estimate."""
-    wrench = ctx.services.hand_wrench
-    if wrench is None:
-        return None
-    estimate = wrench
-
-    def force() -> Vector:
-        state = arm_state(ctx, side)
-        return np.asarray(estimate(side, np.asarray(state.q_rad, dtype=float),
-                                   np.asarray(state.effort_Nm, dtype=float)).force_N,
-                          dtype=float)
-
-    return force
 
 
 class StillForceOp(Op):
