@@ -198,8 +198,8 @@ def confirm(ctx: SkillContext) -> Sequence:
     grip checked after the extraction) and the wire, as last seen well since the release (the
     final look after the park; when the target arm holding the part out hides a stretch of it,
     the look at the released wire), is off the part and both tools where they are now. When
-    neither look saw it well (the arm holding the part out hides it), the part is carried home
-    and the wire looked at again. The path the part came out along is not judged again: the
+    neither look saw it well (the arm holding the part out hides it), the part is carried toward
+    home (as far as it goes) and the wire looked at again. The path the part came out along is not judged again: the
     released wire springs back into it, behind the part, and that is no failure (the part's
     socket is empty; the sim's verdict agrees). Not confirmed, the mission fails and the safe
     abort keeps the extracted part."""
@@ -208,7 +208,11 @@ def confirm(ctx: SkillContext) -> Sequence:
         Selector("Seen since the release", memory=True, children=[
             SeenSinceRelease(ctx),
             Sequence("The part out of the view, look again", memory=True, children=[
-                timed(ctx, GoHome(ctx, "target", name="Carry the part out of the view")),
+                # best effort: on the rig's slides the way home is often blocked part way
+                # (the part moved some way out of the view all the same), and the look again
+                # judges what it sees; a failed carry had aborted 3 of 38 trials at 6216fca
+                FailureIsSuccess("Best effort: carry out of the view", timed(ctx, GoHome(
+                    ctx, "target", name="Carry the part out of the view"))),
                 final_look(ctx, "Look again"),
                 SeenSinceRelease(ctx, name="Wire seen since the release, at last?"),
             ]),

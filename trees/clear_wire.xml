@@ -207,9 +207,12 @@
       <Fallback name="Seen since the release">
         <SeenSinceRelease/>
         <Sequence name="The part out of the view, look again">
-          <Timeout msec="{@motion_timeout_ms}">
-            <GoHome name="Carry the part out of the view" arms="target"/>
-          </Timeout>
+          <!-- best effort: on the slides the way home is often blocked part way -->
+          <ForceSuccess name="Best effort: carry out of the view">
+            <Timeout msec="{@motion_timeout_ms}">
+              <GoHome name="Carry the part out of the view" arms="target"/>
+            </Timeout>
+          </ForceSuccess>
           <SubTree ID="FinalLook" name="Best effort: look again" what="Look again"/>
           <SeenSinceRelease name="Wire seen since the release, at last?"/>
         </Sequence>

@@ -187,3 +187,27 @@ def test_a_wire_slipped_from_its_hand_before_the_extraction_stops_it(tmp_path):
     assert failed and failed[0].startswith(
         f"failed: wire before the extraction (slipped?): {slipped[0]} fingers closed to 0.0 mm")
     assert extracted() is None
+
+
+def test_a_carry_out_of_the_view_blocked_on_its_way_still_looks_again(tmp_path):
+    """Both looks poor, and the part cannot be carried home (on the rig's slides the way home
+    is often blocked part way): the carry is best effort, the wire is looked at again, and that
+    good look confirms the job."""
+
+    class NoCarry(FakeMotion):
+        def joint_move(self, side, q, q_goal, scene, **kw):  # noqa: ANN001, ANN003, ANN202
+            plan = super().joint_move(side, q, q_goal, scene, **kw)
+            if kw.get("grasping_target") == side:  # the part arm, holding the part
+                return FakeMotion.Plan(plan.t_s, plan.q_rad, False, "blocked on the slide")
+            return plan
+
+    services, _ = fake_services(confidences=[0.9, 0.9, 0.1, 0.1, 0.9], motion=NoCarry())
+    world = FakeWorld(services)
+    result = run(world, tmp_path)
+    assert result.success and result.outcome == "success", result.reason
+    lines = [json.loads(x) for x in (result.record / "trace.jsonl").read_text().splitlines()]
+    ends = {x["path"].rsplit("/", 1)[-1]: x["to"] for x in lines
+            if x.get("to") in ("SUCCESS", "FAILURE")}
+    assert ends["Carry the part out of the view"] == "FAILURE"
+    assert ends["Best effort: carry out of the view"] == "SUCCESS"
+    assert ends["Wire seen since the release, at last?"] == "SUCCESS"
