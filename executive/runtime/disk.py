@@ -67,11 +67,10 @@ class RecordDisk:
             raise
         os.close(fd)
 
-    def opener(self, path: pathlib.Path) -> IO[bytes]:
-        """A new binary file for a streaming writer (mission.mcap) whose writes go through
-        this disk."""
-        # the writer closes it; it uses write, flush, tell, fileno and close of a binary file
-        return cast(IO[bytes], _DiskFile(open(path, "xb"), self))  # noqa: SIM115
+    def wrap(self, fh: IO[bytes]) -> IO[bytes]:
+        """A binary file (opened for a streaming writer: mission.mcap) whose writes go through
+        this disk; the writer closes it (it uses write, flush, tell, fileno and close)."""
+        return cast(IO[bytes], _DiskFile(fh, self))
 
 
 class _DiskFile:

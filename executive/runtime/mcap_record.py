@@ -1053,8 +1053,8 @@ def open_stream(run_dir: pathlib.Path, rig: Rig | None, clock: Callable[[], floa
     sink that cannot begin is dropped with a warning."""
     metadata = {str(k): v if isinstance(v, str) else json.dumps(to_jsonable(v))
                 for k, v in start.items()}
-    sinks: list[Sink] = [McapSink(run_dir / MCAP_NAME, metadata,
-                                  opener=None if disk is None else disk.opener)]
+    sinks: list[Sink] = [McapSink(run_dir / MCAP_NAME, metadata, opener=None if disk is None
+                                  else lambda path: disk.wrap(_open_new(path)))]
     if live is not None:
         sinks.append(live)
     return MissionStream(sinks, rig=rig, clock=clock)
