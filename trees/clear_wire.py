@@ -198,9 +198,10 @@ def confirm(ctx: SkillContext) -> Sequence:
     grip checked after the extraction) and the wire, as last seen well since the release (the
     final look after the park; when the target arm holding the part out hides a stretch of it,
     the look at the released wire), is off the part and both tools where they are now. When
-    neither look saw it well (the arm holding the part out hides it), the part is carried toward
-    home (as far as it goes) and the wire looked at again. The path the part came out along is not judged again: the
-    released wire springs back into it, behind the part, and that is no failure (the part's
+    neither look saw it well (the arm holding the part out hides it), the part is carried
+    toward home (as far as it goes) and the wire looked at again. The path the part came out
+    along is not judged again: the released wire springs back into it, behind the part, and
+    that is no failure (the part's
     socket is empty; the sim's verdict agrees). Not confirmed, the mission fails and the safe
     abort keeps the extracted part."""
     return Sequence("Confirm", memory=True, children=[
