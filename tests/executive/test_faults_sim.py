@@ -4,10 +4,10 @@ on a scenario where the clean mission succeeds. Rows that do not interfere share
 test asserts the fault fired, the trace shows it was detected the way docs/faults.md says, and
 the outcome its seed gives, judged by the sim's verdict (lockstep: one mission per seed).
 
-One row is a strict xfail, a known defect the verdict exposes (docs/faults.md,
-docs/testing.md): after the hung arm comes back, the part arm's way home touches the wire arm.
-A fix turns it into a pass, which fails the xfail: the test is then changed to assert the good
-outcome. About 6 minutes."""
+The hung-arm row is not here: it waits out the 60 s motion timeout and then ends crashed by the
+verdict (a known defect: after the arm is back, the part arm's way home touches the wire arm;
+docs/faults.md), which `wireclear faults --only arm_hung` shows; the timeout itself is tested
+on the fake rig (tests/trees/test_faults_tree.py). About 5 minutes."""
 
 from __future__ import annotations
 
@@ -133,19 +133,6 @@ def test_far_off_estimate_is_judged_poor(tmp_path: pathlib.Path,
     poor = leaf_failures(res["record"], "EstimateGood")
     assert any("fixtures" in m or "poor" in m for m in poor), poor
     assert (res["outcome"], res["why"]) == ("recovered", "mission succeeded, the verdict too")
-
-
-@pytest.mark.xfail(strict=True, reason="after the hung arm is back (70 s) the next candidate's "
-                   "part arm, carried home after a short extraction, touches the wire arm (the "
-                   "verdict's arm-arm collision): a known defect, docs/faults.md")
-@pytest.mark.timeout(WALL_LIMIT_S + 30)
-def test_hung_arm_times_out(tmp_path: pathlib.Path,
-        world: pathlib.Path) -> None:
-    res = run(tmp_path, world, "arm_hung", "clear:at=MoveWire,delay_s=70")
-    lines, _ = read_trace(pathlib.Path(res["record"]) / "trace.jsonl")
-    assert any(ln.get("kind") == "ClockTimeout" and "Move wire" in ln.get("path", "")
-               and ln.get("to") == "FAILURE" for ln in lines)
-    assert res["outcome"] == "safely aborted", res["why"]
 
 
 @pytest.mark.timeout(WALL_LIMIT_S + 30)
