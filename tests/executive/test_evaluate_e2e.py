@@ -22,7 +22,8 @@ def evaluate(*args: str) -> subprocess.CompletedProcess[str]:
 @pytest.mark.timeout(300)
 def test_two_trials_end_to_end_then_resume(tmp_path: pathlib.Path):
     args = ("--trials", "2", "--thickness", "0.5in", "--workers", "2", "--seed", "4",
-            "--method", "robust", "--snapshot", "--json", "--out", str(tmp_path))
+            "--method", "robust", "--sensing", "ideal", "--snapshot", "--json", "--out",
+            str(tmp_path))  # ideal sensing: no calibration sim per trial (CI time)
     head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                           check=True, cwd=pathlib.Path(__file__).parent).stdout.strip()
     proc = evaluate(*args)
