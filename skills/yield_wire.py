@@ -39,8 +39,9 @@ class StillForceOp(Op):
     last `window_s` of samples (the servos' torques ripple with their control updates)."""
 
     def __init__(self, force: Callable[[], Vector], clock: Callable[[], float],
-                 wait_s: float = STILL_WAIT_S, window_s: float = WINDOW_S) -> None:
-        self.force, self.clock = force, clock
+                 wait_s: float = STILL_WAIT_S, window_s: float = WINDOW_S,
+                 on_reading: Callable[[Vector], None] | None = None) -> None:
+        self.force, self.clock, self.on_reading = force, clock, on_reading
         self.wait_s, self.window_s = wait_s, window_s
         self._t0: float | None = None
         self._samples: deque[tuple[float, Vector]] = deque()
@@ -54,6 +55,9 @@ class StillForceOp(Op):
         if now - self._t0 < self.wait_s:
             return OpResult(OpStatus.RUNNING, "reading the hand's force")
         f = np.median(np.array([v for _, v in self._samples]), axis=0)
+        if self.on_reading is not None:
+            self.on_reading(f)
+            self.on_reading = None  # told once
         return OpResult(OpStatus.SUCCESS, f"{float(np.linalg.norm(f)):.1f} N", f)
 
 
@@ -71,7 +75,11 @@ class WireYield:
     def read_op(self) -> Op:
         if self.done or self._force is None:
             return DoneOp()
-        return _Recording(StillForceOp(self._force, self.ctx.clock), self)
+        return StillForceOp(self._force, self.ctx.clock, on_reading=self._reading)
+
+    def _reading(self, force_N: Vector) -> None:
+        self._last = np.asarray(force_N, dtype=float)
+        self.readings_N.append(float(np.linalg.norm(self._last)))
 
     def plan_op(self) -> Op:
         p = self.ctx.params
@@ -104,20 +112,3 @@ class WireYield:
         if not self.readings_N:
             return ""
         return "yield: the hand read " + " -> ".join(f"{f:.1f}" for f in self.readings_N) + " N"
-
-
-class _Recording(Op):
-    """A StillForceOp whose reading goes to the yield (for the next plan and the summary)."""
-
-    def __init__(self, inner: StillForceOp, owner: WireYield) -> None:
-        self.inner, self.owner = inner, owner
-
-    def poll(self) -> OpResult:
-        result = self.inner.poll()
-        if result.status is OpStatus.SUCCESS:
-            self.owner._last = np.asarray(result.value, dtype=float)
-            self.owner.readings_N.append(float(np.linalg.norm(self.owner._last)))
-        return result
-
-    def cancel(self) -> None:
-        self.inner.cancel()

@@ -65,9 +65,10 @@ class CountingSession:
         self.inner.put(key, payload, **kwargs)
 
     def get(self, key: str, handler: Any = None, **kwargs: Any) -> Any:
-        if handler is None or not self._is_command(key):
-            return self.inner.get(key, handler, **kwargs) if handler is not None \
-                else self.inner.get(key, **kwargs)
+        if handler is None:
+            return self.inner.get(key, **kwargs)
+        if not self._is_command(key):
+            return self.inner.get(key, handler, **kwargs)
         if isinstance(handler, zenoh.handlers.Callback):
             on_reply, on_drop = handler.callback, handler.drop
         else:
@@ -156,3 +157,9 @@ class LockstepLink:
     def sync(self) -> float:
         """Before the first tick: the rig's current states, without stepping."""
         return self.advance(-1.0)
+
+    def step(self, dt_s: float) -> float:
+        """Advance `dt_s` of sim time from where the last advance left the rig (synced first
+        when none has been made)."""
+        now = self.time_s if self.time_s is not None else self.sync()
+        return self.advance(now + dt_s)

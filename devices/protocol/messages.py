@@ -257,8 +257,8 @@ class AdvanceRequest(_Msg, tag="advance_request"):
 
 
 class AdvanceReply(_Msg, tag="advance_reply"):
-    """The sim time reached, and how many messages the rig has published on each key since it
-    started: the executive waits until its subscribers have seen as many."""
+    """The sim time reached, and the last sequence number the rig published on each key since
+    the previous advance: the executive waits until its subscribers have seen it."""
 
     time_s: float
     published: dict[str, int]

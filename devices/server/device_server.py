@@ -99,7 +99,7 @@ class DeviceServer(SimLoop):
         self.commands_received = 0
         self._seq: Counter[str] = Counter()
         self._window: dict[str, int] = {}
-        self._advance: Command | None = None
+        self._advance: tuple[zenoh.Query, P.AdvanceRequest] | None = None
 
     # --- lifecycle -------------------------------------------------------------------------
     def start(self) -> None:
@@ -425,7 +425,7 @@ class DeviceServer(SimLoop):
                                   f"{req.commands!r}: accepted a finite time and a count >= 0")
         if self._advance is not None:
             raise P.ProtocolError("rejected", "sim/advance: one is already waiting")
-        self._advance = Command(self._do_advance, query, req)
+        self._advance = (query, req)
 
     def _do_estop(self, query: zenoh.Query, req: P.EstopRequest) -> None:
         self.rig.estop(bool(req.on))

@@ -43,7 +43,7 @@ class SimLoop:
     goals: GoalBook
     realtime: bool
     lockstep: bool
-    _advance: Command | None
+    _advance: tuple[zenoh.Query, P.AdvanceRequest] | None
     commands_received: int
     dt_s: float
     _commands: queue.SimpleQueue[Command]
@@ -147,10 +147,9 @@ class SimLoop:
                 self._run_commands(self._commands.get(timeout=LOCKSTEP_POLL_S))
             except queue.Empty:
                 pass
-            advance = self._advance
-            req = None if advance is None else advance.payload
-            if advance is None or advance.query is None or not isinstance(req, P.AdvanceRequest):
+            if self._advance is None:
                 continue
+            query, req = self._advance
             if self.commands_received < req.commands:
                 continue  # a command sent before the advance is still on its way
             self._advance = None
@@ -168,12 +167,12 @@ class SimLoop:
                     self.goals.poll(feedback=feedback)
                 for side in SIDES:
                     self.publish_state(side)
-                self.reply(advance.query, P.AdvanceReply(time_s=float(self.rig.time_s),
-                                                         published=self.take_published()))
+                self.reply(query, P.AdvanceReply(time_s=float(self.rig.time_s),
+                                                 published=self.take_published()))
             except Exception as exc:  # the loop survives a failing step; the advance says so
                 self.count_error("internal")
                 log.exception("lockstep advance failed")
-                self.reply_error(advance.query, exc)
+                self.reply_error(query, exc)
 
 
 def _name(action: Callable[..., object]) -> str:

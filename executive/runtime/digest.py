@@ -63,6 +63,7 @@ class DecisionLog:
         self.decisions: list[dict[str, Any]] = []
         self.tick = 0
         self._seen: dict[str, str] = {}
+        self._objects: dict[str, object] = {}  # the value last serialized, per key
         self._bb = py_trees.blackboard.Client(name="decision digest")
         for key in WATCHED:
             self._bb.register_key(key=key.name, access=py_trees.common.Access.READ)
@@ -73,7 +74,11 @@ class DecisionLog:
         for key in WATCHED:
             if not self._bb.exists(key.name):
                 continue
-            value = plain(self._bb.get(key.name))
+            obj = self._bb.get(key.name)
+            if obj is self._objects.get(key.name):
+                continue  # the same (frozen) value as last tick: nothing to serialize again
+            self._objects[key.name] = obj
+            value = plain(obj)
             text = json.dumps(value, sort_keys=True)
             if self._seen.get(key.name) != text:
                 self._seen[key.name] = text

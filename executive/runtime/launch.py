@@ -260,9 +260,8 @@ class Devices:
         rig that much sim time."""
         if self.lockstep is None:
             time.sleep(dt_s)
-            return
-        now = self.lockstep.time_s if self.lockstep.time_s is not None else self.lockstep.sync()
-        self.lockstep.advance(now + dt_s)
+        else:
+            self.lockstep.step(dt_s)
 
     def close(self) -> None:
         if self._closed:

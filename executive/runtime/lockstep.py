@@ -97,8 +97,7 @@ class LockstepPacer:
     def __call__(self, _period_s: float) -> None:
         self.executor.wait_idle()
         try:
-            now = self.link.time_s if self.link.time_s is not None else self.link.sync()
-            self.link.advance(now + self.tick_s)
+            self.link.step(self.tick_s)
         except WireclearError as exc:  # the rig gone or silent: the guards and watchdog judge
             self.failed_advances += 1
             if str(exc) != self.last_error:

@@ -194,6 +194,7 @@ class MissionRecord:
         self.disk = disk or RecordDisk()
         self.trace = TraceWriter(run_dir / "trace.jsonl", self.disk)
         self.lost_files: list[str] = []  # pictures and plans the disk did not take
+        self._file_error = ""  # the first of their failures
         self._taps = list(taps)
         self._last: dict[int, tuple[Status, str]] = {}
         self._frame_index = -1
@@ -248,8 +249,6 @@ class MissionRecord:
             return None
         return {"trace_lines": self.trace.lost_lines, "files": list(self.lost_files),
                 "error": self.trace.error or self._file_error}
-
-    _file_error = ""
 
     def _keep(self, name: str, write: Callable[[], None]) -> None:
         """One picture or plan file: written and listed, or (OSError) counted lost."""
